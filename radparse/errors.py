@@ -1,0 +1,32 @@
+"""Errors raised while reading Radiance input.
+
+Every reader in radparse raises :class:`RadError` for bad input.  Its text
+names where the problem is (``file:line`` or ``file:byte N``) and what it is,
+so that the command line can print it as rpict does::
+
+    rpict-gpu: fatal - scene.rad:12: undefined modifier "red"
+"""
+
+from __future__ import annotations
+
+
+class RadError(Exception):
+    """Bad Radiance input: a message, and where it was found."""
+
+    def __init__(self, message: str, where: str | None = None):
+        self.message = message
+        self.where = where
+        super().__init__(f"{where}: {message}" if where else message)
+
+
+def line_of(data: bytes | str, offset: int) -> int:
+    """1-based line number of byte (or character) ``offset`` in ``data``."""
+    nl = b"\n" if isinstance(data, (bytes, bytearray, memoryview)) else "\n"
+    return data.count(nl, 0, offset) + 1
+
+
+def warn(message: str) -> None:
+    """Print a warning in rpict's style on stderr."""
+    import sys
+
+    sys.stderr.write(f"rpict-gpu: warning - {message}\n")

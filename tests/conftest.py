@@ -1,0 +1,13 @@
+"""Every test runs with the real Radiance on PATH (scene files call genbox,
+xform, gensky... in `!` lines, as a user's Radiance would run them)."""
+
+import os
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from radiance_tools import BIN, LIB  # noqa: E402
+
+os.environ["PATH"] = f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"
+os.environ.setdefault("RAYPATH", os.pathsep.join([".", str(LIB)]))
