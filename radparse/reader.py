@@ -180,7 +180,7 @@ class SceneReader:
         m = _FAST_HEAD.match(data, pos)
         if m is not None:
             t = _TYPE_BYTES.get(m.group(2))
-            if t is not None and t != MOD_ALIAS:
+            if t is not None and t != MOD_ALIAS and m.group(1) != b"inherit":
                 nr = int(m.group(4))
                 end = m.end()
                 if nr:
