@@ -1,0 +1,120 @@
+"""Primary rays on the device: Radiance's viewray (common/image.c) as a wp.func.
+
+The view's derived vectors come from radparse.view.setview on the host;
+here they travel in a :class:`ViewGPU` struct.  Returns rmax like viewray:
+-1 where the image point is outside the view, 0 for no aft limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import warp as wp
+
+from radparse.view import View, setview
+
+VIEW_TYPES = {"v": 0, "l": 1, "c": 2, "h": 3, "a": 4, "s": 5}
+PI = 3.14159265358979323846
+FTINY = 1e-6
+
+
+@wp.struct
+class ViewGPU:
+    vtype: int
+    vp: wp.vec3
+    vdir: wp.vec3
+    hvec: wp.vec3
+    vvec: wp.vec3
+    hn2: float
+    vn2: float
+    horiz: float
+    vert: float
+    hoff: float
+    voff: float
+    vfore: float
+    vaft: float
+
+
+def view_to_gpu(view: View) -> ViewGPU:
+    setview(view)
+    g = ViewGPU()
+    g.vtype = VIEW_TYPES[view.type]
+    g.vp = wp.vec3(*np.asarray(view.vp, dtype=np.float64))
+    g.vdir = wp.vec3(*np.asarray(view.vdir, dtype=np.float64))
+    g.hvec = wp.vec3(*np.asarray(view.hvec, dtype=np.float64))
+    g.vvec = wp.vec3(*np.asarray(view.vvec, dtype=np.float64))
+    g.hn2 = float(view.hn2)
+    g.vn2 = float(view.vn2)
+    g.horiz = float(view.horiz)
+    g.vert = float(view.vert)
+    g.hoff = float(view.hoff)
+    g.voff = float(view.voff)
+    g.vfore = float(view.vfore)
+    g.vaft = float(view.vaft)
+    return g
+
+
+@wp.struct
+class Ray:
+    org: wp.vec3
+    dir: wp.vec3
+    rmax: float   # -1 outside the view, 0 no limit
+
+
+@wp.func
+def viewray(v: ViewGPU, x_in: float, y_in: float) -> Ray:
+    """image.c viewray: x, y in [0,1], y = 0 at the bottom."""
+    x = x_in + v.hoff - 0.5
+    y = y_in + v.voff - 0.5
+    r = Ray()
+    r.rmax = 0.0
+    if v.vtype == 1:                                  # parallel
+        r.org = v.vp + v.vfore * v.vdir + x * v.hvec + y * v.vvec
+        r.dir = v.vdir
+        if v.vaft > FTINY:
+            r.rmax = v.vaft - v.vfore
+        return r
+    if v.vtype == 0:                                  # perspective
+        d = v.vdir + x * v.hvec + y * v.vvec
+        r.org = v.vp + v.vfore * d
+        dl = wp.length(d)
+        r.dir = d / dl
+        if v.vaft > FTINY:
+            r.rmax = (v.vaft - v.vfore) * dl
+        return r
+    d = wp.vec3(0.0)
+    if v.vtype == 3:                                  # hemispherical fisheye
+        z = 1.0 - x * x * v.hn2 - y * y * v.vn2
+        if z < 0.0:
+            r.rmax = -1.0
+            return r
+        d = wp.sqrt(z) * v.vdir + x * v.hvec + y * v.vvec
+    elif v.vtype == 2:                                # cylindrical panorama
+        theta = x * v.horiz * (PI / 180.0)
+        d = wp.cos(theta) * v.vdir + wp.sin(theta) * v.hvec + y * v.vvec
+    elif v.vtype == 4:                                # angular fisheye
+        x2 = x * v.horiz / 180.0
+        y2 = y * v.vert / 180.0
+        rr = x2 * x2 + y2 * y2
+        if rr > 1.0:
+            r.rmax = -1.0
+            return r
+        rr = wp.sqrt(rr)
+        z = wp.cos(PI * rr)
+        s = PI
+        if rr > FTINY:
+            s = wp.sqrt(1.0 - z * z) / rr
+        d = z * v.vdir + s * x2 * v.hvec + s * y2 * v.vvec
+    else:                                             # planisphere
+        x2 = x * wp.sqrt(v.hn2)
+        y2 = y * wp.sqrt(v.vn2)
+        dd = x2 * x2 + y2 * y2
+        z = (1.0 - dd) / (1.0 + dd)
+        d = z * v.vdir + (1.0 + z) * x2 * v.hvec + (1.0 + z) * y2 * v.vvec
+    r.org = v.vp + v.vfore * d
+    dl = wp.length(d)
+    r.dir = d / dl
+    if v.vaft > FTINY:
+        r.rmax = v.vaft - v.vfore
+        if v.vtype == 2:
+            r.rmax = r.rmax * dl
+    return r

@@ -1,0 +1,196 @@
+"""Direct light from the light sources (rt/source.c direct, rt/srcsamp.c).
+
+For each source, the shading point partitions it as Radiance does
+(``flatpart``/``flt_partit`` for polygons: a cell is halved while the point
+is nearer to its centre than (2 rweight / ds) times the cell's size; spheres
+and distant sources are one cell, ``nopart``).  Each cell gives one sample
+(``nextssamp``: the cell centre, jittered by -dj), its solid angle, the
+material's coefficient and a shadow ray, which must reach the source itself.
+
+Radiance tests only the brightest samples (-dt, -dc) and estimates the rest
+from each source's past hit rate; here every sample's shadow ray is traced,
+which is Radiance's estimate with -dt 0: the same expectation, and never
+biased by another pixel's history.
+
+The partition tree (at most MAXSPART = 64 leaves, depth 6) is walked depth
+first without recursion: a node is the path of halves from the root, and its
+cell is recomputed from the path (six steps at most).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+from .compile import SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .materials.normal import NormDat, dirnorm
+from .trace import FHUGE
+
+MAXSPART = 64
+
+
+@wp.struct
+class Cell:
+    cu: int     # centre and size in 1/MAXSPART units (srcsamp.c cent[], size[])
+    cv: int
+    su: int
+    sv: int
+    leaf: int   # flt_partit: this node is a leaf
+    axis: int   # 0 split U, 1 split V
+
+
+@wp.func
+def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, ssv: wp.vec3,
+              du2_0: float, dv2_0: float) -> Cell:
+    """The cell at the end of ``path`` (bit k = upper half at depth k)."""
+    c = Cell()
+    c.cu = 0
+    c.cv = 0
+    c.su = MAXSPART
+    c.sv = MAXSPART
+    mp = int(MAXSPART)
+    for k in range(depth + 1):
+        fu = float(c.su) / float(MAXSPART)
+        fv = float(c.sv) / float(MAXSPART)
+        du2 = du2_0 * fu * fu
+        dv2 = dv2_0 * fv * fv
+        cent = sloc + ssu * (float(c.cu) / float(MAXSPART)) + ssv * (float(c.cv) / float(MAXSPART))
+        d2 = wp.length_sq(org - cent)
+        c.leaf = int(mp < 2 or (d2 >= du2 and d2 >= dv2))
+        c.axis = int(not (du2 > dv2))
+        if k == depth or c.leaf != 0:
+            return c
+        upper = (path >> k) & 1
+        if c.axis == 0:
+            c.su = c.su >> 1
+            if upper != 0:
+                c.cu = c.cu + c.su
+            else:
+                c.cu = c.cu - c.su
+        else:
+            c.sv = c.sv >> 1
+            if upper != 0:
+                c.cv = c.cv + c.sv
+            else:
+                c.cv = c.cv - c.sv
+        mp = mp >> 1
+    return c
+
+
+def make_direct(intersect, has_distant: bool):
+    @wp.func
+    def shadow_reaches(scene: SceneGPU, org: wp.vec3, d: wp.vec3, src_obj: int, distant: int) -> int:
+        """Does a shadow ray reach the source object (void surfaces pass)?"""
+        o = org
+        for _ in range(16):
+            h = intersect(scene, o, d, scene.eps, FHUGE)
+            if h.hit == 0:
+                return distant
+            if h.obj == src_obj:
+                return 1
+            if scene.obj_mat[h.obj] >= 0:
+                return 0
+            o = o + d * h.t
+        return 0
+
+    @wp.func
+    def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
+                     cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
+                     dj: float, rng: wp.uint32) -> wp.vec3:
+        """One source sample (nextssamp), its coefficient and shadow test."""
+        kind = scene.src_kind[s]
+        vu = float(cu) / float(MAXSPART)
+        vv = float(cv) / float(MAXSPART)
+        vw = float(0.0)
+        if dj > 1.0e-6:
+            vu = vu + dj * (1.0 - 2.0 * wp.randf(rng)) * float(su) / float(MAXSPART)
+            vv = vv + dj * (1.0 - 2.0 * wp.randf(rng)) * float(sv) / float(MAXSPART)
+            if kind == SRC_SPHERE:
+                vw = vw + dj * (1.0 - 2.0 * wp.randf(rng)) * float(sw) / float(MAXSPART)
+        # avoid circular aiming failures (spheres, distant discs)
+        if kind != SRC_FLAT and (np1 > 1 or dj > 0.7):
+            if kind == SRC_DISTANT:
+                tu = 1.12837917 * wp.sqrt(1.0 - 0.5 * vv * vv)
+                tv = 1.12837917 * wp.sqrt(1.0 - 0.5 * vu * vu)
+                vu = vu * tu
+                vv = vv * tv
+            else:
+                m = wp.max(vu * vu, wp.max(vv * vv, vw * vw))
+                tot = vu * vu + vv * vv + vw * vw
+                tr = float(0.0)
+                if tot > 1.0e-12:
+                    tr = (1.0 / 0.7236) * wp.sqrt(m / tot)
+                vu = vu * tr
+                vv = vv * tr
+                vw = vw * tr
+        d = scene.src_loc[s] + vu * scene.src_su[s] + vv * scene.src_sv[s] + vw * scene.src_sw[s]
+        if kind != SRC_DISTANT:
+            d = d - org
+        dist = wp.length(d)
+        if dist == 0.0:
+            return wp.vec3(0.0)
+        d = d / dist
+        dom = float(0.0)
+        if kind == SRC_FLAT:
+            dom = -wp.dot(scene.src_norm[s], d) * float(su * sv) / float(MAXSPART * MAXSPART)
+        else:
+            dom = float(su * sv) * float(sw) / float(MAXSPART * MAXSPART * MAXSPART)
+        if kind == SRC_DISTANT:
+            dom = dom * scene.src_ss2[s]
+        else:
+            if dom <= 1.0e-4:
+                return wp.vec3(0.0)
+            dom = dom * scene.src_ss2[s] / (dist * dist)
+            if scene.src_maxrad[s] > 0.0 and dist > scene.src_maxrad[s]:
+                return wp.vec3(0.0)          # glow: beyond its reach
+        coef = dirnorm(nd, rdir, d, dom)
+        if wp.max(coef) <= 0.0:
+            return wp.vec3(0.0)
+        if shadow_reaches(scene, org, d, scene.src_obj[s], int(kind == SRC_DISTANT)) == 0:
+            return wp.vec3(0.0)
+        return wp.cw_mul(coef, scene.src_color[s])
+
+    @wp.func
+    def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
+               ds: float, dj: float, seed: int, tid: int) -> wp.vec3:
+        total = wp.vec3(0.0)
+        for s in range(scene.nsrc):
+            kind = scene.src_kind[s]
+            sloc = scene.src_loc[s]
+            if scene.src_maxrad[s] > 0.0:   # glow proximity (srcskip)
+                if wp.length(org - sloc) > scene.src_maxrad[s] + scene.src_rad[s]:
+                    continue
+            if kind != SRC_FLAT or ds <= 1.0e-6:
+                if kind == SRC_FLAT and wp.dot(org - sloc, scene.src_norm[s]) <= 0.0:
+                    continue
+                rng = wp.rand_init(seed + 7919 * s + 104729, tid)
+                total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
+                                             MAXSPART, 1, dj, rng)
+                continue
+            if wp.dot(org - sloc, scene.src_norm[s]) <= 0.0:
+                continue                     # behind the source
+            dv2 = 2.0 * rweight / ds
+            dv2 = dv2 * dv2
+            du2_0 = dv2 * wp.length_sq(scene.src_su[s])
+            dv2_0 = dv2 * wp.length_sq(scene.src_sv[s])
+            path = int(0)
+            depth = int(0)
+            nleaf = int(0)
+            for _ in range(2 * MAXSPART):
+                c = flat_cell(path, depth, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0)
+                if c.leaf == 0:
+                    depth = depth + 1        # descend to the lower half
+                    continue
+                rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
+                nleaf = nleaf + 1
+                total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
+                                             MAXSPART, 2, dj, rng)
+                # next: climb while we are an upper half, then take the sibling
+                while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
+                    path = path & ~(1 << (depth - 1))
+                    depth = depth - 1
+                if depth == 0:
+                    break
+                path = path | (1 << (depth - 1))
+        return total
+
+    return direct

@@ -1,0 +1,227 @@
+"""The render kernel: one thread per pixel, Radiance's ray tree for -ab 0.
+
+At -ab 0 the materials here (plastic, metal, light, glow, void) spawn at
+most one child per ray: a mirror ray at a pure specular surface, or one
+rough-specular sample (gaussamp).  So Radiance's recursive ray tree is, for
+these materials, a single path, followed here by a loop carrying the path's
+coefficient (``rcoef`` products), its weight (``rweight``, for -lw and the
+source partitioning) and its level (``rlvl``, for -lr).  Branching
+materials (trans, glass, dielectric) will need an explicit stack.
+
+``make_kernel(features)`` builds the kernel for a scene's feature set: a
+scene without spheres never compiles sphere intersection (``wp.static``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import warp as wp
+
+from .camera import ViewGPU, viewray
+from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, MAT_PLASTIC, SceneGPU
+from .direct import make_direct
+from .materials.normal import gaussamp_dir, normal_setup
+from .trace import FHUGE, distant_hit, make_intersect
+
+FTINY = 1.0e-6
+
+
+@wp.struct
+class OptsGPU:
+    ds: float       # -ds
+    dj: float       # -dj
+    dv: int         # -dv
+    bv: int         # -bv
+    st: float       # -st
+    ss: float       # -ss
+    lr: int         # -lr
+    lw: float       # -lw
+    av: wp.vec3     # -av
+    pj: float       # -pj
+    seed: int
+
+
+_kernels: dict = {}
+
+
+def make_kernel(features: frozenset):
+    """The render kernel compiled for ``features`` (cached per feature set)."""
+    key = features
+    if key in _kernels:
+        return _kernels[key]
+    has_mesh = "mesh" in features
+    has_sphere = "sphere" in features
+    has_distant = "distant" in features
+    has_sources = "sources" in features
+    has_metal = "metal" in features
+    has_light = "light" in features or "glow" in features
+    intersect = make_intersect(has_mesh, has_sphere)
+    direct = make_direct(intersect, has_distant)
+
+    @wp.func
+    def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int) -> wp.vec3:
+        """m_light for a ray that hit an emitting surface."""
+        kind = scene.mat_kind[m]
+        distant_glow = int(kind == MAT_GLOW and scene.mat_maxrad[m] >= -FTINY and rot > scene.mat_maxrad[m])
+        if spec_desc != 0 and distant_glow == 0:
+            return wp.vec3(0.0)              # badcomponent
+        if dv == 0 and distant_glow == 0:
+            return wp.vec3(0.0)              # srcignore (-dv-)
+        if rod < 0.0:
+            return wp.vec3(0.0)              # back side is black
+        return scene.mat_color[m]
+
+    @wp.func
+    def trace_path(scene: SceneGPU, opts: OptsGPU, org0: wp.vec3, dir0: wp.vec3, rmax: float,
+                   tid: int) -> wp.vec4:
+        """Radiance's value of one primary ray; w holds the first hit distance."""
+        org = org0
+        d = dir0
+        coef = wp.vec3(1.0)
+        rweight = float(1.0)
+        rlvl = int(0)
+        spec_desc = int(0)         # crtype has SPECULAR (rough specular ancestor)
+        color = wp.vec3(0.0)
+        first_t = float(0.0)
+        tmax = FHUGE
+        if rmax > 0.0:
+            tmax = rmax
+        for step in range(256):
+            h = intersect(scene, org, d, scene.eps, tmax)
+            if h.hit == 0:
+                if wp.static(has_distant):
+                    i = distant_hit(scene, d)
+                    if i >= 0 and tmax >= FHUGE:
+                        m = scene.obj_mat[scene.dsrc_obj[i]]
+                        if m >= 0:
+                            if scene.mat_kind[m] == MAT_LIGHT or scene.mat_kind[m] == MAT_GLOW:
+                                color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
+                                                                            spec_desc, opts.dv))
+                if step == 0:
+                    first_t = FHUGE
+                break
+            if step == 0 or first_t == 0.0:
+                first_t = h.t
+            p = org + d * h.t
+            m = scene.obj_mat[h.obj]
+            rod = -wp.dot(d, h.normal)
+            if m < 0:                                   # void: raytrans
+                org = p
+                tmax = tmax - h.t
+                continue
+            kind = scene.mat_kind[m]
+            if wp.static(has_light):
+                if kind == MAT_LIGHT or kind == MAT_GLOW:
+                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv))
+                    break
+            # plastic or metal (m_normal)
+            pn = h.normal
+            if rod < 0.0:
+                if opts.bv == 0:
+                    org = p
+                    tmax = tmax - h.t
+                    continue
+                pn = -pn                                # flipsurface
+                rod = -rod
+            tmax = FHUGE
+            is_metal = int(0)
+            if wp.static(has_metal):
+                is_metal = int(kind == MAT_METAL)
+            nd = normal_setup(is_metal, scene.mat_color[m], scene.mat_spec[m], scene.mat_rough[m], pn,
+                              rod, d, h.flat, opts.st)
+            # ambient (-ab 0: the constant -av), multambient
+            if nd.rdiff > FTINY:
+                ac = nd.mcolor * nd.rdiff
+                if nd.rblt != 0:
+                    ac = ac + nd.scolor
+                color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
+            if wp.static(has_sources):
+                if nd.rdiff > FTINY or nd.pure == 0:
+                    color = color + wp.cw_mul(coef, direct(scene, nd, p, d, rweight, opts.ds, opts.dj,
+                                                           opts.seed + 31 * step, tid))
+            # the one child ray
+            child = wp.vec3(0.0)
+            if nd.refl != 0 and nd.pure != 0:
+                child = nd.vrefl
+            elif nd.refl != 0 and nd.rblt == 0:
+                rng = wp.rand_init(opts.seed + 977 * step + 5, tid)
+                for trial in range(10):
+                    child = gaussamp_dir(nd, d, pn, wp.randf(rng), wp.randf(rng), opts.ss)
+                    if wp.length_sq(child) > 0.0:
+                        break
+                spec_desc = 1
+            if wp.length_sq(child) == 0.0:
+                break
+            # rayorigin: weight, level, -lr, -lw and Russian roulette
+            rw = wp.min(1.0, wp.max(nd.scolor))
+            coef = wp.cw_mul(coef, nd.scolor)
+            rweight = rweight * rw
+            rlvl = rlvl + 1
+            if opts.lr > 0:
+                if rweight < opts.lw or rlvl > opts.lr:
+                    break
+            else:
+                if opts.lr < 0 and rlvl > -opts.lr:
+                    break
+                if rweight < opts.lw:
+                    rng2 = wp.rand_init(opts.seed + 3571 * step + 11, tid)
+                    if wp.randf(rng2) * opts.lw > rweight:
+                        break
+                    coef = coef * (opts.lw / rweight)
+                    rweight = opts.lw
+            org = p
+            d = child
+        return wp.vec4(color[0], color[1], color[2], first_t)
+
+    @wp.kernel(enable_backward=False, module="unique")
+    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, width: int, height: int,
+                      y0: int, out: wp.array(dtype=wp.vec4)):
+        tid = wp.tid()
+        px = tid % width
+        row = tid // width + y0              # 0 = top scanline
+        rng = wp.rand_init(opts.seed, tid + y0 * width)
+        jx = 0.5 + opts.pj * (0.5 - wp.randf(rng))
+        jy = 0.5 + opts.pj * (0.5 - wp.randf(rng))
+        x = (float(px) + jx) / float(width)
+        y = (float(height - 1 - row) + jy) / float(height)
+        r = viewray(view, x, y)
+        if r.rmax < 0.0:
+            out[tid] = wp.vec4(0.0)
+            return
+        out[tid] = trace_path(scene, opts, r.org, r.dir, r.rmax, tid + y0 * width)
+
+    _kernels[key] = render_kernel
+    return render_kernel
+
+
+
+
+@dataclass
+class RenderResult:
+    pixels: np.ndarray        # (height, width, 3) float32, row 0 = top
+    depth: np.ndarray         # (height, width) float32, first-hit distance
+    seconds: float
+    rays: int
+
+
+def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
+           progress=None) -> RenderResult:
+    """Render every pixel (in bands of scanlines, for progress reports)."""
+    kernel = make_kernel(compiled.features)
+    t0 = time.perf_counter()
+    band = max(1, min(height, (1 << 20) // max(width, 1)))
+    out = wp.empty(band * width, dtype=wp.vec4, device=device)
+    result = np.empty((height, width, 4), dtype=np.float32)
+    for y0 in range(0, height, band):
+        n = min(band, height - y0)
+        wp.launch(kernel, dim=n * width, inputs=[compiled.gpu, view_gpu, opts, width, height, y0, out],
+                  device=device)
+        result[y0:y0 + n] = out.numpy()[: n * width].reshape(n, width, 4)
+        if progress is not None:
+            progress(y0 + n, height)
+    seconds = time.perf_counter() - t0
+    return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
+                        seconds=seconds, rays=width * height)
