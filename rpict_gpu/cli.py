@@ -1,0 +1,203 @@
+"""The ``rpict-gpu`` command: rpict's command line, rendered with Warp.
+
+    rpict-gpu [rpict options] [octree]  > picture.hdr
+
+The flow is rpmain.c's: parse and expand the options, read the octree (or
+stdin), set the view and the picture size (normaspect), render, and write the
+picture with rpict's header.  Bad input gives one line in rpict's style,
+``rpict-gpu: fatal - file:line: what``, exit 1, nothing on stdout, and no
+output file clobbered.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import numpy as np
+
+from radparse.errors import RadError
+from radparse.view import normaspect, view_string, viewaspect
+
+from . import __version__
+from .options import UsageError, parse_args, print_defaults, printargs, warn_unhonoured
+
+PROGNAME = "rpict-gpu"
+RADIANCE_VERSION = "6.0a"
+
+# Options whose meaning rpict-gpu reproduces.  -dt/-dc: every shadow ray is
+# traced (Radiance's estimate at -dt 0, the same expectation); the ambient
+# options only matter for -ab > 0, which checks itself below.
+HONOURED = {
+    "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
+    "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
+    "-aw", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+}
+# accepted with a warning of their own
+EVERY_PIXEL = {"-ps", "-pt"}
+
+
+def _fatal(msg: str) -> int:
+    sys.stderr.write(f"{PROGNAME}: fatal - {msg}\n")
+    return 1
+
+
+def _warn(opts, msg: str) -> None:
+    if opts.w:
+        sys.stderr.write(f"{PROGNAME}: warning - {msg}\n")
+
+
+def _choose_device(opts):
+    import warp as wp
+
+    wp.config.log_level = wp.LOG_WARNING     # Warp's messages would go to stdout
+    wp.init()
+    if opts.g and wp.is_cuda_available():
+        return wp.get_cuda_device()
+    if opts.g and "-g" in opts.explicit:
+        _warn(opts, "no CUDA device: rendering on the CPU")
+    return wp.get_device("cpu")
+
+
+# RGB -> XYZ for Radiance's standard primaries (color.c compxyz2rgbmat, inverted)
+def _rgb2xyz_matrix(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 3)) -> np.ndarray:
+    rx, ry, gx, gy, bx, by, wx, wy = prims
+    cols = np.array([[x / y, 1.0, (1 - x - y) / y] for x, y in ((rx, ry), (gx, gy), (bx, by))]).T
+    white = np.array([wx / wy, 1.0, (1 - wx - wy) / wy])
+    s = np.linalg.solve(cols, white)
+    return cols * s
+
+
+def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspect: float,
+                 xyz: bool) -> list[str]:
+    """The header rpict writes (rpmain.c, rpict.c), octree lines first."""
+    lines = [h.rstrip("\n") for h in octree_header if not h.startswith("FORMAT=")]
+    if not lines or not lines[0].startswith("#?"):
+        lines.insert(0, "#?RADIANCE")
+    lines.append(printargs(argv_words, PROGNAME))
+    import warp as wp
+    lines.append(f"SOFTWARE= rpict-gpu {__version__} (RADIANCE {RADIANCE_VERSION} semantics, "
+                 f"Warp {wp.__version__})")
+    lines.append(view_string(view))
+    if pixaspect < 0.995 or pixaspect > 1.005:
+        lines.append(f"PIXASPECT={pixaspect:f}")
+    now = time.time()
+    lines.append("CAPDATE= " + time.strftime("%Y:%m:%d %H:%M:%S", time.localtime(now)))
+    lines.append("GMT= " + time.strftime("%Y:%m:%d %H:%M:%S", time.gmtime(now)))
+    if not xyz:
+        lines.append("PRIMARIES= 0.6400 0.3300 0.2900 0.6000 0.1500 0.0600 0.3333 0.3333")
+    return lines
+
+
+def _progress_printer(opts, t0: float):
+    """-t N: rpict's report line every N seconds, on stderr."""
+    if opts.t <= 0:
+        return None
+    last = [t0]
+
+    def report(done: int, total: int, rays: int = 0) -> None:
+        now = time.time()
+        if now - last[0] >= opts.t or done == total:
+            last[0] = now
+            cpu = time.process_time()
+            sys.stderr.write(f"{PROGNAME}: {rays} rays, {100.0 * done / total:4.2f}% after "
+                             f"{cpu / 3600:.3f}u 0.000s {(now - t0) / 3600:.3f}r hours on "
+                             f"{os.uname().nodename} (PID {os.getpid()})\n")
+    return report
+
+
+def run(argv: list[str]) -> int:
+    try:
+        opts, view, octree = parse_args(argv)
+    except UsageError as e:
+        return _fatal(str(e))
+    except RadError as e:
+        return _fatal(str(e))
+    if opts.action == "defaults":
+        print_defaults(opts, view, sys.stdout)
+        return 0
+    if opts.action == "version":
+        print(f"{PROGNAME} {__version__}, following RADIANCE {RADIANCE_VERSION}'s rpict")
+        return 0
+    if opts.action == "features":
+        print("rpict-gpu: GPU rendering with NVIDIA Warp")
+        return 0
+    if opts.e and "-e" in opts.explicit:
+        try:
+            sys.stderr = open(opts.e, "a")
+        except OSError as err:
+            return _fatal(f'cannot open error file "{opts.e}": {err.strerror}')
+    warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
+    if opts.explicit & EVERY_PIXEL:
+        _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
+    if opts.ab > 0:
+        _warn(opts, f"-ab {opts.ab}: ambient bounces are not yet implemented; rendering with -ab 0")
+    if opts.o is not None and os.path.exists(opts.o):
+        return _fatal(f'cannot open output file "{opts.o}": file exists')
+    t0 = time.time()
+    try:
+        from radparse.octree import read_octree
+        oct_ = read_octree(octree)
+        # the picture size: normaspect, as rpict's main
+        pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
+        if xres <= 0 or yres <= 0:
+            return _fatal("illegal picture resolution")
+        device = _choose_device(opts)
+        from .camera import view_to_gpu
+        from .compile import compile_scene
+        from .render import OptsGPU, render
+        compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
+    except RadError as e:
+        return _fatal(str(e))
+    for name in sorted(compiled.unsupported):
+        _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
+    import warp as wp
+    g = OptsGPU()
+    g.ds, g.dj, g.dv, g.bv = float(opts.ds), float(opts.dj), int(opts.dv), int(opts.bv)
+    g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
+    g.av = wp.vec3(*map(float, opts.av))
+    g.pj = float(opts.pj)
+    g.seed = int(time.time_ns() % 1000003) if opts.u else 0
+    report = _progress_printer(opts, t0)
+    result = render(compiled, view_to_gpu(view), g, xres, yres, device,
+                    progress=(lambda d, n: report(d, n, d * xres)) if report else None)
+    pixels = result.pixels
+    xyz = opts.out_prims == "XYZ"
+    if xyz:
+        pixels = pixels @ _rgb2xyz_matrix().T.astype(np.float32)
+    from .picture import write_picture
+    import io
+    buf = io.BytesIO()
+    write_picture(buf, pixels, header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz),
+                  fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
+    if opts.z is not None:
+        try:
+            with open(opts.z, "wb") as zf:
+                zf.write(np.ascontiguousarray(result.depth, dtype=np.float32).tobytes())
+        except OSError as err:
+            return _fatal(f'cannot open z-file "{opts.z}": {err.strerror}')
+    if opts.o is not None:
+        try:
+            fd = os.open(opts.o, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+        except OSError as err:
+            return _fatal(f'cannot open output file "{opts.o}": {err.strerror}')
+        with os.fdopen(fd, "wb") as f:
+            f.write(buf.getvalue())
+    else:
+        sys.stdout.buffer.write(buf.getvalue())
+        sys.stdout.buffer.flush()
+    if opts.t > 0:
+        sys.stderr.write(f"{PROGNAME}: {result.rays} primary rays in {result.seconds:.3f} s "
+                         f"({result.rays / max(result.seconds, 1e-9) / 1e6:.2f} M rays/s) on {device}\n")
+    return 0
+
+
+def main() -> None:
+    try:
+        code = run(sys.argv[1:])
+    except KeyboardInterrupt:
+        code = _fatal("interrupted")
+    except BrokenPipeError:
+        code = 1
+    sys.exit(code)
