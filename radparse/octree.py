@@ -37,8 +37,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import RadError, warn
-from .otypes import OTYPES, OVOID, FLAGS, T_S, T_V, TYPE_INDEX, ismodifier
-from .portio import ByteReader, be_ints, gather_flts
+from .otypes import FLAGS, OTYPES, OVOID, T_S, T_V, TYPE_INDEX
+from .portio import ByteReader, gather_flts, ints_at
 from .scene import Scene, Source
 
 OCTFMT = "Radiance_octree"
@@ -46,6 +46,7 @@ MAXOBJSIZ = 8
 OCTMAGIC = 4 * MAXOBJSIZ + 251          # 283; the file holds OCTMAGIC + sizeof(OBJECT)
 MAXSET = 511
 OT_EMPTY, OT_FULL, OT_TREE = 0, 1, 2
+_RUN = re.compile(rb"[\x00\x02]+")
 MAXLINE = 2048
 
 _ISMOD = np.array([not (f & (T_S | T_V)) for f in FLAGS], dtype=bool)
@@ -59,19 +60,19 @@ def _decode(b: bytes) -> str:
 def read_header(data: bytes, name: str, fmt: str, what: str) -> tuple[list[str], int]:
     """checkheader(data, fmt): the header's lines except FORMAT lines, and the
     position after the empty line ending it.  A missing header, a missing
-    end or another format raises RadError(``not an <what>``)."""
+    end or another format raises RadError(``not <what>``)."""
     n = len(data)
     if n == 0 or not (0x20 <= data[0] < 0x7f):          # isprint(firstc)
-        raise RadError(f"not an {what}", f"{name}:byte 0")
+        raise RadError(f"not {what}", f"{name}:byte 0")
     lines: list[str] = []
     found = None
     pos = 0
     while True:
         if pos >= n:
-            raise RadError(f"not an {what} (no end of header)", f"{name}:byte {n}")
+            raise RadError(f"not {what} (no end of header)", f"{name}:byte {n}")
         end = data.find(b"\n", pos)
         if end < 0:
-            raise RadError(f"not an {what} (no end of header)", f"{name}:byte {n}")
+            raise RadError(f"not {what} (no end of header)", f"{name}:byte {n}")
         line = data[pos:end + 1]
         pos = end + 1
         if line in (b"\n", b"\r\n"):
@@ -83,7 +84,7 @@ def read_header(data: bytes, name: str, fmt: str, what: str) -> tuple[list[str],
                 continue
         lines.append(_decode(line))
     if found is not None and found != fmt:
-        raise RadError(f"not an {what} (format {found})", f"{name}:byte 0")
+        raise RadError(f"not {what} (format {found})", f"{name}:byte 0")
     return lines, pos
 
 
@@ -165,20 +166,16 @@ def walk_tree(rd: ByteReader, objsize: int, objorig: int = 0, what: str = "octre
     kinds = bytearray()
     fullpos: list[int] = []
     counts: list[int] = []
-    append_kind = kinds.append
     append_pos = fullpos.append
     append_cnt = counts.append
     frombytes = int.from_bytes
+    run_at = _RUN.match
     while pending:
         if p >= n:
             raise RadError(f"truncated {what}", f"{rd.name}:byte {n}")
         k = data[p]
-        p += 1
-        if k == OT_EMPTY:
-            pending -= 1
-        elif k == OT_TREE:
-            pending += 7
-        elif k == OT_FULL:
+        if k == OT_FULL:
+            p += 1
             q = p + objsize
             if q > n:
                 raise RadError(f"truncated {what}", f"{rd.name}:byte {n}")
@@ -189,9 +186,27 @@ def walk_tree(rd: ByteReader, objsize: int, objorig: int = 0, what: str = "octre
             append_cnt(c)
             p = q + objsize * c
             pending -= 1
+            kinds.append(OT_FULL)
+            continue
+        # a run of empty (0) and tree (2) nodes: take it whole unless the
+        # tree may end inside it (each 0 closes one pending node, each 2 opens 7)
+        m = run_at(data, p)
+        if m is None:
+            raise RadError(f"damaged {what}", f"{rd.name}:byte {p}")
+        r = m.group()
+        n2 = r.count(OT_TREE)
+        n0 = len(r) - n2
+        if pending > n0:
+            kinds += r
+            pending += 7 * n2 - n0
+            p = m.end()
         else:
-            raise RadError(f"damaged {what}", f"{rd.name}:byte {p - 1}")
-        append_kind(k)
+            for k in r:
+                kinds.append(k)
+                p += 1
+                pending += 7 if k == OT_TREE else -1
+                if not pending:
+                    break
     if p > n:
         raise RadError(f"truncated {what}", f"{rd.name}:byte {n}")
     rd.pos = p
@@ -203,32 +218,33 @@ def walk_tree(rd: ByteReader, objsize: int, objorig: int = 0, what: str = "octre
     npos = np.asarray(fullpos, dtype=np.int64)
     total = int(set_start[-1])
     if total:
-        buf = np.frombuffer(data, dtype=np.uint8)
         first = np.repeat(npos + objsize, cnt)
         rank = np.arange(total, dtype=np.int64) - np.repeat(set_start[:-1], cnt)
-        off = first + objsize * rank
-        raw = buf[off[:, None] + np.arange(objsize)]
-        objs = be_ints(raw.tobytes(), objsize) + objorig
+        objs = ints_at(data, first + objsize * rank, objsize) + objorig
     else:
         objs = np.zeros(0, dtype=np.int64)
     return OctTree(kinds_a, full_nodes, set_start, objs, npos)
 
 
 # ---- the frozen scene (common/sceneio.c: readscene, getobj) ---------------
-def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene, what: str = "octree") -> int:
+def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
+                      what: str = "octree") -> tuple[int, list[str]]:
     """readscene: decode the binary objects at ``rd.pos`` into ``scene``
     (modifier numbers offset by its length before, the modifiers entered in
-    its modifier table as insertobject does).  Returns the number read."""
+    its modifier table as insertobject does).  Returns the number of objects
+    read and the file's type table (type names in the writer's order)."""
     data = rd.data
     n = len(data)
     trunc = f"truncated {what}"
     object0 = len(scene)
     # type map, by name
     tmap: list[int] = []
+    tnames: list[str] = []
     while True:
         s = rd.getstr()
         if not s:
             break
+        tnames.append(_decode(s))
         t = TYPE_INDEX.get(_decode(s), -1)
         if t < 0:
             warn(f'({rd.name}): unknown object type "{_decode(s)}"')
@@ -293,7 +309,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene, what: str = "o
         k += 1
     rd.pos = p
     if not k:
-        return 0
+        return 0, tnames
     # strings, decoded in one go
     name_s = _decode(b"\0".join(names)).split("\0") if len(names) > 1 else [_decode(names[0])]
     if strs:
@@ -329,7 +345,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene, what: str = "o
         for j in mods.tolist():
             scene.insert_modifier(object0 + j, name_s[j], int(ot[j]), int(om[j]), sargs[j],
                                   fargs[fst[j]:fst[j + 1]])
-    return k
+    return k, tnames
 
 
 # ---- the octree -----------------------------------------------------------
@@ -347,6 +363,7 @@ class Octree:
     objorig: int                        # objects in the Scene before this octree's
     tree: OctTree | None = None
     scene: Scene | None = None
+    type_names: list[str] = field(default_factory=list)   # a frozen octree's type table
 
     @property
     def frozen(self) -> bool:
@@ -379,7 +396,7 @@ def _load(inpspec: str | None, cwd: str | None) -> tuple[bytes, str, float]:
     try:
         with open(path, "rb") as f:
             data = f.read()
-            mtime = os.fstat(f.fileno()).st_mtime
+            mtime = float(int(os.fstat(f.fileno()).st_mtime))     # time_t seconds, as fddate
     except OSError as e:
         raise RadError(f'cannot open octree file "{inpspec}": {e.strerror}') from None
     return data, inpspec, mtime
@@ -390,7 +407,7 @@ def _fdate(spec: str, cwd: str | None) -> float:
         return 0.0
     path = spec if cwd is None or os.path.isabs(spec) else os.path.join(cwd, spec)
     try:
-        return os.stat(path).st_mtime
+        return float(int(os.stat(path).st_mtime))
     except OSError:
         return 0.0
 
@@ -408,7 +425,7 @@ def read_octree(path: str | None, scene: Scene | None = None, load_scene: bool =
 def parse_octree(data: bytes, name: str, scene: Scene | None = None, load_scene: bool = True,
                  load_tree: bool = True, cwd: str | None = None, mtime: float = 0.0) -> Octree:
     """read_octree on bytes already in memory (``mtime`` as readoct's oct_t)."""
-    header, pos = read_header(data, name, OCTFMT, "octree")
+    header, pos = read_header(data, name, OCTFMT, "an octree")
     rd = ByteReader(data, name, pos, truncated="truncated octree")
     magic_pos = rd.pos
     objsize = rd.getint(2) - OCTMAGIC
@@ -442,7 +459,7 @@ def parse_octree(data: bytes, name: str, scene: Scene | None = None, load_scene:
     if not load_scene:
         return oct
     if not files:                                 # frozen: the binary scene follows
-        got = read_binary_scene(rd, objsize, scene, "octree")
+        got, oct.type_names = read_binary_scene(rd, objsize, scene, "octree")
         if got != fnobjects:
             raise RadError(f"bad object count; octree stale? (file says {fnobjects}, holds {got})",
                            f"{name}:byte {count_pos}")

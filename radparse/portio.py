@@ -130,6 +130,22 @@ def be_ints(raw, size: int) -> np.ndarray:
     return np.where(v & sign, v - (sign << 1), v)
 
 
+def ints_at(data: bytes, offsets: np.ndarray, size: int) -> np.ndarray:
+    """The ``size``-byte big-endian signed integers at byte ``offsets`` of
+    ``data`` (any alignment), as int64."""
+    offsets = np.asarray(offsets, dtype=np.int64)
+    if not len(offsets):
+        return np.zeros(0, dtype=np.int64)
+    dt = {1: ">i1", 2: ">i2", 4: ">i4", 8: ">i8"}.get(size)
+    if dt is not None and len(data) >= size:
+        # a view of an integer starting at every byte (unaligned, no copy)
+        every = np.ndarray((len(data) - size + 1,), dtype=dt, buffer=data, offset=0, strides=(1,))
+        return every[offsets].astype(np.int64)
+    buf = np.frombuffer(data, dtype=np.uint8)
+    raw = buf[offsets[:, None] + np.arange(size)]
+    return be_ints(raw.tobytes(), size)
+
+
 # ---- a cursor -------------------------------------------------------------
 class ByteReader:
     """A position in a buffer, with Radiance's readers.  Running out of data
