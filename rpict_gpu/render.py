@@ -127,6 +127,9 @@ def make_kernel(features: frozenset):
                 pn = -pn                                # flipsurface
                 rod = -rod
             tmax = FHUGE
+            # secondary rays leave from just off the surface, on the side the
+            # ray came from (float32 cannot repeat Radiance's double hit tests)
+            p = p + pn * (scene.eps * 10.0)
             is_metal = int(0)
             if wp.static(has_metal):
                 is_metal = int(kind == MAT_METAL)

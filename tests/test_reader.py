@@ -156,9 +156,10 @@ def test_missing_file():
 @given(st.data())
 def test_random_damage_never_crashes(data):
     """Random damage to a real scene file: we read it or raise RadError."""
-    text = bytearray((RT / "combined_scene.rad").read_bytes()
-                     if False else (SCENES / "cornell-box" / "cornell.rad").read_bytes())
+    text = bytearray((SCENES / "cornell-box" / "cornell.rad").read_bytes())
     for _ in range(data.draw(st.integers(1, 4))):
+        if not text:
+            text = bytearray(b"x")
         i = data.draw(st.integers(0, len(text) - 1))
         kind = data.draw(st.sampled_from(["cut", "byte", "drop"]))
         if kind == "cut":

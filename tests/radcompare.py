@@ -1,0 +1,36 @@
+"""Radiance's own picture comparison (src/util/radcompare.c real_check), for
+tests: per pixel, the mean of RGB and then the dominant channel, relative
+error |a-b| / max(rel_floor, (|a|+|b|)/2); every error <= max_err and their
+RMS <= rms.  Radiance's test suite uses -rel 0.007 -rms 0.1 -max 1.5."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def errors(a: np.ndarray, b: np.ndarray, rel_floor: float = 0.007) -> np.ndarray:
+    """Per-pixel error, the larger of the RGB-mean and dominant-channel ones."""
+    a = np.asarray(a, np.float64)
+    b = np.asarray(b, np.float64)
+    ma, mb = a.mean(-1), b.mean(-1)
+    e1 = np.abs(ma - mb) / np.maximum(rel_floor, 0.5 * (np.abs(ma) + np.abs(mb)))
+    k = np.argmax(np.abs(a) + np.abs(b), axis=-1)[..., None]
+    ca = np.take_along_axis(a, k, -1)[..., 0]
+    cb = np.take_along_axis(b, k, -1)[..., 0]
+    e2 = np.abs(ca - cb) / np.maximum(rel_floor, 0.5 * (np.abs(ca) + np.abs(cb)))
+    return np.maximum(e1, e2)
+
+
+def check(a, b, rel_floor=0.007, rms=0.1, max_err=1.5) -> tuple[bool, str]:
+    """(passes, a one-line summary) as radcompare would judge the pair."""
+    if a.shape != b.shape:
+        return False, f"sizes differ: {a.shape} vs {b.shape}"
+    e = errors(a, b, rel_floor)
+    r = float(np.sqrt(np.mean(e * e)))
+    m = float(e.max())
+    ok = r <= rms and m <= max_err
+    return ok, f"rms {r:.4f} (<= {rms}), max {m:.3f} (<= {max_err}) at {np.unravel_index(e.argmax(), e.shape)}"
+
+
+def mean_radiance(img) -> np.ndarray:
+    return np.asarray(img, np.float64).reshape(-1, 3).mean(axis=0)

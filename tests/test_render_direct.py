@@ -1,0 +1,151 @@
+"""-ab 0 pictures against real rpict, on Warp's CPU device: one small scene
+per feature, the same options on both (-ps 1 -pj 0), compared pixel by
+pixel with Radiance's own test tolerance (radcompare -rel 0.007 -rms 0.1
+-max 1.5) and by mean radiance within 1%.
+
+rpict-gpu traces every shadow ray, which is rpict's estimate at -dt 0; the
+comparisons give rpict -dt 0 so that both compute the same expectation."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import radcompare
+from radiance_tools import SCENES, run
+from rpict_gpu.cli import run as rpict_gpu
+from rpict_gpu.picture import read_picture
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+ROOM = """
+void plastic white 0 0 5 .7 .7 .7 0 0
+void plastic grey 0 0 5 .4 .45 .5 .03 .1
+void metal gold 0 0 5 .8 .6 .2 .9 0
+void plastic shiny 0 0 5 .2 .3 .6 .05 0
+void light bright 0 0 3 20 20 20
+!genbox white room 6 6 3 -i
+grey polygon floor_patch 0 0 12 .5 .5 .001  5.5 .5 .001  5.5 5.5 .001  .5 5.5 .001
+"""
+
+SCENES_BY_FEATURE = {
+    # polygon light, plastic only
+    "plastic-polygon-light": ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+!genbox grey block 1 1 1 | xform -t 1.5 3.5 0
+""",
+    # a sphere as a source, sphere and bubble occluders, a pentagon light
+    "spheres": ROOM + """
+bright sphere bulb 0 0 4 3 3 2.5 .2
+grey sphere ball 0 0 4 2 2.5 .6 .6
+white bubble hollow 0 0 4 4.2 3.5 .5 .5
+bright polygon penta 0 0 15 2.6 5.99 1.6  3.4 5.99 1.6  3.5 5.99 2.1  3 5.99 2.5  2.5 5.99 2.1
+""",
+    # a distant light (a sun) and a glow sky seen through a missing ceiling
+    "distant": """
+void plastic ground_mat 0 0 5 .3 .3 .3 0 0
+void plastic box_mat 0 0 5 .6 .5 .4 0 0
+void light sunlight 0 0 3 5e4 5e4 4.8e4
+void glow sky_glow 0 0 4 .8 .9 1.2 0
+sunlight source sun 0 0 4 .4 -.3 .8 .53
+sky_glow source sky 0 0 4 0 0 1 180
+ground_mat polygon ground 0 0 12 -20 -20 0  20 -20 0  20 20 0  -20 20 0
+!genbox box_mat tower 2 2 4 | xform -t -1 3 0
+""",
+    # pure specular metal and plastic (Fresnel), reflections of the light
+    "mirrors": ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+gold sphere gball 0 0 4 2.3 3.2 .7 .7
+gold polygon mirror 0 0 12 5.99 1 .5  5.99 5 .5  5.99 5 2.5  5.99 1 2.5
+shiny sphere sball 0 0 4 4 4 .5 .5
+""",
+    # glow with a reach (maxrad) as a local source
+    "glow": ROOM + """
+void glow lamp 0 0 4 15 12 9 4
+lamp sphere lampball 0 0 4 3 3 2.3 .15
+""",
+}
+
+VIEW = ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
+COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "40", "-y", "40"]
+
+
+@pytest.fixture(scope="module")
+def octrees(tmp_path_factory):
+    out = {}
+    d = tmp_path_factory.mktemp("oct")
+    for name, text in SCENES_BY_FEATURE.items():
+        rad = d / f"{name}.rad"
+        rad.write_text(text)
+        oct_path = d / f"{name}.oct"
+        oct_path.write_bytes(run(["oconv", "-f", str(rad)], cwd=d))
+        out[name] = oct_path
+    return out
+
+
+def _rpict(args, oct_path) -> np.ndarray:
+    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
+
+
+def _ours(args, oct_path, tmp_path) -> np.ndarray:
+    out = tmp_path / f"ours{len(list(tmp_path.iterdir()))}.hdr"
+    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
+    return read_picture(out).pixels
+
+
+def _compare(ours, theirs, mean_tol=0.01, per_pixel=True):
+    assert ours.shape == theirs.shape
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
+    if per_pixel:
+        ok, msg = radcompare.check(ours, theirs)
+        assert ok, msg
+
+
+@pytest.mark.parametrize("feature", list(SCENES_BY_FEATURE))
+def test_feature_matches_rpict(feature, octrees, tmp_path):
+    args = COMMON + VIEW
+    _compare(_ours(args, octrees[feature], tmp_path), _rpict(args, octrees[feature]))
+
+
+VIEWS = {
+    "v": ["-vtv", "-vh", "70", "-vv", "50"],
+    "l": ["-vtl", "-vp", "3", "3", "2.9", "-vd", "0", "0", "-1", "-vu", "0", "1", "0", "-vh", "5", "-vv", "4"],
+    "c": ["-vtc", "-vp", "3", "3", "1.5", "-vh", "300", "-vv", "60"],
+    "h": ["-vth", "-vp", "3", "3", "1", "-vd", "0", "0", "1", "-vu", "0", "1", "0", "-vh", "180", "-vv", "180"],
+    "a": ["-vta", "-vp", "3", "3", "1", "-vd", "1", "0", "0", "-vh", "180", "-vv", "160"],
+    "s": ["-vts", "-vp", "3", "3", "1", "-vd", "0", "1", "0", "-vh", "200", "-vv", "150"],
+    "clip": ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "0", "-vo", "2", "-va", "4.5", "-vs", ".2", "-vl", "-.1"],
+}
+
+
+@pytest.mark.parametrize("vt", list(VIEWS))
+def test_view_types_match_rpict(vt, octrees, tmp_path):
+    oct_path = octrees["spheres"]
+    args = COMMON + VIEWS[vt]
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+@pytest.mark.parametrize("opts", [["-dv-"], ["-bv-"], ["-av", ".1", ".05", ".02"], ["-lr", "1"],
+                                  ["-ds", "0"], ["-ds", ".05"]])
+def test_options_match_rpict(opts, octrees, tmp_path):
+    oct_path = octrees["mirrors"]
+    args = COMMON + VIEW + opts
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+def test_example_scene_mean(tmp_path):
+    """The bundled example: its rough metal sphere is sampled (gaussamp), so
+    only the mean is compared, at rpict's default -ds."""
+    cwd = os.getcwd()
+    os.chdir(EXAMPLES)
+    try:
+        args = ["-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-vf", "room.vf"]
+        ours = _ours(args, "room.oct", tmp_path)
+        theirs = _rpict(args, "room.oct")
+    finally:
+        os.chdir(cwd)
+    _compare(ours, theirs, mean_tol=0.02, per_pixel=False)
