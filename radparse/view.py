@@ -744,3 +744,93 @@ def viewopt(view: View) -> str:
         if not feq(a, b):
             out.append(" -%s %.6g" % (name, a))
     return "".join(out)
+
+
+VL_BAD, VL_GOOD, VL_BEHIND, VL_OUTSIDE, VL_BEYOND = 0, 0x1, 0x2, 0x4, 0x8
+
+
+def viewloc(view: View, p) -> tuple[np.ndarray, int]:
+    """image.c viewloc: the image position (x, y in [0,1], and the distance
+    in ip[2]) of world point ``p``, with the VL_* flags."""
+    v = view
+    if not v.is_set:
+        setview(v)
+    ip = np.zeros(3)
+    flags = VL_GOOD
+    disp = np.asarray(p, dtype=np.float64) - v.vp
+    dot = lambda a, b: float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2])  # noqa: E731
+    t = v.type
+    planar = False
+    if t == VT_PAR:
+        ip[2] = dot(disp, v.vdir) - v.vfore
+        planar = True
+    elif t == VT_PER:
+        d = dot(disp, v.vdir)
+        if v.vaft > FTINY and d >= v.vaft:
+            flags |= VL_BEYOND
+        ip[2] = math.sqrt(dot(disp, disp))
+        if d < -FTINY:
+            ip[2] = -ip[2]
+            d = -d
+        elif d <= FTINY:
+            return ip, VL_BAD
+        d = 1.0 / d
+        disp = disp * d
+        if ip[2] < 0.0:
+            d = -d
+        ip[2] *= 1.0 - v.vfore * d
+        planar = True
+    elif t == VT_HEM:
+        d = math.sqrt(dot(disp, disp))
+        if d > 0:
+            disp = disp / d
+        ip[2] = -d if dot(disp, v.vdir) < 0.0 else d
+        ip[2] -= v.vfore
+        planar = True
+    elif t == VT_CYL:
+        d = dot(disp, v.hvec)
+        d2 = dot(disp, v.vdir)
+        ip[0] = 180.0 / PI * math.atan2(d, d2) / v.horiz + 0.5 - v.hoff
+        d2 = d * d + d2 * d2
+        if d2 <= FTINY * FTINY:
+            return ip, VL_BAD
+        if v.vaft > FTINY and d2 >= v.vaft * v.vaft:
+            flags |= VL_BEYOND
+        d = 1.0 / math.sqrt(d2)
+        ip[1] = dot(disp, v.vvec) * d / v.vn2 + 0.5 - v.voff
+        ip[2] = math.sqrt(dot(disp, disp)) * (1.0 - v.vfore * d)
+    elif t in (VT_ANG, VT_PLS):
+        ip[0] = 0.5 - v.hoff
+        ip[1] = 0.5 - v.voff
+        ln = math.sqrt(dot(disp, disp))
+        if ln > 0:
+            disp = disp / ln
+        ip[2] = ln - v.vfore
+        d = dot(disp, v.vdir)
+        if d >= 1.0 - FTINY:
+            pass
+        elif t == VT_ANG:
+            if d <= -(1.0 - FTINY):
+                ip[0] += 180.0 / v.horiz
+            else:
+                d = (180.0 / PI) * math.acos(d) / math.sqrt(1.0 - d * d)
+                ip[0] += dot(disp, v.hvec) * d / v.horiz
+                ip[1] += dot(disp, v.vvec) * d / v.vert
+        else:
+            if d <= -(1.0 - FTINY):
+                return ip, VL_BAD
+            ip[0] += dot(disp, v.hvec) / ((1.0 + d) * math.sqrt(v.hn2))
+            ip[1] += dot(disp, v.vvec) / ((1.0 + d) * math.sqrt(v.vn2))
+    else:
+        return ip, VL_BAD
+    if planar:
+        ip[0] = dot(disp, v.hvec) / v.hn2 + 0.5 - v.hoff
+        ip[1] = dot(disp, v.vvec) / v.vn2 + 0.5 - v.voff
+    if ip[2] <= 0.0:
+        flags |= VL_BEHIND
+    elif t not in (VT_PER, VT_CYL):
+        if v.vaft > FTINY and ip[2] >= v.vaft - v.vfore:
+            flags |= VL_BEYOND
+    if (0.0 >= ip[0]) or (ip[0] >= 1.0) or (0.0 >= ip[1]) or (ip[1] >= 1.0):
+        flags |= VL_OUTSIDE
+    return ip, flags

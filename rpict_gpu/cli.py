@@ -160,9 +160,15 @@ def run(argv: list[str]) -> int:
     g.pj = float(opts.pj)
     g.seed = int(time.time_ns() % 1000003) if opts.u else 0
     report = _progress_printer(opts, t0)
-    result = render(compiled, view_to_gpu(view), g, xres, yres, device,
+    view_gpu = view_to_gpu(view)
+    result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None)
     pixels = result.pixels
+    if opts.dv and compiled.sources is not None and len(compiled.sources.kind):
+        from .render import make_source_ray_kernel
+        from .srcdraw import draw_sources
+        draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
+                     make_source_ray_kernel(compiled.features))
     xyz = opts.out_prims == "XYZ"
     if xyz:
         pixels = pixels @ _rgb2xyz_matrix().T.astype(np.float32)

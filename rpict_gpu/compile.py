@@ -33,8 +33,13 @@ MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW = 0, 1, 2, 3, 4
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW}
 _NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4}
 
-# source kinds (SFLAT polygons, spheres, distant sources)
-SRC_FLAT, SRC_SPHERE, SRC_DISTANT = 0, 1, 2
+# source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
+SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
+
+# analytic primitive kinds (rpict_gpu.trace)
+PRIM_SPHERE, PRIM_BUBBLE, PRIM_CONE, PRIM_CUP, PRIM_CYLINDER, PRIM_TUBE, PRIM_RING = range(7)
+PRIM_KINDS = {"sphere": PRIM_SPHERE, "bubble": PRIM_BUBBLE, "cone": PRIM_CONE, "cup": PRIM_CUP,
+              "cylinder": PRIM_CYLINDER, "tube": PRIM_TUBE, "ring": PRIM_RING}
 
 
 def find_materials(scene: Scene, objs: np.ndarray, unsupported: set[str]) -> tuple[np.ndarray, list]:
@@ -109,6 +114,7 @@ class Sources:
     srad: np.ndarray
     color: np.ndarray
     maxrad: np.ndarray    # glow proximity radius, 0 for none
+    circ: np.ndarray      # SCIR: a circular source (sphere, disc, distant)
 
 
 def _getperpendicular(v: np.ndarray) -> np.ndarray:
@@ -124,13 +130,20 @@ def _getperpendicular(v: np.ndarray) -> np.ndarray:
     return vp / np.linalg.norm(vp)
 
 
-def light_sources(scene: Scene, tris, spheres, sources, mat_of: dict, table: list) -> Sources:
-    """Radiance's marksources for polygons, spheres and distant sources."""
+def _find(entry: dict, obj: int) -> int:
+    k = int(np.searchsorted(entry["obj"], obj))
+    return k if k < len(entry["obj"]) and entry["obj"][k] == obj else -1
+
+
+def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> Sources:
+    """Radiance's marksources and the setsrc functions of rt/srcsupp.c for
+    polygons (fsetsrc), spheres (sphsetsrc), rings (rsetsrc), cylinders
+    (cylsetsrc) and distant sources (ssetsrc)."""
     rows = []
     face_objs = {}
     if tris is not None and len(tris.polygons):
         face_objs = {int(o): k for k, o in enumerate(tris.polygons)}
-    for obj, mi in mat_of.items():
+    for obj, mi in sorted(mat_of.items()):
         kind, reals, mobj = table[mi]
         if kind not in (MAT_LIGHT, MAT_GLOW):
             continue
@@ -144,6 +157,7 @@ def light_sources(scene: Scene, tris, spheres, sources, mat_of: dict, table: lis
         if kind == MAT_GLOW and t == ot.OBJ_SOURCE:
             continue          # a glow sky: SSKIP, visible only through sourcehit
         ss = np.zeros((3, 3))
+        tname = ot.OTYPES[t]
         if t == ot.OBJ_FACE:
             if obj not in face_objs:
                 continue
@@ -161,42 +175,63 @@ def light_sources(scene: Scene, tris, spheres, sources, mat_of: dict, table: lis
             else:   # setflatss
                 ss[0] = _getperpendicular(snorm) * 0.5 * math.sqrt(ss2)
                 ss[1] = np.cross(snorm, ss[0])
-            rows.append((SRC_FLAT, obj, sloc, snorm, ss, ss2, srad, rgb, maxrad))
-        elif t == ot.OBJ_SPHERE and spheres is not None:
-            k = int(np.searchsorted(spheres["obj"], obj))
-            if k >= len(spheres["obj"]) or spheres["obj"][k] != obj:
-                continue
-            r = float(spheres["radius"][k])
+            rows.append((SRC_FLAT, obj, sloc, snorm, ss, ss2, srad, rgb, maxrad, 0))
+        elif tname == "sphere" and "sphere" in ana and _find(ana["sphere"], obj) >= 0:
+            k = _find(ana["sphere"], obj)
+            r = float(ana["sphere"]["radius"][k])
             ss[0, 0] = ss[1, 1] = ss[2, 2] = 0.7236 * r
-            rows.append((SRC_SPHERE, obj, spheres["center"][k], np.zeros(3), ss, math.pi * r * r, r, rgb,
-                         maxrad))
-        elif t == ot.OBJ_SOURCE and sources is not None:
-            k = int(np.searchsorted(sources["obj"], obj))
-            d = sources["direction"][k]
-            ss2 = float(sources["ss2"][k])
+            rows.append((SRC_SPHERE, obj, ana["sphere"]["center"][k], np.zeros(3), ss, math.pi * r * r, r,
+                         rgb, maxrad, 1))
+        elif tname == "ring" and "ring" in ana and _find(ana["ring"], obj) >= 0:
+            e = ana["ring"]
+            k = _find(e, obj)
+            if e["r0"][k] > 0.0:
+                raise RadError(f'{scene.describe(obj)}: cannot hit source center', scene.where(obj))
+            r1 = float(e["r1"][k])
+            n = e["normal"][k]
+            ss2 = math.pi * r1 * r1
+            ss[0] = _getperpendicular(n) * 0.5 * math.sqrt(ss2)
+            ss[1] = np.cross(n, ss[0])
+            rows.append((SRC_FLAT, obj, e["center"][k], n, ss, ss2, r1, rgb, maxrad, 1))
+        elif tname == "cylinder" and "cylinder" in ana and _find(ana["cylinder"], obj) >= 0:
+            e = ana["cylinder"]
+            k = _find(e, obj)
+            r0, al, ad = float(e["radius"][k]), float(e["al"][k]), e["axis"][k]
+            ss[0] = 0.5 * al * ad
+            ss[2] = _getperpendicular(ad) * 0.8559 * r0
+            ss[1] = np.cross(ss[2], ad)
+            rows.append((SRC_CYL, obj, 0.5 * (e["p0"][k] + e["p1"][k]), ad, ss, 2.0 * r0 * al, 0.5 * al, rgb,
+                         maxrad, 0))
+        elif tname == "source" and "source" in ana and _find(ana["source"], obj) >= 0:
+            e = ana["source"]
+            k = _find(e, obj)
+            d = e["direction"][k]
+            ss2 = float(e["ss2"][k])
             ss[0] = _getperpendicular(d) * 0.5 * math.sqrt(ss2)
             ss[1] = np.cross(d, ss[0])
-            rows.append((SRC_DISTANT, obj, d, d, ss, ss2, float(sources["srad"][k]), rgb, maxrad))
+            rows.append((SRC_DISTANT, obj, d, d, ss, ss2, float(e["srad"][k]), rgb, maxrad, 1))
         else:
-            warn(f"{scene.describe(obj)} as a light source is not yet supported; it is not a source")
-    n = len(rows)
-    if n == 0:
-        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), ()]))
+            warn(f"{scene.describe(obj)} cannot be a light source in Radiance; it is not a source")
+    if not rows:
+        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), ()]))
     cols = list(zip(*rows))
     return Sources(np.array(cols[0], np.int32), np.array(cols[1], np.int32), np.array(cols[2]),
                    np.array(cols[3]), np.array(cols[4]), np.array(cols[5]), np.array(cols[6]),
-                   np.array(cols[7]), np.array(cols[8]))
+                   np.array(cols[7]), np.array(cols[8]), np.array(cols[9], np.int32))
 
 
 @wp.struct
 class SceneGPU:
     mesh: wp.uint64
     tri_obj: wp.array(dtype=wp.int32)
-    sph_bvh: wp.uint64
-    sph_center: wp.array(dtype=wp.vec3)
-    sph_radius: wp.array(dtype=float)
-    sph_obj: wp.array(dtype=wp.int32)
-    sph_inside: wp.array(dtype=wp.int32)       # 1 for bubbles (normal inward)
+    prim_bvh: wp.uint64                        # analytic primitives (PRIM_*)
+    prim_type: wp.array(dtype=wp.int32)
+    prim_obj: wp.array(dtype=wp.int32)
+    prim_p0: wp.array(dtype=wp.vec3)           # centre (sphere, ring) or first end
+    prim_axis: wp.array(dtype=wp.vec3)         # unit axis (cone family) or ring normal
+    prim_al: wp.array(dtype=float)             # axis length
+    prim_r0: wp.array(dtype=float)             # radius (sphere), r0 (cone, ring)
+    prim_r1: wp.array(dtype=float)
     dsrc_dir: wp.array(dtype=wp.vec3)          # distant sources (any material)
     dsrc_ss2: wp.array(dtype=float)
     dsrc_obj: wp.array(dtype=wp.int32)
@@ -217,6 +252,7 @@ class SceneGPU:
     src_rad: wp.array(dtype=float)
     src_color: wp.array(dtype=wp.vec3)
     src_maxrad: wp.array(dtype=float)
+    src_circ: wp.array(dtype=wp.int32)
     nsrc: int
     ndsrc: int
     eps: float                                 # ray offset, relative to the cube
@@ -230,98 +266,131 @@ class CompiledScene:
     ntriangles: int = 0
     unsupported: set = field(default_factory=set)
     cube_size: float = 1.0
+    sources: Sources | None = None             # host copy, for srcdraw
 
 
 def _arr(a, dtype, device):
     return wp.array(np.ascontiguousarray(a), dtype=dtype, device=device)
 
 
+def _prims(ana: dict) -> dict | None:
+    """The analytic primitives as one table (object order), with bounds."""
+    rows = []
+    for name, kind in PRIM_KINDS.items():
+        e = ana.get(name)
+        if e is None:
+            continue
+        n = len(e["obj"])
+        p0 = np.zeros((n, 3))
+        axis = np.zeros((n, 3))
+        al = np.zeros(n)
+        r0 = np.zeros(n)
+        r1 = np.zeros(n)
+        if name in ("sphere", "bubble"):
+            p0, r0 = e["center"], e["radius"]
+            r1 = r0
+            lo, hi = p0 - r0[:, None], p0 + r0[:, None]
+        elif name == "ring":
+            p0, axis, r0, r1 = e["center"], e["normal"], e["r0"], e["r1"]
+            ext = r1[:, None] * np.sqrt(np.clip(1.0 - axis ** 2, 0.0, 1.0))
+            lo, hi = p0 - ext, p0 + ext
+        else:
+            p0, axis, al = e["p0"], e["axis"], e["al"]
+            if name in ("cylinder", "tube"):
+                r0 = r1 = e["radius"]
+            else:
+                r0, r1 = e["r0"], e["r1"]
+            p1 = p0 + axis * al[:, None]
+            s_ = np.sqrt(np.clip(1.0 - axis ** 2, 0.0, 1.0))
+            lo = np.minimum(p0 - r0[:, None] * s_, p1 - r1[:, None] * s_)
+            hi = np.maximum(p0 + r0[:, None] * s_, p1 + r1[:, None] * s_)
+        rows.append(dict(type=np.full(n, kind, np.int32), obj=e["obj"].astype(np.int32), p0=p0, axis=axis,
+                         al=al, r0=r0, r1=r1, lo=lo, hi=hi))
+    if not rows:
+        return None
+    out = {k: np.concatenate([r[k] for r in rows]) for k in rows[0]}
+    order = np.argsort(out["obj"], kind="stable")
+    return {k: v[order] for k, v in out.items()}
+
+
 def compile_scene(scene: Scene, device, cube_size: float | None = None) -> CompiledScene:
+    """The scene on ``device``: triangles, primitives, materials, sources."""
     unsupported: set[str] = set()
     tris = triangulate(scene)
     ana = analytic(scene)
-    for t in ana:
-        if t not in ("sphere", "bubble", "source"):
-            unsupported.add(t)
     for t in ("instance", "mesh"):
         if np.any(scene.otype == ot.TYPE_INDEX[t]):
             unsupported.add(t)
-    sph = None
-    sph_parts = [ana[t] for t in ("sphere", "bubble") if t in ana]
-    if sph_parts:
-        order = np.argsort(np.concatenate([p["obj"] for p in sph_parts]), kind="stable")
-        sph = {k: np.concatenate([p[k] for p in sph_parts])[order] for k in ("obj", "center", "radius")}
-        sph["inside"] = np.concatenate([np.full(len(p["obj"]), int(t == "bubble"), np.int32)
-                                        for t, p in zip([t for t in ("sphere", "bubble") if t in ana],
-                                                        sph_parts)])[order]
+    prims = _prims(ana)
     dsrc = ana.get("source")
     surf_objs = [tris.polygons.astype(np.int64)]
-    if sph is not None:
-        surf_objs.append(sph["obj"].astype(np.int64))
+    if prims is not None:
+        surf_objs.append(prims["obj"].astype(np.int64))
     if dsrc is not None:
         surf_objs.append(dsrc["obj"].astype(np.int64))
-    objs = np.unique(np.concatenate(surf_objs)) if surf_objs else np.zeros(0, np.int64)
+    objs = np.unique(np.concatenate(surf_objs))
     mat, table = find_materials(scene, objs, unsupported)
     obj_mat = np.full(len(scene), -1, np.int32)
     obj_mat[objs] = mat
     mat_of = {int(o): int(m) for o, m in zip(objs, mat) if m >= 0}
-    srcs = light_sources(scene, tris, sph, dsrc, mat_of, table)
+    srcs = light_sources(scene, tris, ana, mat_of, table)
 
     kinds = {k for k, _, _ in table}
     features = set()
     if len(tris.indices):
         features.add("mesh")
-    if sph is not None:
-        features.add("sphere")
+    if prims is not None:
+        features |= {name for name, k in PRIM_KINDS.items() if np.any(prims["type"] == k)}
     if dsrc is not None:
         features.add("distant")
     features |= {name for name, k in _KIND.items() if k in kinds}
     if len(srcs.kind):
         features.add("sources")
+        if np.any(srcs.kind == SRC_CYL):
+            features.add("cylinder_source")
 
     if cube_size is None:
         from radparse.geometry import bounding_cube
         cube_size = float(bounding_cube(scene)[1])
     g = SceneGPU()
     keep = []
+    f3 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1, 3), wp.vec3, device)  # noqa: E731
+    f1 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1), float, device)  # noqa: E731
+    i1 = lambda a: _arr(np.asarray(a, np.int32).reshape(-1), wp.int32, device)  # noqa: E731
     if len(tris.indices):
-        points = _arr(tris.vertices.astype(np.float32), wp.vec3, device)
-        idx = _arr(tris.indices.astype(np.int32).reshape(-1), wp.int32, device)
+        points = f3(tris.vertices)
+        idx = i1(tris.indices)
         mesh = wp.Mesh(points=points, indices=idx, bvh_constructor="sah")
         keep += [points, idx, mesh]
         g.mesh = mesh.id
     else:
         g.mesh = wp.uint64(0)
-    g.tri_obj = _arr(tris.obj.astype(np.int32), wp.int32, device)
-    if sph is not None:
-        c = sph["center"].astype(np.float32)
-        r = sph["radius"].astype(np.float32)[:, None]
-        lo = _arr(c - r, wp.vec3, device)
-        hi = _arr(c + r, wp.vec3, device)
+    g.tri_obj = i1(tris.obj)
+    if prims is not None:
+        lo, hi = f3(prims["lo"]), f3(prims["hi"])
         bvh = wp.Bvh(lo, hi)
         keep += [lo, hi, bvh]
-        g.sph_bvh = bvh.id
-        g.sph_center = _arr(c, wp.vec3, device)
-        g.sph_radius = _arr(sph["radius"].astype(np.float32), float, device)
-        g.sph_obj = _arr(sph["obj"].astype(np.int32), wp.int32, device)
-        g.sph_inside = _arr(sph["inside"], wp.int32, device)
+        g.prim_bvh = bvh.id
     else:
-        g.sph_bvh = wp.uint64(0)
-        g.sph_center = wp.zeros(0, dtype=wp.vec3, device=device)
-        g.sph_radius = wp.zeros(0, dtype=float, device=device)
-        g.sph_obj = wp.zeros(0, dtype=wp.int32, device=device)
-        g.sph_inside = wp.zeros(0, dtype=wp.int32, device=device)
+        g.prim_bvh = wp.uint64(0)
+        prims = {k: np.zeros((0, 3) if k in ("p0", "axis") else 0) for k in
+                 ("type", "obj", "p0", "axis", "al", "r0", "r1")}
+    g.prim_type = i1(prims["type"])
+    g.prim_obj = i1(prims["obj"])
+    g.prim_p0 = f3(prims["p0"])
+    g.prim_axis = f3(prims["axis"])
+    g.prim_al = f1(prims["al"])
+    g.prim_r0 = f1(prims["r0"])
+    g.prim_r1 = f1(prims["r1"])
     if dsrc is not None:
-        g.dsrc_dir = _arr(dsrc["direction"].astype(np.float32), wp.vec3, device)
-        g.dsrc_ss2 = _arr(dsrc["ss2"].astype(np.float32), float, device)
-        g.dsrc_obj = _arr(dsrc["obj"].astype(np.int32), wp.int32, device)
+        g.dsrc_dir = f3(dsrc["direction"])
+        g.dsrc_ss2 = f1(dsrc["ss2"])
+        g.dsrc_obj = i1(dsrc["obj"])
         g.ndsrc = len(dsrc["obj"])
     else:
-        g.dsrc_dir = wp.zeros(0, dtype=wp.vec3, device=device)
-        g.dsrc_ss2 = wp.zeros(0, dtype=float, device=device)
-        g.dsrc_obj = wp.zeros(0, dtype=wp.int32, device=device)
+        g.dsrc_dir, g.dsrc_ss2, g.dsrc_obj = f3(np.zeros((0, 3))), f1(np.zeros(0)), i1(np.zeros(0))
         g.ndsrc = 0
-    g.obj_mat = _arr(obj_mat, wp.int32, device)
+    g.obj_mat = i1(obj_mat)
     nm = max(len(table), 1)
     kind = np.zeros(nm, np.int32)
     color = np.zeros((nm, 3), np.float32)
@@ -335,25 +404,25 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
             spec[i], rough[i] = reals[3], reals[4]
         if k == MAT_GLOW:
             maxrad[i] = reals[3]
-    g.mat_kind = _arr(kind, wp.int32, device)
-    g.mat_color = _arr(color, wp.vec3, device)
-    g.mat_spec = _arr(spec, float, device)
-    g.mat_rough = _arr(rough, float, device)
-    g.mat_maxrad = _arr(maxrad, float, device)
+    g.mat_kind = i1(kind)
+    g.mat_color = f3(color)
+    g.mat_spec = f1(spec)
+    g.mat_rough = f1(rough)
+    g.mat_maxrad = f1(maxrad)
     ns = len(srcs.kind)
     g.nsrc = ns
-    g.src_kind = _arr(srcs.kind.astype(np.int32), wp.int32, device)
-    g.src_obj = _arr(srcs.obj.astype(np.int32), wp.int32, device)
-    f3 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1, 3), wp.vec3, device)  # noqa: E731
+    g.src_kind = i1(srcs.kind)
+    g.src_obj = i1(srcs.obj)
     g.src_loc = f3(srcs.sloc)
     g.src_norm = f3(srcs.snorm)
     g.src_su = f3(srcs.ss[:, 0] if ns else np.zeros((0, 3)))
     g.src_sv = f3(srcs.ss[:, 1] if ns else np.zeros((0, 3)))
     g.src_sw = f3(srcs.ss[:, 2] if ns else np.zeros((0, 3)))
-    g.src_ss2 = _arr(srcs.ss2.astype(np.float32), float, device)
-    g.src_rad = _arr(srcs.srad.astype(np.float32), float, device)
+    g.src_ss2 = f1(srcs.ss2)
+    g.src_rad = f1(srcs.srad)
     g.src_color = f3(srcs.color)
-    g.src_maxrad = _arr(srcs.maxrad.astype(np.float32), float, device)
+    g.src_maxrad = f1(srcs.maxrad)
+    g.src_circ = i1(srcs.circ)
     g.eps = float(cube_size) * 1e-6
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(tris.indices),
-                         unsupported=unsupported, cube_size=float(cube_size))
+                         unsupported=unsupported, cube_size=float(cube_size), sources=srcs)

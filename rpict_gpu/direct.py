@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.normal import NormDat, dirnorm
 from .trace import FHUGE
 
@@ -40,8 +40,9 @@ class Cell:
 
 @wp.func
 def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, ssv: wp.vec3,
-              du2_0: float, dv2_0: float) -> Cell:
-    """The cell at the end of ``path`` (bit k = upper half at depth k)."""
+              du2_0: float, dv2_0: float, cyl: int) -> Cell:
+    """The cell at the end of ``path`` (bit k = upper half at depth k):
+    flt_partit for flat sources, cyl_partit (U splits only) for cylinders."""
     c = Cell()
     c.cu = 0
     c.cv = 0
@@ -55,8 +56,12 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
         dv2 = dv2_0 * fv * fv
         cent = sloc + ssu * (float(c.cu) / float(MAXSPART)) + ssv * (float(c.cv) / float(MAXSPART))
         d2 = wp.length_sq(org - cent)
-        c.leaf = int(mp < 2 or (d2 >= du2 and d2 >= dv2))
-        c.axis = int(not (du2 > dv2))
+        if cyl != 0:
+            c.leaf = int(mp < 2 or d2 >= du2)
+            c.axis = 0
+        else:
+            c.leaf = int(mp < 2 or (d2 >= du2 and d2 >= dv2))
+            c.axis = int(not (du2 > dv2))
         if k == depth or c.leaf != 0:
             return c
         upper = (path >> k) & 1
@@ -104,11 +109,11 @@ def make_direct(intersect, has_distant: bool):
         if dj > 1.0e-6:
             vu = vu + dj * (1.0 - 2.0 * wp.randf(rng)) * float(su) / float(MAXSPART)
             vv = vv + dj * (1.0 - 2.0 * wp.randf(rng)) * float(sv) / float(MAXSPART)
-            if kind == SRC_SPHERE:
+            if kind == SRC_SPHERE or kind == SRC_CYL:
                 vw = vw + dj * (1.0 - 2.0 * wp.randf(rng)) * float(sw) / float(MAXSPART)
-        # avoid circular aiming failures (spheres, distant discs)
-        if kind != SRC_FLAT and (np1 > 1 or dj > 0.7):
-            if kind == SRC_DISTANT:
+        # avoid circular aiming failures (spheres, discs, distant sources)
+        if scene.src_circ[s] != 0 and (np1 > 1 or dj > 0.7):
+            if kind == SRC_DISTANT or kind == SRC_FLAT:
                 tu = 1.12837917 * wp.sqrt(1.0 - 0.5 * vv * vv)
                 tv = 1.12837917 * wp.sqrt(1.0 - 0.5 * vu * vu)
                 vu = vu * tu
@@ -132,6 +137,10 @@ def make_direct(intersect, has_distant: bool):
         dom = float(0.0)
         if kind == SRC_FLAT:
             dom = -wp.dot(scene.src_norm[s], d) * float(su * sv) / float(MAXSPART * MAXSPART)
+        elif kind == SRC_CYL:
+            ssu = scene.src_su[s]
+            a = wp.dot(d, ssu)
+            dom = wp.sqrt(wp.max(0.0, 1.0 - a * a / wp.dot(ssu, ssu))) * float(su) / float(MAXSPART)
         else:
             dom = float(su * sv) * float(sw) / float(MAXSPART * MAXSPART * MAXSPART)
         if kind == SRC_DISTANT:
@@ -159,31 +168,53 @@ def make_direct(intersect, has_distant: bool):
             if scene.src_maxrad[s] > 0.0:   # glow proximity (srcskip)
                 if wp.length(org - sloc) > scene.src_maxrad[s] + scene.src_rad[s]:
                     continue
-            if kind != SRC_FLAT or ds <= 1.0e-6:
-                if kind == SRC_FLAT and wp.dot(org - sloc, scene.src_norm[s]) <= 0.0:
-                    continue
+            if kind == SRC_FLAT and wp.dot(org - sloc, scene.src_norm[s]) <= 0.0:
+                continue                     # behind the source (flatpart)
+            cyl = int(kind == SRC_CYL)
+            du2_0 = float(0.0)
+            dv2_0 = float(0.0)
+            single = int(kind == SRC_SPHERE or kind == SRC_DISTANT or ds <= 1.0e-6)
+            if cyl != 0:                     # cylpart
+                ssu = scene.src_su[s]
+                rad2 = 1.365 * wp.length_sq(scene.src_sv[s])
+                v = org - sloc
+                safe2 = wp.dot(ssu, ssu)
+                ax2 = wp.dot(v, ssu)
+                ax2 = ax2 * ax2 / safe2
+                cent2 = wp.dot(v, v)
+                dist2 = cent2 - ax2
+                if dist2 <= rad2:
+                    continue                 # inside the extended cylinder
+                safe2 = safe2 * 4.0 * rweight * rweight / (ds * ds)
+                if dist2 <= 4.0 * rad2 or cent2 >= safe2:
+                    single = 1
+                du2_0 = safe2
+            elif single == 0:
+                dv2 = 2.0 * rweight / ds
+                dv2 = dv2 * dv2
+                du2_0 = dv2 * wp.length_sq(scene.src_su[s])
+                dv2_0 = dv2 * wp.length_sq(scene.src_sv[s])
+            if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
                                              MAXSPART, 1, dj, rng)
                 continue
-            if wp.dot(org - sloc, scene.src_norm[s]) <= 0.0:
-                continue                     # behind the source
-            dv2 = 2.0 * rweight / ds
-            dv2 = dv2 * dv2
-            du2_0 = dv2 * wp.length_sq(scene.src_su[s])
-            dv2_0 = dv2 * wp.length_sq(scene.src_sv[s])
             path = int(0)
             depth = int(0)
             nleaf = int(0)
+            root = flat_cell(0, 0, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
+            npart = 2
+            if root.leaf != 0:
+                npart = 1
             for _ in range(2 * MAXSPART):
-                c = flat_cell(path, depth, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0)
+                c = flat_cell(path, depth, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
                 if c.leaf == 0:
                     depth = depth + 1        # descend to the lower half
                     continue
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, 2, dj, rng)
+                                             MAXSPART, npart, dj, rng)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

@@ -47,18 +47,31 @@ class OptsGPU:
 _kernels: dict = {}
 
 
+def _intersect_for(features: frozenset):
+    prim_kinds = frozenset(features & {"sphere", "bubble", "cone", "cup", "cylinder", "tube", "ring"})
+    return make_intersect("mesh" in features, prim_kinds)
+
+
+def make_source_ray_kernel(features: frozenset):
+    """The kernel srcdraw's shadow rays use, for the same feature set."""
+    key = ("srcdraw", features)
+    if key not in _kernels:
+        from .srcdraw import make_shadow_kernel
+        _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features)
+    return _kernels[key]
+
+
 def make_kernel(features: frozenset):
     """The render kernel compiled for ``features`` (cached per feature set)."""
     key = features
     if key in _kernels:
         return _kernels[key]
-    has_mesh = "mesh" in features
-    has_sphere = "sphere" in features
+
     has_distant = "distant" in features
     has_sources = "sources" in features
     has_metal = "metal" in features
     has_light = "light" in features or "glow" in features
-    intersect = make_intersect(has_mesh, has_sphere)
+    intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant)
 
     @wp.func

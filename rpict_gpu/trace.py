@@ -1,20 +1,26 @@
-"""Ray intersection on the device: the scene's triangles (a wp.Mesh) and its
-spheres and bubbles (exact, through a wp.Bvh of their bounds), plus the
-distant sources found by direction (Radiance's sourcehit).
+"""Ray intersection on the device.
+
+Triangles (the scene's polygons) are a wp.Mesh; the analytic primitives
+(sphere, bubble, cone, cup, cylinder, tube, ring) are kept exact and found
+through a wp.Bvh of their bounds, as Radiance's rt/o_sphere.c and
+rt/o_cone.c intersect them (here in world space: the nearest root beyond
+tmin whose point lies between the end planes).  Distant sources are found
+by direction (Radiance's sourcehit).
 
 ``intersect`` returns the nearest hit past ``tmin`` and before ``tmax`` as
-a :class:`Hit`: the object, the distance and the surface normal as Radiance
-defines it (the polygon normal; outward for spheres, inward for bubbles).
-Whether the ray hit the back is left to the caller (rod = -dir . normal).
-The kernel factory passes ``has_mesh``/``has_sphere`` so that what a scene
-does not use is not compiled.
+a :class:`Hit`: the object, the distance, the surface normal as Radiance
+defines it (the polygon or ring normal; outward for sphere, cone and
+cylinder, inward for bubble, cup and tube) and whether the surface is flat
+(SP_FLAT).  Whether the ray hit the back is left to the caller.
+``make_intersect`` compiles only the primitive kinds a scene has.
 """
 
 from __future__ import annotations
 
 import warp as wp
 
-from .compile import SceneGPU
+from .compile import (PRIM_BUBBLE, PRIM_CONE, PRIM_CUP, PRIM_CYLINDER, PRIM_RING, PRIM_SPHERE, PRIM_TUBE,
+                      SceneGPU)
 
 FHUGE = 1.0e10
 
@@ -25,35 +31,149 @@ class Hit:
     t: float
     obj: int
     normal: wp.vec3
-    flat: int       # a polygon (SP_FLAT)
+    flat: int       # a polygon or ring (SP_FLAT)
 
 
 @wp.func
-def sphere_t(c: wp.vec3, radius: float, org: wp.vec3, d: wp.vec3, tmin: float) -> float:
-    """Nearest root of |org + t d - c| = r beyond tmin, or -1 (rt/o_sphere.c)."""
-    oc = org - c
-    b = wp.dot(oc, d)
-    cc = wp.dot(oc, oc) - radius * radius
-    disc = b * b - cc
-    if disc < 0.0:
+def quadratic_first(a: float, b: float, c: float, tmin: float, which: int) -> float:
+    """Root ``which`` (0 smaller, 1 larger) of a t^2 + b t + c, or -1."""
+    disc = b * b - 4.0 * a * c
+    if disc < 0.0 or a == 0.0:
         return -1.0
     s = wp.sqrt(disc)
-    t0 = -b - s
-    if t0 > tmin:
-        return t0
-    t1 = -b + s
-    if t1 > tmin:
-        return t1
-    return -1.0
+    # numerically stable pair of roots
+    q = -0.5 * (b + wp.sign(b) * s)
+    if b == 0.0:
+        q = -0.5 * s
+    r0 = q / a
+    r1 = r0
+    if q != 0.0:
+        r1 = c / q
+    lo = wp.min(r0, r1)
+    hi = wp.max(r0, r1)
+    if which == 0:
+        return lo
+    return hi
 
 
-def make_intersect(has_mesh: bool, has_sphere: bool):
+@wp.func
+def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, tmax: float, h: Hit) -> Hit:
+    c = scene.prim_p0[i]
+    r = scene.prim_r0[i]
+    oc = org - c
+    b = wp.dot(oc, d)
+    cc = wp.dot(oc, oc) - r * r
+    disc = b * b - cc
+    if disc < 0.0:
+        return h
+    s = wp.sqrt(disc)
+    t = -b - s
+    if t <= tmin:
+        t = -b + s
+    if t <= tmin or t >= h.t:
+        return h
+    out = Hit()
+    out.hit = 1
+    out.t = t
+    out.obj = scene.prim_obj[i]
+    n = wp.normalize(org + d * t - c)
+    if scene.prim_type[i] == PRIM_BUBBLE:
+        n = -n
+    out.normal = n
+    out.flat = 0
+    return out
+
+
+@wp.func
+def hit_conic(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: Hit) -> Hit:
+    """Cone, cup, cylinder, tube: o_cone for the side surface."""
+    kind = scene.prim_type[i]
+    p0 = scene.prim_p0[i]
+    ax = scene.prim_axis[i]
+    al = scene.prim_al[i]
+    r0 = scene.prim_r0[i]
+    r1 = scene.prim_r1[i]
+    oc = org - p0
+    dz = wp.dot(d, ax)
+    oz = wp.dot(oc, ax)
+    dp = d - ax * dz
+    op = oc - ax * oz
+    a = wp.dot(dp, dp)
+    b = 2.0 * wp.dot(dp, op)
+    c = wp.dot(op, op) - r0 * r0
+    k = float(0.0)
+    if kind == PRIM_CONE or kind == PRIM_CUP:
+        # radius grows linearly with height: rho(z) = r0 + k z
+        k = (r1 - r0) / al
+        a = a - k * k * dz * dz
+        b = b - 2.0 * k * dz * (r0 + k * oz)
+        c = wp.dot(op, op) - (r0 + k * oz) * (r0 + k * oz)
+    for which in range(2):
+        t = quadratic_first(a, b, c, tmin, which)
+        if t <= tmin:
+            continue
+        if t >= h.t:
+            break
+        z = oz + t * dz
+        if z < 0.0 or z > al:
+            continue
+        rho = r0 + k * z
+        if kind == PRIM_CONE or kind == PRIM_CUP:
+            if rho < 0.0:
+                continue                 # the other nappe
+        q = oc + d * t - ax * z
+        n = q / wp.max(rho, 1.0e-12)
+        if kind == PRIM_CONE or kind == PRIM_CUP:
+            sl = wp.sqrt(al * al + (r1 - r0) * (r1 - r0))
+            n = (al * n - (r1 - r0) * ax) / sl
+        n = wp.normalize(n)
+        if kind == PRIM_CUP or kind == PRIM_TUBE:
+            n = -n
+        out = Hit()
+        out.hit = 1
+        out.t = t
+        out.obj = scene.prim_obj[i]
+        out.normal = n
+        out.flat = 0
+        return out
+    return h
+
+
+@wp.func
+def hit_ring(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: Hit) -> Hit:
+    n = scene.prim_axis[i]
+    dn = wp.dot(d, n)
+    if dn <= 1.0e-6 and dn >= -1.0e-6:
+        return h
+    t = wp.dot(scene.prim_p0[i] - org, n) / dn
+    if t <= tmin or t >= h.t:
+        return h
+    q = org + d * t - scene.prim_p0[i]
+    r2 = wp.dot(q, q)
+    if r2 < scene.prim_r0[i] * scene.prim_r0[i] or r2 > scene.prim_r1[i] * scene.prim_r1[i]:
+        return h
+    out = Hit()
+    out.hit = 1
+    out.t = t
+    out.obj = scene.prim_obj[i]
+    out.normal = n
+    out.flat = 1
+    return out
+
+
+def make_intersect(has_mesh: bool, prim_kinds: frozenset):
+    has_prims = bool(prim_kinds)
+    has_sph = bool(prim_kinds & {"sphere", "bubble"})
+    has_conic = bool(prim_kinds & {"cone", "cup", "cylinder", "tube"})
+    has_ring = "ring" in prim_kinds
+
     @wp.func
     def intersect(scene: SceneGPU, org: wp.vec3, d: wp.vec3, tmin: float, tmax: float) -> Hit:
         h = Hit()
         h.hit = 0
         h.t = tmax
         h.obj = -1
+        h.flat = 0
         if wp.static(has_mesh):
             q = wp.mesh_query_ray(scene.mesh, org + d * tmin, d, tmax - tmin)
             if q.result:
@@ -62,21 +182,20 @@ def make_intersect(has_mesh: bool, has_sphere: bool):
                 h.obj = scene.tri_obj[q.face]
                 h.normal = wp.normalize(q.normal)
                 h.flat = 1
-        if wp.static(has_sphere):
-            query = wp.bvh_query_ray(scene.sph_bvh, org, d)
+        if wp.static(has_prims):
+            query = wp.bvh_query_ray(scene.prim_bvh, org, d)
             i = int(0)
             while wp.bvh_query_next(query, i):
-                t = sphere_t(scene.sph_center[i], scene.sph_radius[i], org, d, tmin)
-                # ties go to the later object, as Radiance's rayreject
-                if t > 0.0 and (t < h.t or (t == h.t and scene.sph_obj[i] > h.obj)):
-                    h.hit = 1
-                    h.t = t
-                    h.obj = scene.sph_obj[i]
-                    n = wp.normalize(org + d * t - scene.sph_center[i])
-                    if scene.sph_inside[i] != 0:
-                        n = -n
-                    h.normal = n
-                    h.flat = 0
+                kind = scene.prim_type[i]
+                if wp.static(has_sph):
+                    if kind == PRIM_SPHERE or kind == PRIM_BUBBLE:
+                        h = hit_sphere(scene, i, org, d, tmin, tmax, h)
+                if wp.static(has_conic):
+                    if kind == PRIM_CONE or kind == PRIM_CUP or kind == PRIM_CYLINDER or kind == PRIM_TUBE:
+                        h = hit_conic(scene, i, org, d, tmin, h)
+                if wp.static(has_ring):
+                    if kind == PRIM_RING:
+                        h = hit_ring(scene, i, org, d, tmin, h)
         return h
 
     return intersect

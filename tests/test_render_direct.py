@@ -62,6 +62,24 @@ gold sphere gball 0 0 4 2.3 3.2 .7 .7
 gold polygon mirror 0 0 12 5.99 1 .5  5.99 5 .5  5.99 5 2.5  5.99 1 2.5
 shiny sphere sball 0 0 4 4 4 .5 .5
 """,
+    # cones, cups, cylinders, tubes and rings as occluders; a disc and a
+    # cylinder as light sources
+    "conics": ROOM + """
+grey cone kone 0 0 8 1.5 4 0 1.5 4 1 .4 .1
+grey cup kup 0 0 8 4.5 1.5 0 4.5 1.5 .8 .1 .4
+grey cylinder cyl 0 0 7 2 1.5 0 2 1.5 1.2 .2
+white tube tb 0 0 7 4 4.5 0 4 4.5 .8 .3
+grey ring rg 0 0 8 3 3 .5 0 0 1 .1 .4
+bright ring disc 0 0 8 3 3 2.98 0 0 -1 0 .3
+bright cylinder tubelight 0 0 7 1 5.5 2.5 5 5.5 2.5 .04
+""",
+    # sources narrower than a pixel, drawn by their area (srcdraw.c)
+    "tiny-sources": ROOM + """
+bright polygon slit 0 0 15 5 5 2.99  5 5.4 2.99  5.3 5.6 2.99  5.6 5.3 2.99  5.5 5 2.99
+bright cylinder thin_tube 0 0 7 1 5.8 1.5 5 5.8 1.5 .01
+bright sphere pin 0 0 4 1 5.9 2.6 .015
+bright polygon tri 0 0 9 2 5.99 2.0  2.05 5.99 2.0  2.02 5.99 2.05
+""",
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
 void glow lamp 0 0 4 15 12 9 4
