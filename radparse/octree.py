@@ -453,6 +453,14 @@ def parse_octree(data: bytes, name: str, scene: Scene | None = None, load_scene:
         read_scene(files, scene, cwd=cwd)
     if not (load_tree or load_scene):
         return oct
+    if files and not load_tree:
+        # An unfrozen octree's objects are all read: the tree is only needed
+        # for readoct's staleness test, which applies when a file is newer.
+        if len(scene) != objorig + fnobjects:
+            raise RadError(f"bad object count; octree stale? (octree has {fnobjects} objects, "
+                           f"scene files give {len(scene) - objorig})", f"{name}:byte {count_pos}")
+        if not any(mtime <= _fdate(f, cwd) for f in files):
+            return oct
     tree = walk_tree(rd, objsize, objorig, "octree")
     if load_tree:
         oct.tree = tree

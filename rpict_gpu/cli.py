@@ -138,7 +138,7 @@ def run(argv: list[str]) -> int:
     t0 = time.time()
     try:
         from radparse.octree import read_octree
-        oct_ = read_octree(octree)
+        oct_ = read_octree(octree, load_tree=False)
         # the picture size: normaspect, as rpict's main
         pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
         if xres <= 0 or yres <= 0:

@@ -100,8 +100,9 @@ def make_direct(intersect, has_distant: bool):
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32) -> wp.vec3:
-        """One source sample (nextssamp), its coefficient and shadow test."""
+                     dj: float, rng: wp.uint32) -> wp.vec4:
+        """One source sample (nextssamp), its coefficient and shadow test:
+        (value, number of shadow rays traced)."""
         kind = scene.src_kind[s]
         vu = float(cu) / float(MAXSPART)
         vv = float(cv) / float(MAXSPART)
@@ -132,7 +133,7 @@ def make_direct(intersect, has_distant: bool):
             d = d - org
         dist = wp.length(d)
         if dist == 0.0:
-            return wp.vec3(0.0)
+            return wp.vec4(0.0)
         d = d / dist
         dom = float(0.0)
         if kind == SRC_FLAT:
@@ -147,21 +148,23 @@ def make_direct(intersect, has_distant: bool):
             dom = dom * scene.src_ss2[s]
         else:
             if dom <= 1.0e-4:
-                return wp.vec3(0.0)
+                return wp.vec4(0.0)
             dom = dom * scene.src_ss2[s] / (dist * dist)
             if scene.src_maxrad[s] > 0.0 and dist > scene.src_maxrad[s]:
-                return wp.vec3(0.0)          # glow: beyond its reach
+                return wp.vec4(0.0)          # glow: beyond its reach
         coef = dirnorm(nd, rdir, d, dom)
         if wp.max(coef) <= 0.0:
-            return wp.vec3(0.0)
+            return wp.vec4(0.0)
         if shadow_reaches(scene, org, d, scene.src_obj[s], int(kind == SRC_DISTANT)) == 0:
-            return wp.vec3(0.0)
-        return wp.cw_mul(coef, scene.src_color[s])
+            return wp.vec4(0.0, 0.0, 0.0, 1.0)
+        v = wp.cw_mul(coef, scene.src_color[s])
+        return wp.vec4(v[0], v[1], v[2], 1.0)
 
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
-               ds: float, dj: float, seed: int, tid: int) -> wp.vec3:
-        total = wp.vec3(0.0)
+               ds: float, dj: float, seed: int, tid: int) -> wp.vec4:
+        """Direct light at org: (value, number of shadow rays)."""
+        total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
             sloc = scene.src_loc[s]

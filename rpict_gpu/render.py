@@ -30,6 +30,13 @@ FTINY = 1.0e-6
 
 
 @wp.struct
+class PathResult:
+    color: wp.vec3
+    depth: float
+    nrays: int
+
+
+@wp.struct
 class OptsGPU:
     ds: float       # -ds
     dj: float       # -dj
@@ -89,8 +96,9 @@ def make_kernel(features: frozenset):
 
     @wp.func
     def trace_path(scene: SceneGPU, opts: OptsGPU, org0: wp.vec3, dir0: wp.vec3, rmax: float,
-                   tid: int) -> wp.vec4:
-        """Radiance's value of one primary ray; w holds the first hit distance."""
+                   tid: int) -> PathResult:
+        """Radiance's value of one primary ray, its first hit distance and
+        the number of rays it traced."""
         org = org0
         d = dir0
         coef = wp.vec3(1.0)
@@ -99,11 +107,13 @@ def make_kernel(features: frozenset):
         spec_desc = int(0)         # crtype has SPECULAR (rough specular ancestor)
         color = wp.vec3(0.0)
         first_t = float(0.0)
+        nrays = int(0)
         tmax = FHUGE
         if rmax > 0.0:
             tmax = rmax
         for step in range(256):
             h = intersect(scene, org, d, scene.eps, tmax)
+            nrays = nrays + 1
             if h.hit == 0:
                 if wp.static(has_distant):
                     i = distant_hit(scene, d)
@@ -156,8 +166,9 @@ def make_kernel(features: frozenset):
                 color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
                 if nd.rdiff > FTINY or nd.pure == 0:
-                    color = color + wp.cw_mul(coef, direct(scene, nd, p, d, rweight, opts.ds, opts.dj,
-                                                           opts.seed + 31 * step, tid))
+                    dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid)
+                    color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
+                    nrays = nrays + int(dres[3])
             # the one child ray
             child = wp.vec3(0.0)
             if nd.refl != 0 and nd.pure != 0:
@@ -190,11 +201,15 @@ def make_kernel(features: frozenset):
                     rweight = opts.lw
             org = p
             d = child
-        return wp.vec4(color[0], color[1], color[2], first_t)
+        res = PathResult()
+        res.color = color
+        res.depth = first_t
+        res.nrays = nrays
+        return res
 
     @wp.kernel(enable_backward=False, module="unique")
     def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, width: int, height: int,
-                      y0: int, out: wp.array(dtype=wp.vec4)):
+                      y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64)):
         tid = wp.tid()
         px = tid % width
         row = tid // width + y0              # 0 = top scanline
@@ -207,7 +222,9 @@ def make_kernel(features: frozenset):
         if r.rmax < 0.0:
             out[tid] = wp.vec4(0.0)
             return
-        out[tid] = trace_path(scene, opts, r.org, r.dir, r.rmax, tid + y0 * width)
+        res = trace_path(scene, opts, r.org, r.dir, r.rmax, tid + y0 * width)
+        out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
+        wp.atomic_add(nrays, 0, wp.int64(res.nrays))
 
     _kernels[key] = render_kernel
     return render_kernel
@@ -230,14 +247,15 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     t0 = time.perf_counter()
     band = max(1, min(height, (1 << 20) // max(width, 1)))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
+    counter = wp.zeros(1, dtype=wp.int64, device=device)
     result = np.empty((height, width, 4), dtype=np.float32)
     for y0 in range(0, height, band):
         n = min(band, height - y0)
-        wp.launch(kernel, dim=n * width, inputs=[compiled.gpu, view_gpu, opts, width, height, y0, out],
+        wp.launch(kernel, dim=n * width, inputs=[compiled.gpu, view_gpu, opts, width, height, y0, out, counter],
                   device=device)
         result[y0:y0 + n] = out.numpy()[: n * width].reshape(n, width, 4)
         if progress is not None:
             progress(y0 + n, height)
     seconds = time.perf_counter() - t0
     return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
-                        seconds=seconds, rays=width * height)
+                        seconds=seconds, rays=int(counter.numpy()[0]))

@@ -1,0 +1,200 @@
+"""-ab 0 benchmark on the GPU machine: rpict-gpu against real rpict, same host, same run.
+
+    python bench/bench_direct.py OUT [--size 1024x768] [--scenes office,hall] [--quick]
+
+For each benchmark scene (bench/make_bench_scenes.py, oconv'd by real oconv):
+  - real rpict, single core, rpict's defaults with -ab 0, and with -ps 1 -pj 0 (every pixel, as rpict-gpu);
+  - rpict-gpu cold (empty Warp kernel cache) and warm, as a user runs it (the command line);
+  - stage times in-process: octree read, scene compilation (triangulation, BVH), kernel compile, render, write;
+  - rays per second against Warp's own mesh_query_ray ceiling, measured in this run on the same mesh
+    (coherent primary rays, and incoherent 4-bounce rays);
+  - the difference from rpict -ps 1 -pj 0 -dt 0: mean radiance and Radiance's radcompare metric.
+Then compile and render time of a plastic-only scene against a scene with every feature.
+Full results go to OUT/results.json; a short table is printed last.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+
+def radiance_env():
+    import pyradiance
+    pkg = Path(pyradiance.__file__).resolve().parent
+    env = dict(os.environ)
+    env["PATH"] = f"{pkg / 'bin'}{os.pathsep}{env.get('PATH', '')}"
+    env["RAYPATH"] = f".{os.pathsep}{pkg / 'lib'}"
+    os.environ.update(PATH=env["PATH"], RAYPATH=env["RAYPATH"])
+    return env
+
+
+def timed(cmd, env, cwd, stdout=None):
+    t = time.perf_counter()
+    proc = subprocess.run(cmd, env=env, cwd=cwd, stdout=stdout or subprocess.PIPE, stderr=subprocess.PIPE)
+    dt = time.perf_counter() - t
+    if proc.returncode != 0:
+        raise RuntimeError(f"{cmd} failed: {proc.stderr.decode(errors='replace')[-2000:]}")
+    return dt, proc
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    ap.add_argument("--size", default="1024x768")
+    ap.add_argument("--scenes", default="office,hall")
+    ap.add_argument("--quick", action="store_true", help="skip rpict's every-pixel run")
+    args = ap.parse_args()
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    W, H = map(int, args.size.split("x"))
+    env = radiance_env()
+    work = Path(tempfile.mkdtemp(prefix="bench_direct_"))
+    t = time.perf_counter()
+    subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,
+                   stdout=subprocess.DEVNULL)
+    make_s = time.perf_counter() - t
+
+    import warp as wp
+    wp.config.log_level = wp.LOG_WARNING
+    wp.init()
+    device = wp.get_cuda_device() if wp.is_cuda_available() else wp.get_device("cpu")
+    card = device.name if device.is_cuda else "cpu"
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True).stdout.strip() or "unknown"
+    results = {"card": card, "commit": commit, "size": [W, H], "scenes": {}, "make_scenes_s": make_s}
+    from bench_ceiling import measure_ceiling
+
+    import radcompare
+    from radparse.octree import read_octree
+    from radparse.view import View, normaspect, viewaspect, viewfile
+    from rpict_gpu.camera import view_to_gpu
+    from rpict_gpu.compile import compile_scene
+    from rpict_gpu.picture import read_picture, write_picture
+    from rpict_gpu.render import OptsGPU, make_kernel, render
+
+    for name in args.scenes.split(","):
+        r = {}
+        octp = work / f"{name}.oct"
+        dt, proc = timed(["oconv", f"{name}.rad"], env, work)
+        octp.write_bytes(proc.stdout)
+        r["oconv_s"] = dt
+        vf = f"{name}.vf"
+        base = ["-vf", vf, "-x", str(W), "-y", str(H), "-ab", "0"]
+        with open(work / "rpict_default.hdr", "wb") as f:
+            r["rpict_default_s"], _ = timed(["rpict", *base, f"{name}.oct"], env, work, stdout=f)
+        if not args.quick:
+            with open(work / "rpict_every.hdr", "wb") as f:
+                r["rpict_every_pixel_s"], _ = timed(["rpict", *base, "-ps", "1", "-pj", "0", "-dt", "0",
+                                                      f"{name}.oct"], env, work, stdout=f)
+        # rpict-gpu as a user runs it: cold (empty kernel cache), then warm
+        cache = work / "warpcache"
+        shutil.rmtree(cache, ignore_errors=True)
+        genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
+        cli = [sys.executable, "-m", "rpict_gpu", *base, "-ps", "1", "-pj", "0", "-w-"]
+        for label in ("cold", "warm"):
+            p = work / f"gpu_{label}.hdr"
+            p.unlink(missing_ok=True)
+            r[f"gpu_{label}_s"], _ = timed([*cli, "-o", str(p), f"{name}.oct"], genv, work)
+        # stage times, in-process (kernel cache warm by now)
+        cwd = os.getcwd()
+        os.chdir(work)
+        try:
+            t0 = time.perf_counter()
+            oc = read_octree(f"{name}.oct", load_tree=False)
+            t1 = time.perf_counter()
+            compiled = compile_scene(oc.scene, device, float(oc.cusize))
+            wp.synchronize()
+            t2 = time.perf_counter()
+            kernel = make_kernel(compiled.features)
+            wp.load_module(kernel.module, device=device)
+            t3 = time.perf_counter()
+            view = View()
+            viewfile(vf, view)
+            _, xr, yr = normaspect(viewaspect(view), 1.0, W, H)
+            g = OptsGPU()
+            g.ds, g.dj, g.dv, g.bv, g.st, g.ss, g.lr, g.lw = .25, 0., 1, 1, .15, 1., 7, 1e-4
+            g.av = wp.vec3(0.0, 0.0, 0.0)
+            g.pj, g.seed = 0.0, 0
+            vg = view_to_gpu(view)
+            render(compiled, vg, g, xr, yr, device)            # warm-up launch
+            res = render(compiled, vg, g, xr, yr, device)
+            t4 = time.perf_counter()
+            import io
+            buf = io.BytesIO()
+            write_picture(buf, res.pixels, ["#?RADIANCE"])
+            t5 = time.perf_counter()
+            r["stages_s"] = {"read_octree": t1 - t0, "compile_scene_bvh": t2 - t1, "kernel_load": t3 - t2,
+                             "render": res.seconds, "write": t5 - t4}
+            r["triangles"] = compiled.ntriangles
+            r["features"] = sorted(compiled.features)
+            r["unsupported"] = sorted(compiled.unsupported)
+            r["resolution"] = [xr, yr]
+            r["rays"] = res.rays
+            r["rays_per_s"] = res.rays / res.seconds
+            r["ceiling"] = measure_ceiling(compiled, vg, xr, yr, device)
+        finally:
+            os.chdir(cwd)
+        if not args.quick:
+            ours = read_picture(work / "gpu_warm.hdr").pixels
+            theirs = read_picture(work / "rpict_every.hdr").pixels
+            m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+            ok, msg = radcompare.check(ours, theirs)
+            r["mean_ratio_to_rpict"] = (m1 / np.maximum(m2, 1e-12)).tolist()
+            r["radcompare"] = msg
+            r["radcompare_pass"] = ok
+            shutil.copy(work / "gpu_warm.hdr", out / f"{name}_gpu.hdr")
+            shutil.copy(work / "rpict_every.hdr", out / f"{name}_rpict.hdr")
+        results["scenes"][name] = r
+        print(json.dumps({name: r}, indent=1), flush=True)
+
+    # compile only what the scene needs: plastic-only against every feature
+    from features_scenes import feature_scenes
+    results["features"] = {}
+    for label, text in feature_scenes().items():
+        d = work / f"feat_{label}"
+        d.mkdir()
+        (d / "s.rad").write_text(text)
+        (d / "s.oct").write_bytes(subprocess.run(["oconv", "s.rad"], cwd=d, env=env, capture_output=True,
+                                                 check=True).stdout)
+        cache = d / "cache"
+        genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
+        cmd = [sys.executable, "-m", "rpict_gpu", "-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.1",
+               "-vh", "80", "-vv", "60", "-x", str(W), "-y", str(W), "-w-", "-t", "1000"]
+        cold, p1 = timed([*cmd, "-o", str(d / "a.hdr"), "s.oct"], genv, d)
+        warm, p2 = timed([*cmd, "-o", str(d / "b.hdr"), "s.oct"], genv, d)
+        results["features"][label] = {"cold_s": cold, "warm_s": warm, "compile_s": cold - warm,
+                                      "summary": p2.stderr.decode().strip().splitlines()[-1:]}
+    (out / "results.json").write_text(json.dumps(results, indent=1))
+
+    print(f"\ncard: {card}   commit: {commit}   size: {W}x{H}")
+    print(f"{'scene':8} {'tris':>7} {'rpict -ps4':>10} {'rpict -ps1':>10} {'gpu cold':>9} {'gpu warm':>9} "
+          f"{'render':>8} {'speedup':>8} {'Mrays/s':>8} {'ceil coh':>9} {'ceil inc':>9} {'mean ratio':>10}")
+    for name, r in results["scenes"].items():
+        ps1 = r.get("rpict_every_pixel_s", float("nan"))
+        c = r["ceiling"]
+        mr = r.get("mean_ratio_to_rpict", [float("nan")])
+        print(f"{name:8} {r['triangles']:7d} {r['rpict_default_s']:10.2f} {ps1:10.2f} {r['gpu_cold_s']:9.2f} "
+              f"{r['gpu_warm_s']:9.2f} {r['stages_s']['render']:8.3f} {ps1 / r['gpu_warm_s']:8.1f} "
+              f"{r['rays_per_s'] / 1e6:8.1f} {c['coherent_rays_per_s'] / 1e6:9.1f} "
+              f"{c['incoherent_rays_per_s'] / 1e6:9.1f} {np.mean(mr):10.4f}")
+    print(f"{'features':16} {'cold s':>8} {'warm s':>8} {'compile s':>10}")
+    for label, f in results["features"].items():
+        print(f"{label:16} {f['cold_s']:8.2f} {f['warm_s']:8.2f} {f['compile_s']:10.2f}")
+
+
+if __name__ == "__main__":
+    main()
