@@ -32,7 +32,7 @@ RADIANCE_VERSION = "6.0a"
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-i", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -158,6 +158,7 @@ def run(argv: list[str]) -> int:
     g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
     g.av = wp.vec3(*map(float, opts.av))
     g.pj = float(opts.pj)
+    g.irrad = int(opts.i)
     g.seed = int(time.time_ns() % 1000003) if opts.u else 0
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view)

@@ -27,6 +27,7 @@ from .materials.normal import gaussamp_dir, normal_setup
 from .trace import FHUGE, distant_hit, make_intersect
 
 FTINY = 1.0e-6
+PI = 3.14159265358979323846
 
 
 @wp.struct
@@ -48,6 +49,7 @@ class OptsGPU:
     lw: float       # -lw
     av: wp.vec3     # -av
     pj: float       # -pj
+    irrad: int      # -i
     seed: int
 
 
@@ -106,8 +108,13 @@ def make_kernel(features: frozenset):
         rlvl = int(0)
         spec_desc = int(0)         # crtype has SPECULAR (rough specular ancestor)
         color = wp.vec3(0.0)
-        first_t = float(0.0)
         nrays = int(0)
+        # -z: raydistance of the primary ray.  Radiance 6 adds a flat
+        # mirror's reflected distance (rmt) only for ambient rays, so for a
+        # primary ray it is the distance to the first surface that shades it,
+        # through any void (raytrans) surfaces before it
+        depth = float(-1.0)
+        tacc = float(0.0)
         tmax = FHUGE
         if rmax > 0.0:
             tmax = rmax
@@ -123,18 +130,20 @@ def make_kernel(features: frozenset):
                             if scene.mat_kind[m] == MAT_LIGHT or scene.mat_kind[m] == MAT_GLOW:
                                 color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
                                                                             spec_desc, opts.dv))
-                if step == 0:
-                    first_t = FHUGE
+                if depth < 0.0:
+                    depth = FHUGE
                 break
-            if step == 0 or first_t == 0.0:
-                first_t = h.t
             p = org + d * h.t
             m = scene.obj_mat[h.obj]
             rod = -wp.dot(d, h.normal)
             if m < 0:                                   # void: raytrans
                 org = p
                 tmax = tmax - h.t
+                tacc = tacc + h.t
                 continue
+            first = int(depth < 0.0)
+            if first != 0:
+                depth = tacc + h.t
             kind = scene.mat_kind[m]
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW:
@@ -143,9 +152,12 @@ def make_kernel(features: frozenset):
             # plastic or metal (m_normal)
             pn = h.normal
             if rod < 0.0:
-                if opts.bv == 0:
+                if opts.bv == 0:                        # raytrans
                     org = p
                     tmax = tmax - h.t
+                    if first != 0:
+                        tacc = depth
+                        depth = -1.0
                     continue
                 pn = -pn                                # flipsurface
                 rod = -rod
@@ -156,8 +168,18 @@ def make_kernel(features: frozenset):
             is_metal = int(0)
             if wp.static(has_metal):
                 is_metal = int(kind == MAT_METAL)
-            nd = normal_setup(is_metal, scene.mat_color[m], scene.mat_spec[m], scene.mat_rough[m], pn,
-                              rod, d, h.flat, opts.st)
+            mcolor = scene.mat_color[m]
+            spec = scene.mat_spec[m]
+            rough = scene.mat_rough[m]
+            if opts.irrad != 0 and rlvl == 0:
+                # -i (raytrace.c raytirrad): a primary ray's material becomes
+                # Lamb, plastic (pi, pi, pi) without specular, so the value is
+                # the irradiance
+                mcolor = wp.vec3(PI)
+                spec = 0.0
+                rough = 0.0
+                is_metal = 0
+            nd = normal_setup(is_metal, mcolor, spec, rough, pn, rod, d, h.flat, opts.st)
             # ambient (-ab 0: the constant -av), multambient
             if nd.rdiff > FTINY:
                 ac = nd.mcolor * nd.rdiff
@@ -203,7 +225,7 @@ def make_kernel(features: frozenset):
             d = child
         res = PathResult()
         res.color = color
-        res.depth = first_t
+        res.depth = depth
         res.nrays = nrays
         return res
 

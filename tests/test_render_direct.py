@@ -148,7 +148,7 @@ def test_view_types_match_rpict(vt, octrees, tmp_path):
 
 
 @pytest.mark.parametrize("opts", [["-dv-"], ["-bv-"], ["-av", ".1", ".05", ".02"], ["-lr", "1"],
-                                  ["-ds", "0"], ["-ds", ".05"]])
+                                  ["-ds", "0"], ["-ds", ".05"], ["-i"], ["-i", "-av", ".1", ".1", ".1"]])
 def test_options_match_rpict(opts, octrees, tmp_path):
     oct_path = octrees["mirrors"]
     args = COMMON + VIEW + opts
@@ -167,3 +167,20 @@ def test_example_scene_mean(tmp_path):
     finally:
         os.chdir(cwd)
     _compare(ours, theirs, mean_tol=0.02, per_pixel=False)
+
+
+@pytest.mark.parametrize("feature", ["mirrors", "spheres"])
+def test_depth_file_matches_rpict(feature, octrees, tmp_path):
+    """-z: the distance rpict writes per pixel (raydistance: through flat
+    mirrors where the mirror image dominates), as raw floats."""
+    oct_path = octrees[feature]
+    args = COMMON + VIEW
+    theirs_z = tmp_path / "theirs.z"
+    run(["rpict", *args, "-dt", "0", "-z", str(theirs_z), str(oct_path)])
+    ours_z = tmp_path / "ours.z"
+    _ours([*args, "-z", str(ours_z)], oct_path, tmp_path)
+    a = np.fromfile(ours_z, dtype=np.float32)
+    b = np.fromfile(theirs_z, dtype=np.float32)
+    assert a.shape == b.shape
+    close = np.abs(a - b) <= 1e-3 * np.maximum(np.abs(b), 1.0)
+    assert close.mean() >= 0.99, f"{(~close).sum()} of {len(a)} depths differ"
