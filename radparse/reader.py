@@ -30,6 +30,7 @@ import subprocess
 import sys
 import warnings
 from array import array
+from itertools import repeat
 
 import numpy as np
 
@@ -54,6 +55,13 @@ _FLT_WORD = re.compile(_FLT + rb"\Z")
 _BAD_CHAR = re.compile(rb"[^0-9eE+\-.\s]")
 _reals_skip: dict[int, re.Pattern] = {}
 _TYPE_BYTES = {name.encode(): i for name, i in TYPE_INDEX.items()}
+# a run of objects with no string arguments: the head, then every following
+# numeric-looking word (possessive: no backtracking); see SceneReader._bulk_run
+_RUN = re.compile(rb"""(\s*([^\s"'#!][^\s]*)\s+([A-Za-z][A-Za-z0-9]*)\s+([^\s"']\S*)\s+0\s+0\s+(\d+)"""
+                  rb"""((?:\s+[-+.0-9eE]+(?!\S))*+))""")
+_RUN_BYTES = 4 << 20      # bytes of file per findall
+_SPACE = np.zeros(256, dtype=bool)
+_SPACE[[9, 10, 11, 12, 13, 32]] = True
 _IS_MODIFIER = [ismodifier(t) for t in range(len(OTYPES))]
 
 
@@ -165,17 +173,110 @@ class SceneReader:
                 end = data.find(b"\n", pos + 1, pos + 2048)
                 pos = end + 1 if end >= 0 else min(n, pos + 2048)
             elif c == 0x21:                                 # '!' command
+                cmd_pos = pos
                 line, pos = _fgetline(data, pos)
                 self._flush(blk, src)
                 blk = _Block()
-                self.read(_decode(line), scene.sources[src].where(pos - 1))
+                self.read(_decode(line), scene.sources[src].where(cmd_pos))
             else:
-                pos = self._object(data, pos, blk, src)
+                nxt = self._bulk_run(data, pos, blk, src)
+                pos = nxt if nxt > pos else self._object(data, pos, blk, src)
         self._flush(blk, src)
         if len(scene) == first:
             warn(f"({name}): empty file")
 
     # ---- objects ----------------------------------------------------------
+    def _bulk_run(self, data: bytes, pos: int, blk: _Block, src: int) -> int:
+        """Read a run of consecutive fast-path objects in bulk; returns where
+        the run stopped (``pos`` if the object at ``pos`` is not one).
+
+        _RUN takes an object's head and then *every* following
+        numeric-looking word.  findall collects a chunk of such matches in
+        one call; the run is the prefix whose matches are contiguous in the
+        file (their texts joined equal the file's bytes) and whose word
+        counts equal their declared counts, so every accepted object
+        consumed exactly the nR words Radiance's readfargs reads."""
+        n = len(data)
+        stop = min(n, pos + _RUN_BYTES)
+        found = _RUN.findall(data, pos, stop)
+        if stop < n and found:
+            found.pop()                        # may be cut by the chunk's end
+        if not found:
+            return pos
+        whole, mods, tnames, names, nrs, reals = zip(*found)
+        k = len(whole)
+        if b"".join(whole) != data[pos:pos + sum(map(len, whole))]:
+            # a gap (comment, command, other object): the contiguous prefix
+            lo, hi = 0, k
+            while lo < hi:
+                mid = (lo + hi + 1) // 2
+                if b"".join(whole[:mid]) == data[pos:pos + sum(map(len, whole[:mid]))]:
+                    lo = mid
+                else:
+                    hi = mid - 1
+            k = lo
+        if k == 0:
+            return pos
+        tlist = list(map(_TYPE_BYTES.get, tnames[:k], repeat(-1)))
+        nr = list(map(int, nrs[:k]))
+        tarr = np.array(tlist, dtype=np.int64)
+        bad = (tarr < 0) | (tarr == MOD_ALIAS) | (
+            np.fromiter(map(len, map(bytes.split, reals[:k])), dtype=np.int64, count=k) != np.array(nr))
+        if b"inherit" in mods[:k]:
+            bad |= np.array([m == b"inherit" for m in mods[:k]])
+        if bad.any():                          # the first object we cannot take
+            k = int(np.argmax(bad))
+            if k == 0:
+                return pos
+            tlist, nr = tlist[:k], nr[:k]
+        ends = np.cumsum(np.fromiter(map(len, whole[:k]), dtype=np.int64, count=k)) + pos
+        heads = [pos] + ends[:-1].tolist()
+        first = len(self.scene) + len(blk.names)
+        blk.convert(data, self.scene.sources[src])       # keep the reals in order
+        omod = list(map(self._modcache.get, mods[:k]))
+        modpos = [i for i in range(k) if _IS_MODIFIER[tlist[i]]]
+        if None in omod or modpos:
+            cache = self._modcache
+            for i in range(k):
+                om = cache.get(mods[i])
+                if om is None:
+                    hp = _WS.match(data, heads[i]).end()
+                    om = self._lookup(_decode(mods[i]), tlist[i], data, hp, src)
+                    cache[mods[i]] = om
+                omod[i] = om
+                t = tlist[i]
+                if _IS_MODIFIER[t]:
+                    nm = _decode(names[i])
+                    rv = _parse_reals(reals[i], self._where(src, heads[i]), OTYPES[t], nm)
+                    blk.fixed[len(blk.names) + i] = rv
+                    self._insert(first + i, nm, t, om, (), rv)
+                    cache = self._modcache
+        surf_reals = reals[:k] if not modpos else [r for i, r in enumerate(reals[:k])
+                                                   if not _IS_MODIFIER[tlist[i]]]
+        nsurf = sum(nr) - sum(nr[i] for i in modpos)
+        if nsurf:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error", DeprecationWarning)
+                try:
+                    vals = np.fromstring(b" ".join(surf_reals), dtype=np.float64, sep=" ")
+                except (DeprecationWarning, ValueError):
+                    vals = np.zeros(0)
+            if len(vals) != nsurf:             # a word isflt refuses, e.g. "1e" or "."
+                for i in range(k):
+                    for w in reals[i].split():
+                        if not _FLT_WORD.match(w):
+                            raise RadError(f'bad real argument "{_decode(w)}"', self._where(src, heads[i]))
+                raise RadError("bad real arguments", self._where(src, pos))
+            blk.fast.append(vals)
+        blk.otype.extend(tlist[:k])
+        blk.omod.extend(omod)
+        blk.names.extend(names[:k])
+        blk.sargs.extend([()] * k)
+        blk.fcount.extend(nr)
+        blk.pos.extend(heads)      # the blank before each head: Source.where skips it
+        blk.nreal += sum(nr)
+        return int(ends[-1])
+
     def _object(self, data: bytes, pos: int, blk: _Block, src: int) -> int:
         m = _FAST_HEAD.match(data, pos)
         if m is not None:

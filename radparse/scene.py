@@ -43,8 +43,12 @@ class Source:
     data: bytes | None = None
 
     def line(self, offset: int) -> int:
+        """Line of the first non-blank byte at or after ``offset``."""
         if self.data is None or offset < 0:
             return 0
+        n = len(self.data)
+        while offset < n and self.data[offset] in b" \t\n\r\f\v":
+            offset += 1
         return self.data.count(b"\n", 0, offset) + 1
 
     def where(self, offset: int) -> str:
