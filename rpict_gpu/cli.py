@@ -25,6 +25,7 @@ from .options import UsageError, parse_args, print_defaults, printargs, warn_unh
 
 PROGNAME = "rpict-gpu"
 RADIANCE_VERSION = "6.0a"
+WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 
 # Options whose meaning rpict-gpu reproduces.  -dt/-dc: every shadow ray is
 # traced (Radiance's estimate at -dt 0, the same expectation); the ambient
@@ -172,19 +173,26 @@ def run(argv: list[str]) -> int:
                      make_source_ray_kernel(compiled.features))
     xyz = opts.out_prims == "XYZ"
     if xyz:
-        pixels = pixels @ _rgb2xyz_matrix().T.astype(np.float32)
+        # scolor_out with xyzprims: CIE XYZ in luminous units (WHTEFFICACY = 179 lm/W)
+        pixels = pixels @ (WHTEFFICACY * _rgb2xyz_matrix()).T.astype(np.float32)
     from .picture import write_picture
     import io
     buf = io.BytesIO()
-    write_picture(buf, pixels, header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz),
-                  fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
+    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz)
+    write_picture(buf, pixels, header, fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
     if opts.z is not None:
         try:
             with open(opts.z, "wb") as zf:
                 zf.write(np.ascontiguousarray(result.depth, dtype=np.float32).tobytes())
         except OSError as err:
             return _fatal(f'cannot open z-file "{opts.z}": {err.strerror}')
-    if opts.o is not None:
+    from .picture import OIIO_FORMATS, write_oiio
+    if opts.o is not None and os.path.splitext(opts.o)[1].lower() in OIIO_FORMATS:
+        try:
+            write_oiio(opts.o, pixels, header, view_string(view))
+        except OSError as err:
+            return _fatal(f'cannot write output file "{opts.o}": {err.strerror or err}')
+    elif opts.o is not None:
         try:
             fd = os.open(opts.o, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except OSError as err:

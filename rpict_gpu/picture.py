@@ -262,3 +262,50 @@ def write_picture(f, pixels: np.ndarray, header_lines: list[str], fmt: str = "32
     parts = [head.encode("latin-1"), resolution_line(w, h)]
     parts.extend(encode_scanline(colr[y]) for y in range(h))
     f.write(b"".join(parts))
+
+
+# ---- other formats through OpenImageIO --------------------------------------
+OIIO_FORMATS = {".exr": "float", ".tif": "float", ".tiff": "float", ".png": "uint8"}
+
+
+def tone_map_srgb(pixels: np.ndarray) -> np.ndarray:
+    """A display picture for PNG: the log-average luminance to 0.18, then
+    the sRGB curve, clipped (a global operator, like pcond without -h)."""
+    lum = 0.265074126 * pixels[..., 0] + 0.670114631 * pixels[..., 1] + 0.064811243 * pixels[..., 2]
+    lum = lum[lum > 0]
+    key = float(np.exp(np.mean(np.log(lum)))) if lum.size else 1.0
+    v = np.clip(pixels * (0.18 / key), 0.0, 1.0)
+    return np.where(v <= 0.0031308, 12.92 * v, 1.055 * np.power(v, 1 / 2.4) - 0.055)
+
+
+def write_oiio(path: str, pixels: np.ndarray, header_lines: list[str], view: str | None) -> None:
+    """Write .exr/.tif (32-bit float RGB radiance) or .png (tone mapped,
+    8-bit sRGB) through OpenImageIO, with the view and the header in the
+    metadata.  The file must not exist: it is written under a temporary
+    name and linked into place, so an existing file is never clobbered."""
+    import os
+
+    import OpenImageIO as oiio
+
+    ext = os.path.splitext(path)[1].lower()
+    kind = OIIO_FORMATS[ext]
+    h, w, _ = pixels.shape
+    spec = oiio.ImageSpec(w, h, 3, oiio.UINT8 if kind == "uint8" else oiio.FLOAT)
+    spec.attribute("ImageDescription", "\n".join(header_lines))
+    spec.attribute("Software", "rpict-gpu")
+    if view:
+        spec.attribute("radiance:view", view)
+    data = (np.round(tone_map_srgb(pixels) * 255.0).astype(np.uint8) if kind == "uint8"
+            else np.ascontiguousarray(pixels, dtype=np.float32))
+    tmp = f"{path}.tmp{os.getpid()}{ext}"
+    out = oiio.ImageOutput.create(tmp)
+    if out is None or not out.open(tmp, spec):
+        raise OSError(f"cannot write {path}: {oiio.geterror()}")
+    ok = out.write_image(data)
+    out.close()
+    try:
+        if not ok:
+            raise OSError(f"cannot write {path}: {oiio.geterror()}")
+        os.link(tmp, path)          # fails if path exists: never clobbers
+    finally:
+        os.unlink(tmp)

@@ -1,0 +1,147 @@
+"""The rpict-gpu command as users run it: its pictures read by the real
+Radiance tools, bad input refused in one line, files never clobbered."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from radiance_tools import run
+from rpict_gpu.picture import read_picture
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+CMD = [sys.executable, "-m", "rpict_gpu"]
+
+
+def rpict_gpu(args, cwd=EXAMPLES, input=None):
+    return subprocess.run([*CMD, *args], cwd=cwd, input=input, capture_output=True)
+
+
+@pytest.fixture(scope="module")
+def picture(tmp_path_factory):
+    """The example room at a small size, from stdout."""
+    p = rpict_gpu(["-x", "48", "-y", "48", "-vf", "room.vf", "room.oct"])
+    assert p.returncode == 0, p.stderr.decode()
+    path = tmp_path_factory.mktemp("pic") / "room.hdr"
+    path.write_bytes(p.stdout)
+    return path
+
+
+def test_header_and_tools(picture, tmp_path):
+    info = run(["getinfo", str(picture)]).decode()
+    assert "oconv -f room.rad" in info and "rpict-gpu -x 48 -y 48 -vf room.vf" in info
+    assert "VIEW= -vtv -vp 2 0.3 1.5" in info and "FORMAT=32-bit_rle_rgbe" in info
+    assert "PRIMARIES=" in info and "CAPDATE=" in info and "GMT=" in info
+    # the resolution normaspect gives, the same as real rpict's
+    theirs = run(["rpict", "-x", "48", "-y", "48", "-vf", "room.vf", "room.oct"], cwd=EXAMPLES)
+    assert read_picture(theirs).pixels.shape == read_picture(picture).pixels.shape
+    # pvalue gives back our pixels; pfilt and pcomb process the picture; ra_tiff converts it
+    vals = np.frombuffer(run(["pvalue", "-h", "-H", "-df", str(picture)]), np.float32)
+    np.testing.assert_allclose(vals.reshape(read_picture(picture).pixels.shape), read_picture(picture).pixels,
+                               rtol=1e-6)
+    assert read_picture(run(["pfilt", "-1", "-x", "/2", "-y", "/2", str(picture)])).pixels.shape[1] == 24
+    assert read_picture(run(["pcomb", "-s", ".5", str(picture)])).pixels.shape[1] == 48
+    run(["ra_tiff", str(picture), str(tmp_path / "room.tif")])
+    assert (tmp_path / "room.tif").stat().st_size > 0
+    # the VIEW= line gives the view back to Radiance: vwrays reads it from the picture
+    assert run(["vwrays", "-d", str(picture)]).split()[:4] == [b"-x", b"48", b"-y", b"36"]
+
+
+def test_evalglare_reads_a_fisheye(tmp_path):
+    p = rpict_gpu(["-x", "64", "-y", "64", "-vta", "-vp", "2", "1", "1.2", "-vd", "0", "1", "0",
+                   "-vh", "180", "-vv", "180", "room.oct"])
+    assert p.returncode == 0, p.stderr.decode()
+    pic = tmp_path / "fish.hdr"
+    pic.write_bytes(p.stdout)
+    out = run(["evalglare", "-d", str(pic)]).decode()
+    assert "dgp" in out.lower() or "DGP" in out
+
+
+def test_xyz_output(tmp_path):
+    ours = rpict_gpu(["-x", "32", "-y", "32", "-vf", "room.vf", "-pXYZ", "room.oct"]).stdout
+    theirs = run(["rpict", "-x", "32", "-y", "32", "-vf", "room.vf", "-pXYZ", "-ps", "1", "-pj", "0",
+                  "-dt", "0", "room.oct"], cwd=EXAMPLES)
+    a, b = read_picture(ours), read_picture(theirs)
+    assert a.format == b.format == "32-bit_rle_xyze"
+    assert "PRIMARIES" not in "".join(a.header)
+    # X, Y (luminance, cd/m2) and Z of the whole picture as real rpict computes them
+    np.testing.assert_allclose(a.pixels.reshape(-1, 3).mean(0), b.pixels.reshape(-1, 3).mean(0), rtol=0.03)
+
+
+def test_oiio_outputs(picture, tmp_path):
+    import OpenImageIO as oiio
+    hdr = read_picture(picture).pixels
+    for ext in (".exr", ".tif", ".png"):
+        out = tmp_path / f"room{ext}"
+        p = rpict_gpu(["-x", "48", "-y", "48", "-vf", "room.vf", "-o", str(out), "room.oct"])
+        assert p.returncode == 0 and p.stdout == b"", p.stderr.decode()
+        img = oiio.ImageInput.open(str(out))
+        data = img.read_image()
+        desc = img.spec().getattribute("ImageDescription")
+        img.close()
+        assert data.shape == hdr.shape and "VIEW=" in desc
+        if ext != ".png":   # float radiance, equal to the RGBE picture's to its precision
+            # (RGBE keeps 8 bits relative to each pixel's largest channel)
+            assert np.all(np.abs(data - hdr) <= 0.01 * hdr.max(axis=-1, keepdims=True) + 1e-6)
+
+
+def test_never_clobbers(tmp_path):
+    for name in ("old.hdr", "old.exr"):
+        out = tmp_path / name
+        out.write_bytes(b"precious")
+        p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-o", str(out), "room.oct"])
+        assert p.returncode == 1 and out.read_bytes() == b"precious"
+        assert p.stderr.decode().count("\n") == 1 and "fatal" in p.stderr.decode()
+
+
+BAD = [
+    (["nosuch.oct"], "nosuch.oct"),
+    (["-vf", "nosuch.vf", "room.oct"], 'cannot open view file "nosuch.vf"'),
+    (["-qq", "room.oct"], "command line error at '-qq'"),
+    (["-x", "abc", "room.oct"], "command line error at '-x'"),
+    (["-vth", "-vh", "200", "room.oct"], "illegal"),
+    (["room.rad"], "room.rad"),
+]
+
+
+@pytest.mark.parametrize("args,message", BAD)
+def test_bad_input_one_line(args, message):
+    p = rpict_gpu(args)
+    err = p.stderr.decode()
+    assert p.returncode == 1 and p.stdout == b""
+    assert err.startswith("rpict-gpu: fatal - ") and message in err and err.count("\n") == 1, err
+    assert "Traceback" not in err
+
+
+def test_octree_from_stdin(picture):
+    data = (EXAMPLES / "room.oct").read_bytes()
+    p = rpict_gpu(["-x", "48", "-y", "48", "-vf", "room.vf"], input=data)
+    assert p.returncode == 0, p.stderr.decode()
+    np.testing.assert_array_equal(read_picture(p.stdout).pixels, read_picture(picture).pixels)
+
+
+def test_unhonoured_options_warn_once():
+    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "-ps", "4", "-ab", "2", "room.oct"])
+    err = p.stderr.decode()
+    assert p.returncode == 0
+    assert err.count("-dp") == 1 and "every pixel is computed" in err and "-ab 2" in err
+    quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "room.oct"])
+    assert b"-dp" not in quiet.stderr
+
+
+def test_defaults_and_version():
+    ours = rpict_gpu(["-defaults"]).stdout.decode()
+    theirs = run(["rpict", "-defaults"]).decode()
+    assert ours.startswith(theirs)
+    assert "rpict-gpu" in rpict_gpu(["-version"]).stdout.decode()
+
+
+def test_progress_report():
+    p = rpict_gpu(["-t", "1", "-x", "16", "-y", "16", "-vf", "room.vf", "room.oct"])
+    err = p.stderr.decode()
+    assert "100.00% after" in err and "rays/s" in err
