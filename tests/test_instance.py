@@ -50,7 +50,7 @@ def test_porsches_bbox_and_cache(in_rt):
     assert ins[0].xf.args == ("-rx", "90", "-s", ".15", "-t", "-4", "2", "1")
     assert ins[0].xf.sca == pytest.approx(0.15)
     assert_bbox(scene_bbox(s, ins), getbbox(["porsches.rad"], RT))
-    assert all(x.path == str(RT / "porsche.octf") for x in ins)
+    assert all(os.path.realpath(x.path) == os.path.realpath(RT / "porsche.octf") for x in ins)
 
 
 def test_women_meshes_bbox(in_rt, tmp_path):
