@@ -91,10 +91,21 @@ def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspec
     return lines
 
 
+def _progress_bar():
+    """A progress bar on stderr when it is a terminal (and no -t)."""
+    def bar(done: int, total: int, rays: int = 0) -> None:
+        n = 40 * done // total
+        sys.stderr.write(f"\r{PROGNAME}: [{'#' * n}{' ' * (40 - n)}] {100.0 * done / total:5.1f}%")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+    return bar
+
+
 def _progress_printer(opts, t0: float):
     """-t N: rpict's report line every N seconds, on stderr."""
     if opts.t <= 0:
-        return None
+        return _progress_bar() if sys.stderr.isatty() else None
     last = [t0]
 
     def report(done: int, total: int, rays: int = 0) -> None:

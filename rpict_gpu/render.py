@@ -268,6 +268,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     kernel = make_kernel(compiled.features)
     t0 = time.perf_counter()
     band = max(1, min(height, (1 << 20) // max(width, 1)))
+    if progress is not None:                 # about 20 reports over the picture
+        band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
     counter = wp.zeros(1, dtype=wp.int64, device=device)
     result = np.empty((height, width, 4), dtype=np.float32)
