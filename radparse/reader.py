@@ -30,12 +30,12 @@ import subprocess
 import sys
 import warnings
 from array import array
-from itertools import repeat
 
 import numpy as np
 
 from .errors import RadError, warn
 from .otypes import MOD_ALIAS, OTYPES, OVOID, TYPE_INDEX, ismodifier
+from .plainrun import PARALLEL_MIN, RUN_BYTES, PlainRun, parse_parallel, parse_plain
 from .scene import Scene, Source
 
 VOIDID = "void"
@@ -55,13 +55,7 @@ _FLT_WORD = re.compile(_FLT + rb"\Z")
 _BAD_CHAR = re.compile(rb"[^0-9eE+\-.\s]")
 _reals_skip: dict[int, re.Pattern] = {}
 _TYPE_BYTES = {name.encode(): i for name, i in TYPE_INDEX.items()}
-# a run of objects with no string arguments: the head, then every following
-# numeric-looking word (possessive: no backtracking); see SceneReader._bulk_run
-_RUN = re.compile(rb"""(\s*([^\s"'#!][^\s]*)\s+([A-Za-z][A-Za-z0-9]*)\s+([^\s"']\S*)\s+0\s+0\s+(\d+)"""
-                  rb"""((?:\s+[-+.0-9eE]+(?!\S))*+))""")
-_RUN_BYTES = 4 << 20      # bytes of file per findall
-_SPACE = np.zeros(256, dtype=bool)
-_SPACE[[9, 10, 11, 12, 13, 32]] = True
+_MOD_TYPES = np.array([ismodifier(t) for t in range(len(OTYPES))])
 _IS_MODIFIER = [ismodifier(t) for t in range(len(OTYPES))]
 
 
@@ -163,6 +157,12 @@ class SceneReader:
         blk = _Block()
         n = len(data)
         pos = 0
+        if n >= PARALLEL_MIN:                 # a big file of plain objects: several processes
+            runs = parse_parallel(data)
+            if runs is not None:
+                for run in runs:
+                    self._take_run(run, data, blk, src)
+                pos = n
         while True:
             pos = _WS.match(data, pos).end()
             if pos >= n:
@@ -187,95 +187,55 @@ class SceneReader:
 
     # ---- objects ----------------------------------------------------------
     def _bulk_run(self, data: bytes, pos: int, blk: _Block, src: int) -> int:
-        """Read a run of consecutive fast-path objects in bulk; returns where
-        the run stopped (``pos`` if the object at ``pos`` is not one).
+        """A run of plain objects from ``pos`` (radparse.plainrun); returns
+        where it stopped (``pos`` if the object at ``pos`` is not plain)."""
+        run = parse_plain(data, pos, len(data), max_bytes=RUN_BYTES)
+        if run is None:
+            return pos
+        self._take_run(run, data, blk, src)
+        return run.end
 
-        _RUN takes an object's head and then *every* following
-        numeric-looking word.  findall collects a chunk of such matches in
-        one call; the run is the prefix whose matches are contiguous in the
-        file (their texts joined equal the file's bytes) and whose word
-        counts equal their declared counts, so every accepted object
-        consumed exactly the nR words Radiance's readfargs reads."""
-        n = len(data)
-        stop = min(n, pos + _RUN_BYTES)
-        found = _RUN.findall(data, pos, stop)
-        if stop < n and found:
-            found.pop()                        # may be cut by the chunk's end
-        if not found:
-            return pos
-        whole, mods, tnames, names, nrs, reals = zip(*found)
-        k = len(whole)
-        if b"".join(whole) != data[pos:pos + sum(map(len, whole))]:
-            # a gap (comment, command, other object): the contiguous prefix
-            lo, hi = 0, k
-            while lo < hi:
-                mid = (lo + hi + 1) // 2
-                if b"".join(whole[:mid]) == data[pos:pos + sum(map(len, whole[:mid]))]:
-                    lo = mid
-                else:
-                    hi = mid - 1
-            k = lo
-        if k == 0:
-            return pos
-        tlist = list(map(_TYPE_BYTES.get, tnames[:k], repeat(-1)))
-        nr = list(map(int, nrs[:k]))
-        tarr = np.array(tlist, dtype=np.int64)
-        bad = (tarr < 0) | (tarr == MOD_ALIAS) | (
-            np.fromiter(map(len, map(bytes.split, reals[:k])), dtype=np.int64, count=k) != np.array(nr))
-        if b"inherit" in mods[:k]:
-            bad |= np.array([m == b"inherit" for m in mods[:k]])
-        if bad.any():                          # the first object we cannot take
-            k = int(np.argmax(bad))
-            if k == 0:
-                return pos
-            tlist, nr = tlist[:k], nr[:k]
-        ends = np.cumsum(np.fromiter(map(len, whole[:k]), dtype=np.int64, count=k)) + pos
-        heads = [pos] + ends[:-1].tolist()
+    def _take_run(self, run: PlainRun, data: bytes, blk: _Block, src: int) -> None:
+        """Bind a run's modifiers in order (modifier definitions inside it
+        enter the table as they come) and append its objects to the block."""
+        k = len(run)
+        if run.vals is None:                   # a word strtod cannot read: find it
+            starts = np.concatenate(([0], np.cumsum(run.nr)))
+            for i in range(k):
+                m = _FAST_HEAD.match(data, _WS.match(data, int(run.heads[i])).end())
+                for w in data[m.end():m.end() + 64 * int(run.nr[i]) + 64].split()[:int(run.nr[i])]:
+                    if not _FLT_WORD.match(w):
+                        raise RadError(f'bad real argument "{_decode(w)}"', self._where(src, int(run.heads[i])))
+            raise RadError("bad real arguments", self._where(src, int(run.heads[0])))
+        tlist = run.otype.tolist()
         first = len(self.scene) + len(blk.names)
         blk.convert(data, self.scene.sources[src])       # keep the reals in order
-        omod = list(map(self._modcache.get, mods[:k]))
-        modpos = [i for i in range(k) if _IS_MODIFIER[tlist[i]]]
-        if None in omod or modpos:
+        modpos = np.flatnonzero(_MOD_TYPES[run.otype]).tolist()
+        omod: list[int] = []
+        starts = np.concatenate(([0], np.cumsum(run.nr))) if modpos else None
+        lo = 0
+        for hi in modpos + [k]:
+            # the objects before the next modifier definition: bind their
+            # distinct modifier words once, then map
+            seg = run.mods[lo:hi + 1] if hi < k else run.mods[lo:hi]
             cache = self._modcache
-            for i in range(k):
-                om = cache.get(mods[i])
-                if om is None:
-                    hp = _WS.match(data, heads[i]).end()
-                    om = self._lookup(_decode(mods[i]), tlist[i], data, hp, src)
-                    cache[mods[i]] = om
-                omod[i] = om
-                t = tlist[i]
-                if _IS_MODIFIER[t]:
-                    nm = _decode(names[i])
-                    rv = _parse_reals(reals[i], self._where(src, heads[i]), OTYPES[t], nm)
-                    blk.fixed[len(blk.names) + i] = rv
-                    self._insert(first + i, nm, t, om, (), rv)
-                    cache = self._modcache
-        surf_reals = reals[:k] if not modpos else [r for i, r in enumerate(reals[:k])
-                                                   if not _IS_MODIFIER[tlist[i]]]
-        nsurf = sum(nr) - sum(nr[i] for i in modpos)
-        if nsurf:
-            with warnings.catch_warnings():
-                warnings.simplefilter("error", DeprecationWarning)
-                try:
-                    vals = np.fromstring(b" ".join(surf_reals), dtype=np.float64, sep=" ")
-                except (DeprecationWarning, ValueError):
-                    vals = np.zeros(0)
-            if len(vals) != nsurf:             # a word isflt refuses, e.g. "1e" or "."
-                for i in range(k):
-                    for w in reals[i].split():
-                        if not _FLT_WORD.match(w):
-                            raise RadError(f'bad real argument "{_decode(w)}"', self._where(src, heads[i]))
-                raise RadError("bad real arguments", self._where(src, pos))
-            blk.fast.append(vals)
-        blk.otype.extend(tlist[:k])
+            for mb in set(seg) - cache.keys():
+                i = lo + seg.index(mb)
+                cache[mb] = self._lookup(_decode(mb), tlist[i], data, int(run.heads[i]), src)
+            omod.extend(map(cache.get, seg))
+            if hi < k:                         # a modifier defined in the run
+                nm = _decode(run.names[hi])
+                self._insert(first + hi, nm, tlist[hi], omod[hi], (),
+                             run.vals[starts[hi]:starts[hi + 1]].copy())
+            lo = hi + 1
+        blk.fast.append(run.vals)
+        blk.otype.extend(tlist)
         blk.omod.extend(omod)
-        blk.names.extend(names[:k])
+        blk.names.extend(run.names)
         blk.sargs.extend([()] * k)
-        blk.fcount.extend(nr)
-        blk.pos.extend(heads)      # the blank before each head: Source.where skips it
-        blk.nreal += sum(nr)
-        return int(ends[-1])
+        blk.fcount.extend(run.nr.tolist())
+        blk.pos.extend(run.heads.tolist())    # the blank before each head: Source.where skips it
+        blk.nreal += int(run.nr.sum())
 
     def _object(self, data: bytes, pos: int, blk: _Block, src: int) -> int:
         m = _FAST_HEAD.match(data, pos)

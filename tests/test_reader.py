@@ -175,3 +175,32 @@ def test_random_damage_never_crashes(data):
         read_bytes(text, "damaged.rad")
     except RadError as e:
         assert e.where and e.where.startswith("damaged.rad:")
+
+
+def test_parallel_reading_equals_sequential(tmp_path, monkeypatch):
+    """Big files of plain objects are split over processes (plainrun); the
+    objects, their numbering and modifier bindings equal real oconv's."""
+    import radparse.reader as reader
+    rng = np.random.default_rng(3)
+    lines = ["# a generated scene\nvoid plastic a 0 0 5 .5 .5 .5 0 0\n"]
+    for i in range(6000):
+        if i % 1500 == 700:          # a redefinition part way: later objects bind to it
+            lines.append(f"void plastic a 0 0 5 .{i % 9} .5 .5 0 0\n# comment {i}\n")
+        if i % 2000 == 1000:
+            lines.append(f"a plastic b{i} 0 0 5 .1 .2 .3 0 0\n")
+        m = "b" + str(1000 + 2000 * ((i - 1000) // 2000)) if i > 1000 and i % 3 == 0 else "a"
+        x, y = rng.uniform(0, 10, 2)
+        lines.append(f"{m} polygon p{i}\n0\n0\n9\t{x:.5g} {y:.5g} 0  {x + 1:.5g} {y:.5g} 0\n  {x:.5g} {y + 1:.5g} .5\n")
+    (tmp_path / "gen.rad").write_text("".join(lines))
+    monkeypatch.chdir(tmp_path)
+    from radparse.plainrun import parse_parallel
+    runs = parse_parallel((tmp_path / "gen.rad").read_bytes(), 2)
+    assert runs is not None and len(runs) == 2          # the parallel path is taken
+    monkeypatch.setattr(reader, "PARALLEL_MIN", 1)
+    par = read_scene(["gen.rad"])
+    monkeypatch.setattr(reader, "PARALLEL_MIN", 1 << 62)
+    seq = read_scene(["gen.rad"])
+    assert_same_objects(par, seq)
+    assert par.modtab == seq.modtab
+    assert_same_objects(par, read_octree(str(_frozen(tmp_path, ["gen.rad"], tmp_path))).scene)
+    assert par.where(5000) == seq.where(5000)
