@@ -184,6 +184,9 @@ def parse_parallel(data: bytes, nproc: int | None = None) -> list[PlainRun] | No
     nproc = nproc or min(8, os.cpu_count() or 1)
     if nproc < 2:
         return None
+    # commands and quoted words end plain runs: such a file is read sequentially
+    if data.startswith(b"!") or b"\n!" in data or b'"' in data or b"'" in data:
+        return None
     import multiprocessing as mp
     try:
         ctx = mp.get_context("fork")
