@@ -204,3 +204,22 @@ def test_parallel_reading_equals_sequential(tmp_path, monkeypatch):
     assert par.modtab == seq.modtab
     assert_same_objects(par, read_octree(str(_frozen(tmp_path, ["gen.rad"], tmp_path))).scene)
     assert par.where(5000) == seq.where(5000)
+
+
+def test_benchmark_scenes_same_as_oconv(tmp_path, monkeypatch):
+    """The two benchmark scenes (bench/make_bench_scenes.py): every object as
+    real oconv freezes it, and the cube getinfo -d prints."""
+    import subprocess
+    import sys
+    from radparse.geometry import bounding_cube
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, str(root / "bench" / "make_bench_scenes.py"), str(tmp_path)], check=True,
+                   stdout=subprocess.DEVNULL)
+    monkeypatch.chdir(tmp_path)
+    for name in ("office", "hall"):
+        frozen = _frozen(tmp_path, [f"{name}.rad"], tmp_path)
+        ours = read_scene([f"{name}.rad"])
+        assert_same_objects(ours, read_octree(str(frozen)).scene)
+        cube = run(["getinfo", "-d", str(frozen)]).decode().split(":")[1].split()
+        org, size = bounding_cube(ours)
+        assert [f"{v:.12g}" for v in (*org, size)] == cube
