@@ -162,6 +162,8 @@ def run(argv: list[str]) -> int:
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
     except RadError as e:
         return _fatal(str(e))
+    if compiled.sources is None or not len(compiled.sources.kind):
+        _warn(opts, "no light sources found")        # marksources
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     import warp as wp

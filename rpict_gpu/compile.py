@@ -210,8 +210,8 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             ss[0] = _getperpendicular(d) * 0.5 * math.sqrt(ss2)
             ss[1] = np.cross(d, ss[0])
             rows.append((SRC_DISTANT, obj, d, d, ss, ss2, float(e["srad"][k]), rgb, maxrad, 1))
-        else:
-            warn(f"{scene.describe(obj)} cannot be a light source in Radiance; it is not a source")
+        else:   # marksources: no setsrc for this surface type
+            raise RadError(f"{scene.describe(obj)}: illegal material", scene.where(obj))
     if not rows:
         return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), ()]))
     cols = list(zip(*rows))

@@ -109,6 +109,16 @@ BAD = [
 ]
 
 
+def test_illegal_light_source(tmp_path):
+    """A cone cannot be a light source: rpict stops with "illegal material"."""
+    (tmp_path / "s.rad").write_text("void light l 0 0 3 1 1 1\nl cone c 0 0 8 0 0 0 0 0 1 .5 .1\n")
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
+    theirs = subprocess.run(["rpict", "-x", "8", "-y", "8", "s.oct"], cwd=tmp_path, capture_output=True)
+    ours = rpict_gpu(["-x", "8", "-y", "8", "s.oct"], cwd=tmp_path)
+    assert theirs.returncode != 0 and b"illegal material" in theirs.stderr
+    assert ours.returncode == 1 and b'cone "c": illegal material' in ours.stderr and ours.stdout == b""
+
+
 @pytest.mark.parametrize("args,message", BAD)
 def test_bad_input_one_line(args, message):
     p = rpict_gpu(args)
