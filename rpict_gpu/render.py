@@ -116,7 +116,8 @@ def make_kernel(features: frozenset):
         depth = float(-1.0)
         tacc = float(0.0)
         tmax = FHUGE
-        if rmax > 0.0:
+        limited = int(rmax > 0.0)          # -va: distant sources are beyond it
+        if limited != 0:
             tmax = rmax
         for step in range(256):
             h = intersect(scene, org, d, scene.eps, tmax)
@@ -124,7 +125,7 @@ def make_kernel(features: frozenset):
             if h.hit == 0:
                 if wp.static(has_distant):
                     i = distant_hit(scene, d)
-                    if i >= 0 and tmax >= FHUGE:
+                    if i >= 0 and limited == 0:
                         m = scene.obj_mat[scene.dsrc_obj[i]]
                         if m >= 0:
                             if scene.mat_kind[m] == MAT_LIGHT or scene.mat_kind[m] == MAT_GLOW:
@@ -147,6 +148,13 @@ def make_kernel(features: frozenset):
             kind = scene.mat_kind[m]
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW:
+                    if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind
+                        org = p
+                        tmax = tmax - h.t
+                        if first != 0:
+                            tacc = depth
+                            depth = -1.0
+                        continue
                     color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv))
                     break
             # plastic or metal (m_normal)
@@ -162,6 +170,7 @@ def make_kernel(features: frozenset):
                 pn = -pn                                # flipsurface
                 rod = -rod
             tmax = FHUGE
+            limited = 0
             # secondary rays leave from just off the surface, on the side the
             # ray came from (float32 cannot repeat Radiance's double hit tests)
             p = p + pn * (scene.eps * 10.0)

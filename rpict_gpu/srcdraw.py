@@ -179,7 +179,7 @@ def make_shadow_kernel(intersect, has_distant: bool):
             h = intersect(scene, o, r.dir, scene.eps, tmax)
             if h.hit == 0:
                 if wp.static(has_distant):
-                    if scene.src_kind[s] == SRC_DISTANT and tmax >= FHUGE:
+                    if scene.src_kind[s] == SRC_DISTANT and r.rmax <= 0.0:
                         i = distant_hit(scene, r.dir)
                         if i >= 0 and scene.dsrc_obj[i] == scene.src_obj[s]:
                             out[k] = scene.src_color[s]
