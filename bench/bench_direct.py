@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import os
 import shutil
 import subprocess
@@ -176,8 +177,12 @@ def main():
                "-vh", "80", "-vv", "60", "-x", str(W), "-y", str(W), "-w-", "-t", "1000"]
         cold, p1 = timed([*cmd, "-o", str(d / "a.hdr"), "s.oct"], genv, d)
         warm, p2 = timed([*cmd, "-o", str(d / "b.hdr"), "s.oct"], genv, d)
-        results["features"][label] = {"cold_s": cold, "warm_s": warm, "compile_s": cold - warm,
-                                      "summary": p2.stderr.decode().strip().splitlines()[-1:]}
+
+        def stages(proc):
+            line = [ln for ln in proc.stderr.decode().splitlines() if "kernels" in ln][-1]
+            return {k: float(v) for k, v in re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", line)}
+        results["features"][label] = {"cold_s": cold, "warm_s": warm, "cold_stages": stages(p1),
+                                      "warm_stages": stages(p2)}
     (out / "results.json").write_text(json.dumps(results, indent=1))
 
     print(f"\ncard: {card}   commit: {commit}   size: {W}x{H}")
@@ -191,9 +196,10 @@ def main():
               f"{r['gpu_warm_s']:9.2f} {r['stages_s']['render']:8.3f} {ps1 / r['gpu_warm_s']:8.1f} "
               f"{r['rays_per_s'] / 1e6:8.1f} {c['coherent_rays_per_s'] / 1e6:9.1f} "
               f"{c['incoherent_rays_per_s'] / 1e6:9.1f} {np.mean(mr):10.4f}")
-    print(f"{'features':16} {'cold s':>8} {'warm s':>8} {'compile s':>10}")
+    print(f"{'features':16} {'cold s':>8} {'warm s':>8} {'kernel compile s':>17} {'render s':>9}")
     for label, f in results["features"].items():
-        print(f"{label:16} {f['cold_s']:8.2f} {f['warm_s']:8.2f} {f['compile_s']:10.2f}")
+        print(f"{label:16} {f['cold_s']:8.2f} {f['warm_s']:8.2f} {f['cold_stages']['kernels']:17.2f} "
+              f"{f['warm_stages']['render']:9.3f}")
 
 
 if __name__ == "__main__":

@@ -158,15 +158,22 @@ def run(argv: list[str]) -> int:
         device = _choose_device(opts)
         from .camera import view_to_gpu
         from .compile import compile_scene
-        from .render import OptsGPU, render
+        from .render import OptsGPU, make_kernel, render
+        t_read = time.time()
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
     except RadError as e:
         return _fatal(str(e))
+    import warp as wp
+    t_scene = time.time()
+    wp.load_module(make_kernel(compiled.features).module, device=device)   # compile (or load cached)
+    if opts.dv and compiled.sources is not None and len(compiled.sources.kind):
+        from .render import make_source_ray_kernel
+        wp.load_module(make_source_ray_kernel(compiled.features).module, device=device)
+    t_kernel = time.time()
     if compiled.sources is None or not len(compiled.sources.kind):
         _warn(opts, "no light sources found")        # marksources
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
-    import warp as wp
     g = OptsGPU()
     g.ds, g.dj, g.dv, g.bv = float(opts.ds), float(opts.dj), int(opts.dv), int(opts.bv)
     g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
@@ -184,6 +191,7 @@ def run(argv: list[str]) -> int:
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
                      make_source_ray_kernel(compiled.features))
+    t_render = time.time()
     xyz = opts.out_prims == "XYZ"
     if xyz:
         # scolor_out with xyzprims: CIE XYZ in luminous units (WHTEFFICACY = 179 lm/W)
@@ -216,7 +224,10 @@ def run(argv: list[str]) -> int:
         sys.stdout.buffer.write(buf.getvalue())
         sys.stdout.buffer.flush()
     if opts.t > 0:
-        sys.stderr.write(f"{PROGNAME}: {result.rays} primary rays in {result.seconds:.3f} s "
+        t_end = time.time()
+        sys.stderr.write(f"{PROGNAME}: read {t_read - t0:.3f} s, scene {t_scene - t_read:.3f} s, "
+                         f"kernels {t_kernel - t_scene:.3f} s, render {t_render - t_kernel:.3f} s, "
+                         f"write {t_end - t_render:.3f} s; {result.rays} rays in {result.seconds:.3f} s "
                          f"({result.rays / max(result.seconds, 1e-9) / 1e6:.2f} M rays/s) on {device}\n")
     return 0
 
