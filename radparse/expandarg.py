@@ -25,6 +25,7 @@ from __future__ import annotations
 import os
 
 from .errors import RadError
+from .words import CSPACE, wordstring
 
 __all__ = ["expand_args", "expandarg", "wordstring"]
 
@@ -32,23 +33,7 @@ ENVEXPCHR = "$"
 FILEXPCHR = "@"
 MAXDEPTH = 64  # Radiance loops for ever on a file that names itself
 
-_CSPACE = " \t\n\v\f\r"
-
-
-def wordstring(text: str) -> list[str]:
-    """wordfile.c wordstring: split at C white space, no quoting."""
-    out: list[str] = []
-    cur: list[str] = []
-    for ch in text:
-        if ch in _CSPACE:
-            if cur:
-                out.append("".join(cur))
-                cur = []
-        else:
-            cur.append(ch)
-    if cur:
-        out.append("".join(cur))
-    return out
+_CSPACE = CSPACE
 
 
 def _expand_one(word: str) -> list[str] | None:

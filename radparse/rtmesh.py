@@ -384,11 +384,10 @@ def _checkmesh(mesh: Mesh, patches, nmats: int, tree: OctTree, name: str) -> Non
     if not len(P):
         warn(f"({name}): no patches in mesh")
         return
-    start, flags, nv = P[:, 0], P[:, 1], P[:, 2]
+    start, flags = P[:, 0], P[:, 1]
     if nouvbounds and ((flags & MT_UV) != 0).any():
         j = int(np.flatnonzero((flags & MT_UV) != 0)[0])
         raise RadError("unreferenced uv coordinates", f"{name}:byte {int(start[j])}")
-    tri = mesh.triangles
     mat = mesh.material.astype(np.int64)
     kind = mesh._kind
     tpatch = mesh.tri_ids.astype(np.int64) >> 10

@@ -21,7 +21,7 @@ Integer arguments are always 0 in Radiance 6 (IARGS is not defined).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import RadError
+from .words import CSPACE, fskip, wordstring
 
 __all__ = [
     "FTINY",
@@ -67,7 +68,7 @@ VIEWSTR = "VIEW="
 PROGNAME = "rpict"
 _ALTNAMES = (VIEWSTR, "rpict", "rvu", "rpiece", "rxpiece", "pinterp", "rview")
 
-_CSPACE = " \t\n\v\f\r"  # C isspace() in the "C" locale
+_CSPACE = CSPACE
 _FLTDELIM = " \t\r\n"  # badarg(): isfltd(s, " \t\r\n")
 _MAXLINE = 2048  # common/header.c
 
@@ -115,48 +116,7 @@ class View:
 # Number checks of common/words.c and common/badarg.c
 
 
-def _iskip(s: str, i: int) -> int | None:
-    """words.c iskip: index after an integer starting at s[i], or None."""
-    n = len(s)
-    while i < n and s[i] in _CSPACE:
-        i += 1
-    if i < n and s[i] in "+-":
-        i += 1
-    if i >= n or not s[i].isdigit() or not s[i].isascii():
-        return None
-    while i < n and s[i].isascii() and s[i].isdigit():
-        i += 1
-    return i
-
-
-def _fskip(s: str, i: int = 0) -> int | None:
-    """words.c fskip: index after a float starting at s[i], or None."""
-    n = len(s)
-    while i < n and s[i] in _CSPACE:
-        i += 1
-    if i < n and s[i] in "+-":
-        i += 1
-    start = i
-    cp = i
-
-    def isdig(k: int) -> bool:
-        return k < n and "0" <= s[k] <= "9"
-
-    while isdig(cp):
-        cp += 1
-    if cp < n and s[cp] == ".":
-        cp += 1
-        start += 1
-        while isdig(cp):
-            cp += 1
-    if cp == start:
-        return None
-    if cp < n and s[cp] in "eE":
-        cp += 1
-        if cp < n and s[cp] in _CSPACE:
-            return None
-        return _iskip(s, cp)
-    return cp
+_fskip = fskip
 
 
 def _atof(s: str) -> float | None:
@@ -303,20 +263,7 @@ def sscanview(view: View, text: str, strict: bool = False) -> int:
     return nvopts
 
 
-def _csplit(text: str) -> list[str]:
-    """Split on C isspace() characters only."""
-    out = []
-    cur = []
-    for ch in text:
-        if ch in _CSPACE:
-            if cur:
-                out.append("".join(cur))
-                cur = []
-        else:
-            cur.append(ch)
-    if cur:
-        out.append("".join(cur))
-    return out
+_csplit = wordstring
 
 
 def isview(line: str, progname: str | None = None) -> bool:

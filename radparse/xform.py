@@ -19,41 +19,17 @@ positive (``getinstance``).
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import RadError
+from .words import atof, atoi, isfltd, isintd
 
 PI = 3.14159265358979323846
 _D2R = PI / 180.
 
-# common/words.c: iskip / fskip, checked with delimiters " \t\r\n" (or NUL)
-_ISINT = re.compile(r"\s*[-+]?\d+(?=[ \t\r\n]|\Z)", re.S)
-_ISFLT = re.compile(r"\s*[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE](?!\s)[-+]?\d+)?(?=[ \t\r\n]|\Z)", re.S)
-
-
-def _isintd(s: str) -> bool:
-    return _ISINT.match(s) is not None
-
-
-def _isfltd(s: str) -> bool:
-    return _ISFLT.match(s) is not None
-
-
-_ATOF = re.compile(r"\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)")
-_ATOI = re.compile(r"\s*([-+]?\d+)")
-
-
-def _atof(s: str) -> float:
-    m = _ATOF.match(s)
-    return float(m.group(1)) if m else 0.0
-
-
-def _atoi(s: str) -> int:
-    m = _ATOI.match(s)
-    return int(m.group(1)) if m else 0
+_isintd, _isfltd, _atof, _atoi = isintd, isfltd, atof, atoi
 
 
 def _badarg(args, i: int, fl: str) -> bool:

@@ -22,8 +22,8 @@ import numpy as np
 import warp as wp
 
 from radparse import otypes as ot
-from radparse.errors import RadError, warn
-from radparse.geometry import analytic, face_setup, triangulate
+from radparse.errors import RadError
+from radparse.geometry import analytic, triangulate
 from radparse.scene import Scene
 
 FTINY = 1e-6

@@ -59,6 +59,7 @@ from typing import IO, Iterable
 from radparse.errors import RadError
 from radparse.expandarg import expandarg, wordstring
 from radparse.view import View, parse_view_option, setview
+from radparse.words import CSPACE, DELIM, atof, atoi, fskip, isfltd, isintd, iskip, isprint
 
 __all__ = [
     "UsageError",
@@ -108,8 +109,8 @@ class UsageError(RadError):
 # ---------------------------------------------------------------------------
 # C conversions (common/words.c, badarg.c, atoi, float)
 
-_CSPACE = " \t\n\v\f\r"  # isspace() in the "C" locale
-_DELIM = " \t\r\n"  # badarg's delimiter set for isintd/isfltd
+_CSPACE = CSPACE
+_DELIM = DELIM
 
 
 def _f32(x: float) -> float:
@@ -120,51 +121,7 @@ def _f32(x: float) -> float:
         return float("inf") if x > 0 else float("-inf")
 
 
-def _iskip(s: str, i: int = 0) -> int | None:
-    n = len(s)
-    while i < n and s[i] in _CSPACE:
-        i += 1
-    if i < n and s[i] in "+-":
-        i += 1
-    if i >= n or not ("0" <= s[i] <= "9"):
-        return None
-    while i < n and "0" <= s[i] <= "9":
-        i += 1
-    return i
-
-
-def _fskip(s: str, i: int = 0) -> int | None:
-    n = len(s)
-    while i < n and s[i] in _CSPACE:
-        i += 1
-    if i < n and s[i] in "+-":
-        i += 1
-    start = cp = i
-    while cp < n and "0" <= s[cp] <= "9":
-        cp += 1
-    if cp < n and s[cp] == ".":
-        cp += 1
-        start += 1
-        while cp < n and "0" <= s[cp] <= "9":
-            cp += 1
-    if cp == start:
-        return None
-    if cp < n and s[cp] in "eE":
-        cp += 1
-        if cp < n and s[cp] in _CSPACE:
-            return None
-        return _iskip(s, cp)
-    return cp
-
-
-def _isintd(s: str) -> bool:
-    e = _iskip(s)
-    return e is not None and (e == len(s) or s[e] in _DELIM)
-
-
-def _isfltd(s: str) -> bool:
-    e = _fskip(s)
-    return e is not None and (e == len(s) or s[e] in _DELIM)
+_iskip, _fskip, _isintd, _isfltd, _isprint, _atoi, _atof = iskip, fskip, isintd, isfltd, isprint, atoi, atof
 
 
 def _isstr(s: str) -> bool:
@@ -176,30 +133,6 @@ def _isstr(s: str) -> bool:
     if k >= len(s) or not _isprint(s[k]):
         return False
     return all(_isprint(c) or c in _CSPACE for c in s[k:])
-
-
-def _isprint(c: str) -> bool:
-    """isprint() in the "C" locale: ASCII 0x20..0x7e only."""
-    return " " <= c <= "~"
-
-
-def _atoi(s: str) -> int:
-    """C atoi as glibc does it: (int)strtol(s), i.e. clamp to 64 bits, then
-    keep the low 32 bits (two's complement)."""
-    e = _iskip(s)
-    if e is None:
-        return 0
-    v = int(s[:e].strip(_CSPACE))
-    v = max(-(1 << 63), min((1 << 63) - 1, v))
-    v &= 0xFFFFFFFF
-    return v - (1 << 32) if v >= (1 << 31) else v
-
-
-def _atof(s: str) -> float:
-    e = _fskip(s)
-    if e is None:
-        return 0.0
-    return float(s[:e].strip(_CSPACE))
 
 
 _KIND = {"i": "an integer", "f": "a number", "s": "a string"}

@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, MAT_PLASTIC, SceneGPU
+from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, SceneGPU
 from .direct import make_direct
 from .materials.normal import gaussamp_dir, normal_setup
 from .trace import FHUGE, distant_hit, make_intersect

@@ -3,7 +3,6 @@ Radiance tools, bad input refused in one line, files never clobbered."""
 
 from __future__ import annotations
 
-import os
 import subprocess
 import sys
 from pathlib import Path

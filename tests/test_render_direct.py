@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import SCENES, run
+from radiance_tools import run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
