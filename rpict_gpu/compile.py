@@ -2,10 +2,11 @@
 
 What is here, in the order the renderer needs it:
 
-- ``find_materials``: each surface's material, following the modifier chain
+- ``MaterialTable``: each surface's material, following the modifier chain
   as Radiance's ``findmaterial``/``m_alias`` do (patterns are skipped with a
   warning until the calc-language issue lands);
-- ``Materials``: the material table (type, colour, spec, roughness);
+- ``_add_instances``: instances and meshes flattened into world triangles
+  and primitives;
 - ``light_sources``: the direct light sources, set up as ``rt/srcsupp.c``
   ``fsetsrc``/``sphsetsrc``/``ssetsrc`` do;
 - ``compile_scene``: everything on a Warp device, plus ``features``, the
@@ -42,65 +43,69 @@ PRIM_KINDS = {"sphere": PRIM_SPHERE, "bubble": PRIM_BUBBLE, "cone": PRIM_CONE, "
               "cylinder": PRIM_CYLINDER, "tube": PRIM_TUBE, "ring": PRIM_RING}
 
 
-def find_materials(scene: Scene, objs: np.ndarray, unsupported: set[str]) -> tuple[np.ndarray, list]:
-    """Material of each object in ``objs`` as (material-table index array,
-    table of (kind, reals, object index)).  Index -1 is void: rays pass."""
-    cache: dict[int, int] = {}
-    table: list[tuple[int, np.ndarray, int]] = []
-    otype = scene.otype
-    omod = scene.omod
+class MaterialTable:
+    """The materials surfaces use, found by following modifier chains as
+    Radiance's ``findmaterial``/``m_alias`` do (patterns are skipped, and
+    named in ``unsupported``, until the calc-language issue lands).  Rows
+    are (kind, reals, object index in its scene); index -1 is void."""
 
-    def resolve(m: int) -> int:
+    def __init__(self, unsupported: set[str]):
+        self.rows: list[tuple[int, np.ndarray, int]] = []
+        self.unsupported = unsupported
+        self._cache: dict[tuple[int, int], int] = {}
+
+    def of_modifier(self, scene: Scene, m: int) -> int:
+        """The material row of modifier ``m`` of ``scene`` (-1 for void)."""
+        key = (id(scene), m)
+        got = self._cache.get(key)
+        if got is not None:
+            return got
         start = m
-        if m in cache:
-            return cache[m]
-        seen = 0
-        while m != ot.OVOID:
-            seen += 1
-            if seen > 10000:
-                raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
+        otype, omod = scene.otype, scene.omod
+        idx = -1
+        for _ in range(10000):
+            if m == ot.OVOID:
+                break
             t = int(otype[m])
-            name = ot.OTYPES[t]
+            src_obj = m
             if t == ot.MOD_ALIAS:
-                if scene.sargs[m]:
-                    # m_alias: a copy of the referenced material with the alias's modifier
-                    ref = scene.lastmod(m, scene.sargs[m][0])
-                    if ref == ot.OVOID:
-                        raise RadError(f'cannot find alias reference "{scene.sargs[m][0]}"', scene.where(m))
-                    m_real = ref
-                    while int(otype[m_real]) == ot.MOD_ALIAS and not scene.sargs[m_real]:
-                        m_real = int(omod[m_real])
-                    if int(otype[m_real]) == ot.MOD_ALIAS:
-                        m = m_real
-                        continue
-                    t = int(otype[m_real])
-                    name = ot.OTYPES[t]
-                    src_obj = m_real
-                else:
-                    m = int(omod[m])
+                if not scene.sargs[m]:
+                    m = int(omod[m])             # a pure pass-through alias
                     continue
-            else:
-                src_obj = m
+                # m_alias: a copy of the referenced material with the alias's modifier
+                ref = scene.lastmod(m, scene.sargs[m][0])
+                if ref == ot.OVOID:
+                    raise RadError(f'cannot find alias reference "{scene.sargs[m][0]}"', scene.where(m))
+                while int(otype[ref]) == ot.MOD_ALIAS and not scene.sargs[ref]:
+                    ref = int(omod[ref])
+                if int(otype[ref]) == ot.MOD_ALIAS:
+                    m = ref
+                    continue
+                src_obj = ref
+                t = int(otype[ref])
+            name = ot.OTYPES[t]
             if ot.ismaterial(t):
-                if name not in _KIND:
-                    unsupported.add(name)
-                    idx = -1
-                else:
+                if name in _KIND:
                     reals = scene.reals(src_obj)
                     if len(reals) != _NARGS[name] or scene.sargs[src_obj]:
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
-                    table.append((_KIND[name], reals.copy(), src_obj))
-                    idx = len(table) - 1
-                cache[start] = idx
-                return idx
-            unsupported.add(name)            # a pattern, texture or mixture
+                    self.rows.append((_KIND[name], reals.copy(), src_obj))
+                    idx = len(self.rows) - 1
+                else:
+                    self.unsupported.add(name)
+                break
+            self.unsupported.add(name)           # a pattern, texture or mixture
             m = int(omod[m])
-        cache[start] = -1
-        return -1
+        else:
+            raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
+        self._cache[key] = idx
+        return idx
 
-    mat = np.array([resolve(int(omod[o])) for o in objs], dtype=np.int32)
-    return mat, table
+    def of_objects(self, scene: Scene, objs) -> np.ndarray:
+        """The material row of each surface object in ``objs``."""
+        omod = scene.omod
+        return np.array([self.of_modifier(scene, int(omod[o])) for o in objs], dtype=np.int32)
 
 
 @dataclass
@@ -223,10 +228,12 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
 @wp.struct
 class SceneGPU:
     mesh: wp.uint64
-    tri_obj: wp.array(dtype=wp.int32)
+    tri_obj: wp.array(dtype=wp.int32)          # top-level object (-1 inside instances)
+    tri_mat: wp.array(dtype=wp.int32)          # material row (-1 void)
     prim_bvh: wp.uint64                        # analytic primitives (PRIM_*)
     prim_type: wp.array(dtype=wp.int32)
     prim_obj: wp.array(dtype=wp.int32)
+    prim_mat: wp.array(dtype=wp.int32)
     prim_p0: wp.array(dtype=wp.vec3)           # centre (sphere, ring) or first end
     prim_axis: wp.array(dtype=wp.vec3)         # unit axis (cone family) or ring normal
     prim_al: wp.array(dtype=float)             # axis length
@@ -235,7 +242,7 @@ class SceneGPU:
     dsrc_dir: wp.array(dtype=wp.vec3)          # distant sources (any material)
     dsrc_ss2: wp.array(dtype=float)
     dsrc_obj: wp.array(dtype=wp.int32)
-    obj_mat: wp.array(dtype=wp.int32)          # object -> material (-1 void)
+    dsrc_mat: wp.array(dtype=wp.int32)
     mat_kind: wp.array(dtype=wp.int32)
     mat_color: wp.array(dtype=wp.vec3)
     mat_spec: wp.array(dtype=float)
@@ -313,14 +320,111 @@ def _prims(ana: dict) -> dict | None:
     return {k: v[order] for k, v in out.items()}
 
 
-def compile_scene(scene: Scene, device, cube_size: float | None = None) -> CompiledScene:
+def _transform_prims(pr: dict, xfs: list) -> dict:
+    """Primitives of an instance placed in the world: points and axes
+    through each transform in turn, radii and lengths scaled (xf.c)."""
+    out = dict(pr)
+    p0, axis, al, r0, r1 = pr["p0"], pr["axis"], pr["al"], pr["r0"], pr["r1"]
+    for xf in xfs:
+        ring = pr["type"] == PRIM_RING
+        p1 = p0 + axis * al[:, None]
+        p0 = xf.points(p0)
+        p1 = xf.points(p1)
+        ax = xf.vectors(axis)
+        ax /= np.maximum(np.linalg.norm(ax, axis=1, keepdims=True), 1e-300)
+        al = np.where(ring, 0.0, np.linalg.norm(p1 - p0, axis=1))
+        axis = np.where(ring[:, None], ax, (p1 - p0) / np.maximum(al, 1e-300)[:, None])
+        r0, r1 = xf.radii(r0), xf.radii(r1)
+    out.update(p0=p0, axis=axis, al=al, r0=r0, r1=r1)
+    # bounds again, as _prims computes them
+    sph = (pr["type"] == PRIM_SPHERE) | (pr["type"] == PRIM_BUBBLE)
+    ring = pr["type"] == PRIM_RING
+    s_ = np.sqrt(np.clip(1.0 - axis ** 2, 0.0, 1.0))
+    p1 = p0 + axis * al[:, None]
+    lo = np.minimum(p0 - r0[:, None] * s_, p1 - r1[:, None] * s_)
+    hi = np.maximum(p0 + r0[:, None] * s_, p1 + r1[:, None] * s_)
+    lo = np.where(sph[:, None], p0 - r0[:, None], np.where(ring[:, None], p0 - r1[:, None] * s_, lo))
+    hi = np.where(sph[:, None], p0 + r0[:, None], np.where(ring[:, None], p0 + r1[:, None] * s_, hi))
+    out.update(lo=lo, hi=hi)
+    return out
+
+
+@dataclass
+class Geometry:
+    """Triangles and primitives in the world, each with its material row and
+    (for top-level objects, which can be light sources) its object index."""
+
+    vertices: list = field(default_factory=list)
+    indices: list = field(default_factory=list)
+    tri_mat: list = field(default_factory=list)
+    tri_obj: list = field(default_factory=list)
+    prims: list = field(default_factory=list)
+    nvert: int = 0
+
+    def add_triangles(self, v, idx, mat, obj) -> None:
+        self.vertices.append(np.asarray(v, np.float64))
+        self.indices.append(np.asarray(idx, np.int64) + self.nvert)
+        self.tri_mat.append(np.asarray(mat, np.int32))
+        self.tri_obj.append(np.asarray(obj, np.int32))
+        self.nvert += len(v)
+
+
+def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupported: set, xfs: list,
+                   override: int | None, loader, cache: dict) -> None:
+    """Instances and meshes of ``scene`` flattened into ``geo`` (not light
+    sources: Radiance ignores them as sources).  ``override``: the material
+    of an enclosing instance whose modifier is not void (instance.c: it
+    replaces every material inside)."""
+    from radparse.instance import resolve_instances
+    for inst in resolve_instances(scene, loader):
+        chain = [inst.xf] + xfs
+        mod = int(scene.omod[inst.index])
+        ovr = override
+        if ovr is None and mod != ot.OVOID:
+            ovr = table.of_modifier(scene, mod)
+        if inst.octree is not None:
+            sub = inst.octree.scene
+            if inst.path not in cache:
+                t = triangulate(sub, warnings=False)
+                cache[inst.path] = (t, _prims(analytic(sub, warnings=False)))
+            t, pr = cache[inst.path]
+            mats = (np.full(len(t.obj), ovr, np.int32) if ovr is not None
+                    else table.of_objects(sub, t.obj) if len(t.obj) else np.zeros(0, np.int32))
+            v = t.vertices.astype(np.float64)
+            for xf in chain:
+                v = xf.points(v)
+            idx = t.indices[:, ::-1] if sum(x.mirrored for x in chain) % 2 else t.indices
+            geo.add_triangles(v, idx, mats, np.full(len(mats), -1))
+            if pr is not None:
+                q = _transform_prims(pr, chain)
+                q["mat"] = (np.full(len(pr["obj"]), ovr, np.int32) if ovr is not None
+                            else table.of_objects(sub, pr["obj"]))
+                q["obj"] = np.full(len(pr["obj"]), -1, np.int32)
+                geo.prims.append(q)
+            _add_instances(geo, sub, table, unsupported, chain, ovr, loader, cache)
+        else:
+            mesh = inst.mesh
+            if mesh.normals is not None:
+                unsupported.add("mesh vertex normals (flat shading used)")
+            if ovr is not None:
+                mats = np.full(len(mesh.triangles), ovr, np.int32)
+            else:
+                rows = np.array([table.of_modifier(mesh.materials, i) for i in range(len(mesh.materials))] or [0],
+                                np.int32)
+                mats = np.where(mesh.material >= 0, rows[np.maximum(mesh.material, 0)], -1).astype(np.int32)
+            v = mesh.vertices
+            for xf in chain:
+                v = xf.points(v)
+            idx = mesh.triangles[:, ::-1] if sum(x.mirrored for x in chain) % 2 else mesh.triangles
+            geo.add_triangles(v, idx, mats, np.full(len(mats), -1))
+
+
+def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None) -> CompiledScene:
     """The scene on ``device``: triangles, primitives, materials, sources."""
     unsupported: set[str] = set()
+    table = MaterialTable(unsupported)
     tris = triangulate(scene)
     ana = analytic(scene)
-    for t in ("instance", "mesh"):
-        if np.any(scene.otype == ot.TYPE_INDEX[t]):
-            unsupported.add(t)
     prims = _prims(ana)
     dsrc = ana.get("source")
     surf_objs = [tris.polygons.astype(np.int64)]
@@ -329,15 +433,30 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
     if dsrc is not None:
         surf_objs.append(dsrc["obj"].astype(np.int64))
     objs = np.unique(np.concatenate(surf_objs))
-    mat, table = find_materials(scene, objs, unsupported)
+    mat = table.of_objects(scene, objs)
     obj_mat = np.full(len(scene), -1, np.int32)
     obj_mat[objs] = mat
     mat_of = {int(o): int(m) for o, m in zip(objs, mat) if m >= 0}
-    srcs = light_sources(scene, tris, ana, mat_of, table)
+    srcs = light_sources(scene, tris, ana, mat_of, table.rows)
+    # everything in world space: top-level surfaces, then instances and meshes
+    geo = Geometry()
+    geo.add_triangles(tris.vertices, tris.indices, obj_mat[tris.obj], tris.obj)
+    if prims is not None:
+        prims["mat"] = obj_mat[prims["obj"]]
+        geo.prims.append(prims)
+    if np.any((scene.otype == ot.OBJ_INSTANCE) | (scene.otype == ot.OBJ_MESH)):
+        from radparse.instance import InstanceLoader
+        _add_instances(geo, scene, table, unsupported, [], None, InstanceLoader(cwd=cwd), {})
+    vertices = np.concatenate(geo.vertices)
+    indices = np.concatenate(geo.indices).astype(np.int32)
+    tri_mat = np.concatenate(geo.tri_mat)
+    tri_obj = np.concatenate(geo.tri_obj)
+    prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
+    table_rows = table.rows
 
-    kinds = {k for k, _, _ in table}
+    kinds = {k for k, _, _ in table_rows}
     features = set()
-    if len(tris.indices):
+    if len(indices):
         features.add("mesh")
     if prims is not None:
         features |= {name for name, k in PRIM_KINDS.items() if np.any(prims["type"] == k)}
@@ -357,15 +476,16 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
     f3 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1, 3), wp.vec3, device)  # noqa: E731
     f1 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1), float, device)  # noqa: E731
     i1 = lambda a: _arr(np.asarray(a, np.int32).reshape(-1), wp.int32, device)  # noqa: E731
-    if len(tris.indices):
-        points = f3(tris.vertices)
-        idx = i1(tris.indices)
+    if len(indices):
+        points = f3(vertices)
+        idx = i1(indices)
         mesh = wp.Mesh(points=points, indices=idx, bvh_constructor="sah")
         keep += [points, idx, mesh]
         g.mesh = mesh.id
     else:
         g.mesh = wp.uint64(0)
-    g.tri_obj = i1(tris.obj)
+    g.tri_obj = i1(tri_obj)
+    g.tri_mat = i1(tri_mat)
     if prims is not None:
         lo, hi = f3(prims["lo"]), f3(prims["hi"])
         bvh = wp.Bvh(lo, hi)
@@ -374,9 +494,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
     else:
         g.prim_bvh = wp.uint64(0)
         prims = {k: np.zeros((0, 3) if k in ("p0", "axis") else 0) for k in
-                 ("type", "obj", "p0", "axis", "al", "r0", "r1")}
+                 ("type", "obj", "mat", "p0", "axis", "al", "r0", "r1")}
     g.prim_type = i1(prims["type"])
     g.prim_obj = i1(prims["obj"])
+    g.prim_mat = i1(prims["mat"])
     g.prim_p0 = f3(prims["p0"])
     g.prim_axis = f3(prims["axis"])
     g.prim_al = f1(prims["al"])
@@ -386,18 +507,19 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
         g.dsrc_dir = f3(dsrc["direction"])
         g.dsrc_ss2 = f1(dsrc["ss2"])
         g.dsrc_obj = i1(dsrc["obj"])
+        g.dsrc_mat = i1(obj_mat[dsrc["obj"]])
         g.ndsrc = len(dsrc["obj"])
     else:
         g.dsrc_dir, g.dsrc_ss2, g.dsrc_obj = f3(np.zeros((0, 3))), f1(np.zeros(0)), i1(np.zeros(0))
+        g.dsrc_mat = i1(np.zeros(0))
         g.ndsrc = 0
-    g.obj_mat = i1(obj_mat)
-    nm = max(len(table), 1)
+    nm = max(len(table_rows), 1)
     kind = np.zeros(nm, np.int32)
     color = np.zeros((nm, 3), np.float32)
     spec = np.zeros(nm, np.float32)
     rough = np.zeros(nm, np.float32)
     maxrad = np.zeros(nm, np.float32)
-    for i, (k, reals, _) in enumerate(table):
+    for i, (k, reals, _) in enumerate(table_rows):
         kind[i] = k
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL):
@@ -424,5 +546,5 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None) -> Compi
     g.src_maxrad = f1(srcs.maxrad)
     g.src_circ = i1(srcs.circ)
     g.eps = float(cube_size) * 1e-6
-    return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(tris.indices),
+    return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs)

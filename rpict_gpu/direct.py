@@ -92,7 +92,7 @@ def make_direct(intersect, has_distant: bool):
                 return distant
             if h.obj == src_obj:
                 return 1
-            if scene.obj_mat[h.obj] >= 0:
+            if h.mat >= 0:
                 return 0
             o = o + d * h.t
         return 0

@@ -126,7 +126,7 @@ def make_kernel(features: frozenset):
                 if wp.static(has_distant):
                     i = distant_hit(scene, d)
                     if i >= 0 and limited == 0:
-                        m = scene.obj_mat[scene.dsrc_obj[i]]
+                        m = scene.dsrc_mat[i]
                         if m >= 0:
                             if scene.mat_kind[m] == MAT_LIGHT or scene.mat_kind[m] == MAT_GLOW:
                                 color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
@@ -135,7 +135,7 @@ def make_kernel(features: frozenset):
                     depth = FHUGE
                 break
             p = org + d * h.t
-            m = scene.obj_mat[h.obj]
+            m = h.mat
             rod = -wp.dot(d, h.normal)
             if m < 0:                                   # void: raytrans
                 org = p

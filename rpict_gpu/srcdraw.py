@@ -188,7 +188,7 @@ def make_shadow_kernel(intersect, has_distant: bool):
                 if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
                     out[k] = scene.src_color[s]
                 return
-            if scene.obj_mat[h.obj] >= 0:
+            if h.mat >= 0:
                 return                                   # blocked
             o = o + r.dir * h.t
             tmax = tmax - h.t

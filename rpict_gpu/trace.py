@@ -29,7 +29,8 @@ FHUGE = 1.0e10
 class Hit:
     hit: int
     t: float
-    obj: int
+    obj: int        # top-level object (-1 inside an instance), for light sources
+    mat: int        # material row, -1 for void
     normal: wp.vec3
     flat: int       # a polygon or ring (SP_FLAT)
 
@@ -76,6 +77,7 @@ def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, t
     out.hit = 1
     out.t = t
     out.obj = scene.prim_obj[i]
+    out.mat = scene.prim_mat[i]
     n = wp.normalize(org + d * t - c)
     if scene.prim_type[i] == PRIM_BUBBLE:
         n = -n
@@ -133,6 +135,7 @@ def hit_conic(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h:
         out.hit = 1
         out.t = t
         out.obj = scene.prim_obj[i]
+        out.mat = scene.prim_mat[i]
         out.normal = n
         out.flat = 0
         return out
@@ -156,6 +159,7 @@ def hit_ring(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: 
     out.hit = 1
     out.t = t
     out.obj = scene.prim_obj[i]
+    out.mat = scene.prim_mat[i]
     out.normal = n
     out.flat = 1
     return out
@@ -173,6 +177,7 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
         h.hit = 0
         h.t = tmax
         h.obj = -1
+        h.mat = -1
         h.flat = 0
         if wp.static(has_mesh):
             q = wp.mesh_query_ray(scene.mesh, org + d * tmin, d, tmax - tmin)
@@ -180,6 +185,7 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
                 h.hit = 1
                 h.t = q.t + tmin
                 h.obj = scene.tri_obj[q.face]
+                h.mat = scene.tri_mat[q.face]
                 h.normal = wp.normalize(q.normal)
                 h.flat = 1
         if wp.static(has_prims):

@@ -184,3 +184,50 @@ def test_depth_file_matches_rpict(feature, octrees, tmp_path):
     assert a.shape == b.shape
     close = np.abs(a - b) <= 1e-3 * np.maximum(np.abs(b), 1.0)
     assert close.mean() >= 0.99, f"{(~close).sum()} of {len(a)} depths differ"
+
+
+OBJ = """v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 0 0 1
+v 1 0 1
+v 1 1 1
+v 0 1 1
+usemtl red
+f 1 4 3 2
+f 5 6 7 8
+usemtl blue
+f 1 2 6 5
+f 2 3 7 6
+f 3 4 8 7
+f 4 1 5 8
+"""
+
+
+def test_instances_and_meshes_match_rpict(tmp_path, monkeypatch):
+    """Octree instances and Radiance_tmesh meshes placed with transforms
+    (scale, rotation, mirror), with their own materials or the instance's."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "part.rad").write_text("""
+void plastic part_mat 0 0 5 .6 .3 .2 0 0
+void metal part_metal 0 0 5 .7 .7 .7 .9 0
+!genbox part_mat b 1 1 .5
+part_metal sphere s 0 0 4 .5 .5 .9 .3
+part_mat cylinder c 0 0 7 .5 .5 .5 .5 .5 .6 .1
+""")
+    (tmp_path / "part.oct").write_bytes(run(["oconv", "-f", "part.rad"], cwd=tmp_path))
+    (tmp_path / "mats.rad").write_text("void plastic red 0 0 5 .7 .1 .1 0 0\nvoid plastic blue 0 0 5 .1 .1 .7 0 0\n")
+    (tmp_path / "cube.obj").write_text(OBJ)
+    run(["obj2mesh", "-a", "mats.rad", "cube.obj", "cube.rtm"], cwd=tmp_path)
+    (tmp_path / "scene.rad").write_text(ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void instance i1 5 part.oct -t 1 3.5 0 0 0
+grey instance i2 10 part.oct -rz 30 -s 1.3 -mx -t 4.5 3 0 0 0
+void mesh m1 5 cube.rtm -t 2 4.5 0 0 0
+white mesh m2 9 cube.rtm -s .5 -rz 45 -t 3.3 4.6 0 0 0
+""")
+    (tmp_path / "scene.oct").write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
+    args = COMMON + VIEW
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
+    _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)
