@@ -230,6 +230,9 @@ class SceneGPU:
     mesh: wp.uint64
     tri_obj: wp.array(dtype=wp.int32)          # top-level object (-1 inside instances)
     tri_mat: wp.array(dtype=wp.int32)          # material row (-1 void)
+    tri_n0: wp.array(dtype=wp.vec3)            # mesh corner normals (empty without any)
+    tri_n1: wp.array(dtype=wp.vec3)
+    tri_n2: wp.array(dtype=wp.vec3)
     prim_bvh: wp.uint64                        # analytic primitives (PRIM_*)
     prim_type: wp.array(dtype=wp.int32)
     prim_obj: wp.array(dtype=wp.int32)
@@ -358,14 +361,16 @@ class Geometry:
     indices: list = field(default_factory=list)
     tri_mat: list = field(default_factory=list)
     tri_obj: list = field(default_factory=list)
+    tri_normals: list = field(default_factory=list)   # (T, 3, 3) corner normals, zero if none
     prims: list = field(default_factory=list)
     nvert: int = 0
 
-    def add_triangles(self, v, idx, mat, obj) -> None:
+    def add_triangles(self, v, idx, mat, obj, normals=None) -> None:
         self.vertices.append(np.asarray(v, np.float64))
         self.indices.append(np.asarray(idx, np.int64) + self.nvert)
         self.tri_mat.append(np.asarray(mat, np.int32))
         self.tri_obj.append(np.asarray(obj, np.int32))
+        self.tri_normals.append(np.zeros((len(idx), 3, 3)) if normals is None else normals)
         self.nvert += len(v)
 
 
@@ -404,8 +409,6 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
             _add_instances(geo, sub, table, unsupported, chain, ovr, loader, cache)
         else:
             mesh = inst.mesh
-            if mesh.normals is not None:
-                unsupported.add("mesh vertex normals (flat shading used)")
             if ovr is not None:
                 mats = np.full(len(mesh.triangles), ovr, np.int32)
             else:
@@ -415,8 +418,19 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
             v = mesh.vertices
             for xf in chain:
                 v = xf.points(v)
-            idx = mesh.triangles[:, ::-1] if sum(x.mirrored for x in chain) % 2 else mesh.triangles
-            geo.add_triangles(v, idx, mats, np.full(len(mats), -1))
+            flip = sum(x.mirrored for x in chain) % 2
+            idx = mesh.triangles[:, ::-1] if flip else mesh.triangles
+            corner = None
+            if mesh.normals is not None:
+                # o_mesh: a triangle whose three vertices have normals is
+                # shaded with their interpolation (a normal perturbation)
+                n = mesh.normals
+                for xf in chain:
+                    n = xf.vectors(n)
+                n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+                smooth = mesh.has_normal[mesh.triangles].all(axis=1)
+                corner = np.where(smooth[:, None, None], n[idx], 0.0)
+            geo.add_triangles(v, idx, mats, np.full(len(mats), -1), corner)
 
 
 def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None) -> CompiledScene:
@@ -451,6 +465,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     indices = np.concatenate(geo.indices).astype(np.int32)
     tri_mat = np.concatenate(geo.tri_mat)
     tri_obj = np.concatenate(geo.tri_obj)
+    tri_normals = np.concatenate(geo.tri_normals)
+    has_smooth = bool(np.any(tri_normals))
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
 
@@ -458,6 +474,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     features = set()
     if len(indices):
         features.add("mesh")
+    if has_smooth:
+        features.add("smooth_normals")
     if prims is not None:
         features |= {name for name, k in PRIM_KINDS.items() if np.any(prims["type"] == k)}
     if dsrc is not None:
@@ -486,6 +504,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         g.mesh = wp.uint64(0)
     g.tri_obj = i1(tri_obj)
     g.tri_mat = i1(tri_mat)
+    tn = tri_normals if has_smooth else np.zeros((0, 3, 3))
+    g.tri_n0 = f3(tn[:, 0])
+    g.tri_n1 = f3(tn[:, 1])
+    g.tri_n2 = f3(tn[:, 2])
     if prims is not None:
         lo, hi = f3(prims["lo"]), f3(prims["hi"])
         bvh = wp.Bvh(lo, hi)

@@ -23,7 +23,7 @@ import warp as wp
 from .camera import ViewGPU, viewray
 from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, SceneGPU
 from .direct import make_direct
-from .materials.normal import gaussamp_dir, normal_setup
+from .materials.normal import gaussamp_dir, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
 
 FTINY = 1.0e-6
@@ -80,6 +80,7 @@ def make_kernel(features: frozenset):
     has_sources = "sources" in features
     has_metal = "metal" in features
     has_light = "light" in features or "glow" in features
+    has_smooth = "smooth_normals" in features
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant)
 
@@ -159,6 +160,7 @@ def make_kernel(features: frozenset):
                     break
             # plastic or metal (m_normal)
             pn = h.normal
+            flipped = int(0)
             if rod < 0.0:
                 if opts.bv == 0:                        # raytrans
                     org = p
@@ -169,6 +171,7 @@ def make_kernel(features: frozenset):
                     continue
                 pn = -pn                                # flipsurface
                 rod = -rod
+                flipped = 1
             tmax = FHUGE
             limited = 0
             # secondary rays leave from just off the surface, on the side the
@@ -188,7 +191,26 @@ def make_kernel(features: frozenset):
                 spec = 0.0
                 rough = 0.0
                 is_metal = 0
-            nd = normal_setup(is_metal, mcolor, spec, rough, pn, rod, d, h.flat, opts.st)
+            snorm = pn                                  # the shading normal, pnorm
+            sdot = rod
+            hastexture = int(0)
+            if wp.static(has_smooth):
+                if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
+                    # o_mesh: the corner normals interpolated, as a perturbation
+                    ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
+                                      + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
+                    pert = ni - h.normal
+                    if flipped != 0:
+                        pert = -pert                    # flipsurface
+                    if wp.length_sq(pert) > FTINY * FTINY:
+                        rn = raynormal(pn, pert, d, rod)
+                        snorm = wp.vec3(rn[0], rn[1], rn[2])
+                        sdot = rn[3]
+                        hastexture = 1
+            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat, opts.st)
+            if hastexture != 0 and nd.refl != 0:
+                if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
+                    nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient (-ab 0: the constant -av), multambient
             if nd.rdiff > FTINY:
                 ac = nd.mcolor * nd.rdiff

@@ -33,6 +33,9 @@ class Hit:
     mat: int        # material row, -1 for void
     normal: wp.vec3
     flat: int       # a polygon or ring (SP_FLAT)
+    face: int       # triangle index, -1 for an analytic primitive
+    u: float        # barycentric weights of the triangle's corners 0 and 1
+    v: float
 
 
 @wp.func
@@ -83,6 +86,7 @@ def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, t
         n = -n
     out.normal = n
     out.flat = 0
+    out.face = -1
     return out
 
 
@@ -138,6 +142,7 @@ def hit_conic(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h:
         out.mat = scene.prim_mat[i]
         out.normal = n
         out.flat = 0
+        out.face = -1
         return out
     return h
 
@@ -162,6 +167,7 @@ def hit_ring(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: 
     out.mat = scene.prim_mat[i]
     out.normal = n
     out.flat = 1
+    out.face = -1
     return out
 
 
@@ -179,6 +185,7 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
         h.obj = -1
         h.mat = -1
         h.flat = 0
+        h.face = -1
         if wp.static(has_mesh):
             q = wp.mesh_query_ray(scene.mesh, org + d * tmin, d, tmax - tmin)
             if q.result:
@@ -188,6 +195,9 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
                 h.mat = scene.tri_mat[q.face]
                 h.normal = wp.normalize(q.normal)
                 h.flat = 1
+                h.face = q.face
+                h.u = q.u
+                h.v = q.v
         if wp.static(has_prims):
             query = wp.bvh_query_ray(scene.prim_bvh, org, d)
             i = int(0)

@@ -231,3 +231,37 @@ white mesh m2 9 cube.rtm -s .5 -rz 45 -t 3.3 4.6 0 0 0
     args = COMMON + VIEW
     theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
     _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)
+
+
+def _smooth_obj() -> str:
+    """A 16-sided cylinder with per-vertex normals (smooth shading), and a
+    shiny plastic one (its highlights follow the interpolated normals)."""
+    import math
+    lines = []
+    n = 16
+    for k in range(n):
+        a = 2 * math.pi * k / n
+        c, s = math.cos(a), math.sin(a)
+        lines += [f"v {0.4 * c:.6f} {0.4 * s:.6f} 0", f"v {0.4 * c:.6f} {0.4 * s:.6f} 1.2",
+                  f"vn {c:.6f} {s:.6f} 0", f"vn {c:.6f} {s:.6f} 0"]
+    lines.append("usemtl shiny")
+    for k in range(n):
+        a, b = 2 * k + 1, 2 * ((k + 1) % n) + 1
+        lines.append(f"f {a}//{a} {b}//{b} {b + 1}//{b + 1} {a + 1}//{a + 1}")
+    return "\n".join(lines) + "\n"
+
+
+def test_smooth_mesh_normals_match_rpict(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mats.rad").write_text("void metal shiny 0 0 5 .8 .8 .8 .9 0\n")   # a mirror: faceting shows
+    (tmp_path / "cyl.obj").write_text(_smooth_obj())
+    run(["obj2mesh", "-a", "mats.rad", "cyl.obj", "cyl.rtm"], cwd=tmp_path)
+    (tmp_path / "scene.rad").write_text(ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void mesh smooth 5 cyl.rtm -t 3 3.5 0 0 0
+void mesh mirrored 8 cyl.rtm -mx -s .8 -t 1.8 2.5 0 0 0
+""")
+    (tmp_path / "scene.oct").write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
+    args = COMMON + VIEW
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
+    _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)

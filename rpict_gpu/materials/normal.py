@@ -37,15 +37,31 @@ class NormDat:
 
 
 @wp.func
+def raynormal(ron: wp.vec3, pert: wp.vec3, rdir: wp.vec3, rod: float) -> wp.vec4:
+    """raytrace.c raynormal: the perturbed normal (xyz) and its dot (w),
+    turned back to the ray's side if the perturbation flipped it."""
+    norm = ron + pert
+    ln = wp.length(norm)
+    if ln == 0.0:
+        return wp.vec4(ron[0], ron[1], ron[2], rod)
+    norm = norm / ln
+    newdot = -wp.dot(norm, rdir)
+    if (newdot > 0.0) != (rod > 0.0):
+        norm = norm + 2.0 * newdot * rdir
+        newdot = -newdot
+    return wp.vec4(norm[0], norm[1], norm[2], newdot)
+
+
+@wp.func
 def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm: wp.vec3,
-                 rod: float, rdir: wp.vec3, flat: int, specthresh: float) -> NormDat:
+                 pdot: float, rdir: wp.vec3, flat: int, specthresh: float) -> NormDat:
     nd = NormDat()
     nd.mcolor = color
     nd.pnorm = pnorm
     nd.flat = flat
     nd.alpha2 = rough * rough
     nd.pure = int(nd.alpha2 <= FTINY)
-    nd.pdot = wp.max(rod, 0.001)
+    nd.pdot = wp.max(pdot, 0.001)
     nd.rspec = spec
     fest = float(0.0)
     if nd.pure != 0 and nd.rspec >= FRESTHRESH:
