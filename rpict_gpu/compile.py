@@ -30,9 +30,11 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW = 0, 1, 2, 3, 4
-_KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW}
-_NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4}
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT = 0, 1, 2, 3, 4, 5
+_KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
+         "spotlight": MAT_SPOT}
+EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT)
+_NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4, "spotlight": 7}
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -120,6 +122,7 @@ class Sources:
     color: np.ndarray
     maxrad: np.ndarray    # glow proximity radius, 0 for none
     circ: np.ndarray      # SCIR: a circular source (sphere, disc, distant)
+    mat: np.ndarray       # the source's material row (spotlight parameters)
 
 
 def _getperpendicular(v: np.ndarray) -> np.ndarray:
@@ -150,7 +153,7 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
         face_objs = {int(o): k for k, o in enumerate(tris.polygons)}
     for obj, mi in sorted(mat_of.items()):
         kind, reals, mobj = table[mi]
-        if kind not in (MAT_LIGHT, MAT_GLOW):
+        if kind not in EMITTERS:
             continue
         rgb = reals[:3]
         if np.all(rgb <= FTINY):
@@ -180,13 +183,13 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             else:   # setflatss
                 ss[0] = _getperpendicular(snorm) * 0.5 * math.sqrt(ss2)
                 ss[1] = np.cross(snorm, ss[0])
-            rows.append((SRC_FLAT, obj, sloc, snorm, ss, ss2, srad, rgb, maxrad, 0))
+            rows.append((SRC_FLAT, obj, sloc, snorm, ss, ss2, srad, rgb, maxrad, 0, mi))
         elif tname == "sphere" and "sphere" in ana and _find(ana["sphere"], obj) >= 0:
             k = _find(ana["sphere"], obj)
             r = float(ana["sphere"]["radius"][k])
             ss[0, 0] = ss[1, 1] = ss[2, 2] = 0.7236 * r
             rows.append((SRC_SPHERE, obj, ana["sphere"]["center"][k], np.zeros(3), ss, math.pi * r * r, r,
-                         rgb, maxrad, 1))
+                         rgb, maxrad, 1, mi))
         elif tname == "ring" and "ring" in ana and _find(ana["ring"], obj) >= 0:
             e = ana["ring"]
             k = _find(e, obj)
@@ -197,7 +200,7 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             ss2 = math.pi * r1 * r1
             ss[0] = _getperpendicular(n) * 0.5 * math.sqrt(ss2)
             ss[1] = np.cross(n, ss[0])
-            rows.append((SRC_FLAT, obj, e["center"][k], n, ss, ss2, r1, rgb, maxrad, 1))
+            rows.append((SRC_FLAT, obj, e["center"][k], n, ss, ss2, r1, rgb, maxrad, 1, mi))
         elif tname == "cylinder" and "cylinder" in ana and _find(ana["cylinder"], obj) >= 0:
             e = ana["cylinder"]
             k = _find(e, obj)
@@ -206,7 +209,7 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             ss[2] = _getperpendicular(ad) * 0.8559 * r0
             ss[1] = np.cross(ss[2], ad)
             rows.append((SRC_CYL, obj, 0.5 * (e["p0"][k] + e["p1"][k]), ad, ss, 2.0 * r0 * al, 0.5 * al, rgb,
-                         maxrad, 0))
+                         maxrad, 0, mi))
         elif tname == "source" and "source" in ana and _find(ana["source"], obj) >= 0:
             e = ana["source"]
             k = _find(e, obj)
@@ -214,15 +217,18 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             ss2 = float(e["ss2"][k])
             ss[0] = _getperpendicular(d) * 0.5 * math.sqrt(ss2)
             ss[1] = np.cross(d, ss[0])
-            rows.append((SRC_DISTANT, obj, d, d, ss, ss2, float(e["srad"][k]), rgb, maxrad, 1))
+            if kind == MAT_SPOT:
+                warn(f"{scene.describe(obj)}: distant source is a spotlight")
+            rows.append((SRC_DISTANT, obj, d, d, ss, ss2, float(e["srad"][k]), rgb, maxrad, 1, mi))
         else:   # marksources: no setsrc for this surface type
             raise RadError(f"{scene.describe(obj)}: illegal material", scene.where(obj))
     if not rows:
-        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), ()]))
+        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), (), ()]))
     cols = list(zip(*rows))
     return Sources(np.array(cols[0], np.int32), np.array(cols[1], np.int32), np.array(cols[2]),
                    np.array(cols[3]), np.array(cols[4]), np.array(cols[5]), np.array(cols[6]),
-                   np.array(cols[7]), np.array(cols[8]), np.array(cols[9], np.int32))
+                   np.array(cols[7]), np.array(cols[8]), np.array(cols[9], np.int32),
+                   np.array(cols[10], np.int32))
 
 
 @wp.struct
@@ -251,6 +257,8 @@ class SceneGPU:
     mat_spec: wp.array(dtype=float)
     mat_rough: wp.array(dtype=float)
     mat_maxrad: wp.array(dtype=float)
+    mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
+    mat_flen: wp.array(dtype=float)            # spotlight: focal distance
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -263,6 +271,7 @@ class SceneGPU:
     src_color: wp.array(dtype=wp.vec3)
     src_maxrad: wp.array(dtype=float)
     src_circ: wp.array(dtype=wp.int32)
+    src_mat: wp.array(dtype=wp.int32)
     nsrc: int
     ndsrc: int
     eps: float                                 # ray offset, relative to the cube
@@ -541,18 +550,32 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     spec = np.zeros(nm, np.float32)
     rough = np.zeros(nm, np.float32)
     maxrad = np.zeros(nm, np.float32)
-    for i, (k, reals, _) in enumerate(table_rows):
+    spot = np.zeros((nm, 4), np.float32)
+    flen = np.zeros(nm, np.float32)
+    for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL):
             spec[i], rough[i] = reals[3], reals[4]
         if k == MAT_GLOW:
             maxrad[i] = reals[3]
+        if k == MAT_SPOT:                       # srcsupp.c makespot
+            if reals[3] <= FTINY:
+                raise RadError("spotlight: zero angle", None)
+            aim = np.asarray(reals[4:7], np.float64)
+            fl = float(np.linalg.norm(aim))
+            if fl == 0.0:
+                raise RadError("spotlight: zero focus vector", None)
+            spot[i, :3] = aim / fl
+            spot[i, 3] = 2.0 * math.pi * (1.0 - math.cos(math.pi / 180.0 / 2.0 * reals[3]))
+            flen[i] = fl
     g.mat_kind = i1(kind)
     g.mat_color = f3(color)
     g.mat_spec = f1(spec)
     g.mat_rough = f1(rough)
     g.mat_maxrad = f1(maxrad)
+    g.mat_spot = _arr(spot, wp.vec4, device)
+    g.mat_flen = f1(flen)
     ns = len(srcs.kind)
     g.nsrc = ns
     g.src_kind = i1(srcs.kind)
@@ -567,6 +590,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.src_color = f3(srcs.color)
     g.src_maxrad = f1(srcs.maxrad)
     g.src_circ = i1(srcs.circ)
+    g.src_mat = i1(srcs.mat)
     g.eps = float(cube_size) * 1e-6
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.normal import NormDat, dirnorm
 from .trace import FHUGE
 
@@ -152,6 +152,13 @@ def make_direct(intersect, has_distant: bool):
             dom = dom * scene.src_ss2[s] / (dist * dist)
             if scene.src_maxrad[s] > 0.0 and dist > scene.src_maxrad[s]:
                 return wp.vec4(0.0)          # glow: beyond its reach
+            sm = scene.src_mat[s]
+            if scene.mat_kind[sm] == MAT_SPOT:   # srcray: spotout, then the focal distance
+                sp = scene.mat_spot[sm]
+                if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), d)):
+                    return wp.vec4(0.0)
+                dd = dist + scene.mat_flen[sm]
+                dom = dom * dist * dist / (dd * dd)
         coef = dirnorm(nd, rdir, d, dom)
         if wp.max(coef) <= 0.0:
             return wp.vec4(0.0)

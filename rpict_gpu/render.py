@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, SceneGPU
+from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
 from .direct import make_direct
 from .materials.normal import gaussamp_dir, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
@@ -79,13 +79,14 @@ def make_kernel(features: frozenset):
     has_distant = "distant" in features
     has_sources = "sources" in features
     has_metal = "metal" in features
-    has_light = "light" in features or "glow" in features
+    has_light = "light" in features or "glow" in features or "spotlight" in features
     has_smooth = "smooth_normals" in features
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant)
 
     @wp.func
-    def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int) -> wp.vec3:
+    def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
+                    d: wp.vec3) -> wp.vec3:
         """m_light for a ray that hit an emitting surface."""
         kind = scene.mat_kind[m]
         distant_glow = int(kind == MAT_GLOW and scene.mat_maxrad[m] >= -FTINY and rot > scene.mat_maxrad[m])
@@ -95,6 +96,10 @@ def make_kernel(features: frozenset):
             return wp.vec3(0.0)              # srcignore (-dv-)
         if rod < 0.0:
             return wp.vec3(0.0)              # back side is black
+        if kind == MAT_SPOT:                 # black outside the cone (spotout)
+            sp = scene.mat_spot[m]
+            if sp[3] < 2.0 * PI * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), d)):
+                return wp.vec3(0.0)
         return scene.mat_color[m]
 
     @wp.func
@@ -129,9 +134,9 @@ def make_kernel(features: frozenset):
                     if i >= 0 and limited == 0:
                         m = scene.dsrc_mat[i]
                         if m >= 0:
-                            if scene.mat_kind[m] == MAT_LIGHT or scene.mat_kind[m] == MAT_GLOW:
+                            if scene.mat_kind[m] >= MAT_LIGHT:
                                 color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
-                                                                            spec_desc, opts.dv))
+                                                                            spec_desc, opts.dv, d))
                 if depth < 0.0:
                     depth = FHUGE
                 break
@@ -148,7 +153,7 @@ def make_kernel(features: frozenset):
                 depth = tacc + h.t
             kind = scene.mat_kind[m]
             if wp.static(has_light):
-                if kind == MAT_LIGHT or kind == MAT_GLOW:
+                if kind >= MAT_LIGHT:                   # light, glow, spotlight
                     if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind
                         org = p
                         tmax = tmax - h.t
@@ -156,7 +161,7 @@ def make_kernel(features: frozenset):
                             tacc = depth
                             depth = -1.0
                         continue
-                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv))
+                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv, d))
                     break
             # plastic or metal (m_normal)
             pn = h.normal

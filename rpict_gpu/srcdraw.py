@@ -22,7 +22,7 @@ import warp as wp
 from radparse.view import VL_GOOD, View, viewloc
 
 from .camera import ViewGPU, viewray
-from .compile import SRC_DISTANT, SRC_FLAT, SceneGPU
+from .compile import MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
 from .trace import FHUGE, distant_hit
 
 FTINY = 1e-6
@@ -187,6 +187,11 @@ def make_shadow_kernel(intersect, has_distant: bool):
             if h.obj == scene.src_obj[s]:
                 if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
                     out[k] = scene.src_color[s]
+                    sm = scene.src_mat[s]
+                    if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
+                        sp = scene.mat_spot[sm]
+                        if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), r.dir)):
+                            out[k] = wp.vec3(0.0)
                 return
             if h.mat >= 0:
                 return                                   # blocked

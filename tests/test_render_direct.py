@@ -80,6 +80,14 @@ bright cylinder thin_tube 0 0 7 1 5.8 1.5 5 5.8 1.5 .01
 bright sphere pin 0 0 4 1 5.9 2.6 .015
 bright polygon tri 0 0 9 2 5.99 2.0  2.05 5.99 2.0  2.02 5.99 2.05
 """,
+    # spotlights: a cone of light with a focal distance, black outside it
+    "spotlights": ROOM + """
+void spotlight spot_down 0 0 7 40 35 30 60 0 0 -.5
+void spotlight spot_side 0 0 7 30 30 40 40 -1.5 .5 -.5
+spot_down ring downlight 0 0 8 3 3 2.98 0 0 -1 0 .15
+spot_side sphere sidelight 0 0 4 5 2 2 .1
+spot_down polygon spotpanel 0 0 12 1.1 4.6 2.99  1.1 4.9 2.99  1.4 4.9 2.99  1.4 4.6 2.99
+""",
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
 void glow lamp 0 0 4 15 12 9 4
