@@ -30,11 +30,12 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT = 0, 1, 2, 3, 4, 5
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM = 0, 1, 2, 3, 4, 5, 6
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
-         "spotlight": MAT_SPOT}
-EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT)
-_NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4, "spotlight": 7}
+         "spotlight": MAT_SPOT, "illum": MAT_ILLUM}
+EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
+_NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4, "spotlight": 7, "illum": 3}
+_NSARGS = {"illum": 1}       # at most: illum's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -53,6 +54,7 @@ class MaterialTable:
 
     def __init__(self, unsupported: set[str]):
         self.rows: list[tuple[int, np.ndarray, int]] = []
+        self.alt: dict[int, int] = {}           # illum row -> its alternate material row
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
 
@@ -89,11 +91,23 @@ class MaterialTable:
             if ot.ismaterial(t):
                 if name in _KIND:
                     reals = scene.reals(src_obj)
-                    if len(reals) != _NARGS[name] or scene.sargs[src_obj]:
+                    if len(reals) != _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
                     idx = len(self.rows) - 1
+                    self._cache[key] = idx
+                    if _KIND[name] == MAT_ILLUM:
+                        # the alternate material rays see (m_light passillum)
+                        alt = -1
+                        sa = scene.sargs[src_obj]
+                        if sa and sa[0] != "void":
+                            am = scene.lastmod(src_obj, sa[0])
+                            if am == ot.OVOID:
+                                raise RadError(f'{scene.describe(src_obj)}: undefined alternate material "{sa[0]}"',
+                                               scene.where(src_obj))
+                            alt = self.of_modifier(scene, am)
+                        self.alt[idx] = alt
                 else:
                     self.unsupported.add(name)
                 break
@@ -259,6 +273,7 @@ class SceneGPU:
     mat_maxrad: wp.array(dtype=float)
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
     mat_flen: wp.array(dtype=float)            # spotlight: focal distance
+    mat_alt: wp.array(dtype=wp.int32)          # illum: alternate material (-1 none)
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -286,6 +301,7 @@ class CompiledScene:
     unsupported: set = field(default_factory=set)
     cube_size: float = 1.0
     sources: Sources | None = None             # host copy, for srcdraw
+    material_kinds: list = field(default_factory=list)
 
 
 def _arr(a, dtype, device):
@@ -576,6 +592,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_maxrad = f1(maxrad)
     g.mat_spot = _arr(spot, wp.vec4, device)
     g.mat_flen = f1(flen)
+    alt = np.full(nm, -1, np.int32)
+    for r, a in table.alt.items():
+        alt[r] = a
+    g.mat_alt = i1(alt)
     ns = len(srcs.kind)
     g.nsrc = ns
     g.src_kind = i1(srcs.kind)
@@ -593,4 +613,5 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.src_mat = i1(srcs.mat)
     g.eps = float(cube_size) * 1e-6
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
-                         unsupported=unsupported, cube_size=float(cube_size), sources=srcs)
+                         unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
+                         material_kinds=[r[0] for r in table_rows])

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAT_ILLUM, MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.normal import NormDat, dirnorm
 from .trace import FHUGE
 
@@ -92,8 +92,11 @@ def make_direct(intersect, has_distant: bool):
                 return distant
             if h.obj == src_obj:
                 return 1
-            if h.mat >= 0:
-                return 0
+            m = h.mat
+            if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
+                m = scene.mat_alt[m]         # passillum: another source's illum is its alternate
+            if m >= 0:
+                return 0                     # opaque
             o = o + d * h.t
         return 0
 

@@ -21,7 +21,7 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLOW, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
+from .compile import MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
 from .direct import make_direct
 from .materials.normal import gaussamp_dir, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
@@ -81,6 +81,7 @@ def make_kernel(features: frozenset):
     has_metal = "metal" in features
     has_light = "light" in features or "glow" in features or "spotlight" in features
     has_smooth = "smooth_normals" in features
+    has_illum = "illum" in features
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant)
 
@@ -152,6 +153,19 @@ def make_kernel(features: frozenset):
             if first != 0:
                 depth = tacc + h.t
             kind = scene.mat_kind[m]
+            if wp.static(has_illum):
+                if kind == MAT_ILLUM:
+                    if spec_desc != 0 and rod > 0.0:
+                        break                           # badcomponent: black
+                    m = scene.mat_alt[m]                # passillum: its alternate material,
+                    if m < 0:                           # or raytrans
+                        org = p
+                        tmax = tmax - h.t
+                        if first != 0:
+                            tacc = depth
+                            depth = -1.0
+                        continue
+                    kind = scene.mat_kind[m]
             if wp.static(has_light):
                 if kind >= MAT_LIGHT:                   # light, glow, spotlight
                     if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind

@@ -142,11 +142,13 @@ def sourcepoly(view: View, kind: int, sloc, snorm, ss, srad: float):
     return convex_hull(pts)
 
 
-def small_sources(view: View, sources, hres: int, psample: int) -> list:
+def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> list:
     """init_drawsources: (source index, image polygon) of every source
     narrower than ``psample`` pixels (illum sources excepted)."""
     out = []
     for i in range(len(sources.kind)):     # sphead's order: source 0 first
+        if illum is not None and illum[i]:
+            continue                           # illums are not drawn
         poly = sourcepoly(view, int(sources.kind[i]), sources.sloc[i], sources.snorm[i], sources.ss[i],
                           float(sources.srad[i]))
         if poly is None:
@@ -210,7 +212,9 @@ def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: V
     number of pixels changed."""
     vres, hres = pixels.shape[:2]
     todo = []               # (row, col, w, source, cx, cy)
-    for sn, poly in small_sources(view, compiled.sources, hres, psample):
+    from .compile import MAT_ILLUM
+    illum = [compiled.material_kinds[m] == MAT_ILLUM for m in compiled.sources.mat]
+    for sn, poly in small_sources(view, compiled.sources, hres, psample, illum):
         xs = [p[0] for p in poly]
         ys = [p[1] for p in poly]
         xmin = max(0, int(min(xs) * hres + FTINY))

@@ -88,6 +88,15 @@ spot_down ring downlight 0 0 8 3 3 2.98 0 0 -1 0 .15
 spot_side sphere sidelight 0 0 4 5 2 2 .1
 spot_down polygon spotpanel 0 0 12 1.1 4.6 2.99  1.1 4.9 2.99  1.4 4.9 2.99  1.4 4.6 2.99
 """,
+    # illum: a source for shadow rays aimed at it, its alternate material
+    # (or nothing) to every other ray, passed by shadow rays to other sources
+    "illum": ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void illum ill_grey 1 grey 0 3 6 6 5
+void illum ill_clear 0 0 3 3 3 4
+ill_grey polygon lamp_face 0 0 12 5.99 2 .5  5.99 4 .5  5.99 4 2  5.99 2 2
+ill_clear polygon veil 0 0 12 1 2 0  1 2 2.5  1 4 2.5  1 4 0
+""",
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
 void glow lamp 0 0 4 15 12 9 4
