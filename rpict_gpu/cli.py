@@ -190,7 +190,7 @@ def run(argv: list[str]) -> int:
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
-                     make_source_ray_kernel(compiled.features))
+                     make_source_ray_kernel(compiled.features), bool(opts.bv))
     t_render = time.time()
     xyz = opts.out_prims == "XYZ"
     if xyz:

@@ -30,11 +30,12 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM = 0, 1, 2, 3, 4, 5, 6
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS = range(8)
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
-         "spotlight": MAT_SPOT, "illum": MAT_ILLUM}
+         "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
-_NARGS = {"plastic": 5, "metal": 5, "light": 3, "glow": 4, "spotlight": 7, "illum": 3}
+_NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
+          "glass": (3, 4)}
 _NSARGS = {"illum": 1}       # at most: illum's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -91,7 +92,7 @@ class MaterialTable:
             if ot.ismaterial(t):
                 if name in _KIND:
                     reals = scene.reals(src_obj)
-                    if len(reals) != _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
+                    if len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
@@ -573,6 +574,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL):
             spec[i], rough[i] = reals[3], reals[4]
+        if k == MAT_GLASS:                      # spec holds glass's index of refraction
+            spec[i] = reals[3] if len(reals) == 4 else 1.52
         if k == MAT_GLOW:
             maxrad[i] = reals[3]
         if k == MAT_SPOT:                       # srcsupp.c makespot

@@ -21,9 +21,10 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAT_ILLUM, MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAT_GLASS, MAT_ILLUM, MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .materials.glass import glass_coefs
 from .materials.normal import NormDat, dirnorm
-from .trace import FHUGE
+from .trace import FHUGE, Hit
 
 MAXSPART = 64
 
@@ -81,29 +82,60 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_direct(intersect, has_distant: bool):
+def make_transmit(has_glass: bool):
     @wp.func
-    def shadow_reaches(scene: SceneGPU, org: wp.vec3, d: wp.vec3, src_obj: int, distant: int) -> int:
-        """Does a shadow ray reach the source object (void surfaces pass)?"""
+    def transmit(scene: SceneGPU, h: Hit, d: wp.vec3, bv: int) -> wp.vec4:
+        """What a shadow ray keeps passing surface ``h`` that is not its
+        source: (factor, 1) for void, another source's illum, or glass
+        (m_glass's transmission, unrefracted); (0, 0) if it is opaque."""
+        m = h.mat
+        if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
+            m = scene.mat_alt[m]             # passillum: another source's illum is its alternate
+        if m < 0:
+            return wp.vec4(1.0, 1.0, 1.0, 1.0)
+        if wp.static(has_glass):
+            if scene.mat_kind[m] == MAT_GLASS:
+                rod = -wp.dot(d, h.normal)
+                if bv == 0 and rod <= 0.0:
+                    return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
+                gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], wp.abs(rod))
+                return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
+        return wp.vec4(0.0)
+
+    return transmit
+
+
+def make_direct(intersect, has_distant: bool, has_glass: bool):
+    transmit = make_transmit(has_glass)
+
+    @wp.func
+    def shadow_trans(scene: SceneGPU, org: wp.vec3, d: wp.vec3, src_obj: int, distant: int,
+                     bv: int) -> wp.vec3:
+        """What of the source a shadow ray sees: 0 if blocked, else the
+        product of the transmissions of what it passes."""
         o = org
+        t = wp.vec3(1.0)
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
-                return distant
+                if distant != 0:
+                    return t
+                return wp.vec3(0.0)
             if h.obj == src_obj:
-                return 1
-            m = h.mat
-            if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
-                m = scene.mat_alt[m]         # passillum: another source's illum is its alternate
-            if m >= 0:
-                return 0                     # opaque
+                return t
+            f = transmit(scene, h, d, bv)
+            if f[3] == 0.0:
+                return wp.vec3(0.0)          # opaque
+            t = wp.cw_mul(t, wp.vec3(f[0], f[1], f[2]))
+            if wp.max(t) <= 0.0:
+                return t
             o = o + d * h.t
-        return 0
+        return wp.vec3(0.0)
 
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32) -> wp.vec4:
+                     dj: float, rng: wp.uint32, bv: int) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
         (value, number of shadow rays traced)."""
         kind = scene.src_kind[s]
@@ -165,14 +197,13 @@ def make_direct(intersect, has_distant: bool):
         coef = dirnorm(nd, rdir, d, dom)
         if wp.max(coef) <= 0.0:
             return wp.vec4(0.0)
-        if shadow_reaches(scene, org, d, scene.src_obj[s], int(kind == SRC_DISTANT)) == 0:
-            return wp.vec4(0.0, 0.0, 0.0, 1.0)
-        v = wp.cw_mul(coef, scene.src_color[s])
+        vis = shadow_trans(scene, org, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv)
+        v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
-               ds: float, dj: float, seed: int, tid: int) -> wp.vec4:
+               ds: float, dj: float, seed: int, tid: int, bv: int) -> wp.vec4:
         """Direct light at org: (value, number of shadow rays)."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
@@ -210,7 +241,7 @@ def make_direct(intersect, has_distant: bool):
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng)
+                                             MAXSPART, 1, dj, rng, bv)
                 continue
             path = int(0)
             depth = int(0)
@@ -227,7 +258,7 @@ def make_direct(intersect, has_distant: bool):
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng)
+                                             MAXSPART, npart, dj, rng, bv)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

@@ -21,13 +21,18 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
+from .compile import MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
 from .direct import make_direct
+from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
+
+
+stack8x3 = wp.types.matrix(shape=(8, 3), dtype=float)   # pending rays: 8 at most
+stack8 = wp.types.vector(length=8, dtype=float)
 
 
 @wp.struct
@@ -66,7 +71,9 @@ def make_source_ray_kernel(features: frozenset):
     key = ("srcdraw", features)
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
-        _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features)
+        from .direct import make_transmit
+        _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
+                                           make_transmit("glass" in features))
     return _kernels[key]
 
 
@@ -82,8 +89,9 @@ def make_kernel(features: frozenset):
     has_light = "light" in features or "glow" in features or "spotlight" in features
     has_smooth = "smooth_normals" in features
     has_illum = "illum" in features
+    has_glass = "glass" in features
     intersect = _intersect_for(features)
-    direct = make_direct(intersect, has_distant)
+    direct = make_direct(intersect, has_distant, has_glass)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -126,7 +134,29 @@ def make_kernel(features: frozenset):
         limited = int(rmax > 0.0)          # -va: distant sources are beyond it
         if limited != 0:
             tmax = rmax
-        for step in range(256):
+        # rays still to trace (glass spawns two): an explicit stack
+        st_org = stack8x3()
+        st_dir = stack8x3()
+        st_coef = stack8x3()
+        st_w = stack8()
+        st_lvl = stack8()
+        st_spec = stack8()
+        sp = int(0)
+        end_path = int(0)
+        for step in range(512):
+            if end_path != 0:
+                if sp == 0:
+                    break
+                sp = sp - 1                     # the next pending ray
+                org = wp.vec3(st_org[sp, 0], st_org[sp, 1], st_org[sp, 2])
+                d = wp.vec3(st_dir[sp, 0], st_dir[sp, 1], st_dir[sp, 2])
+                coef = wp.vec3(st_coef[sp, 0], st_coef[sp, 1], st_coef[sp, 2])
+                rweight = st_w[sp]
+                rlvl = int(st_lvl[sp])
+                spec_desc = int(st_spec[sp])
+                tmax = FHUGE
+                limited = 0
+                end_path = 0
             h = intersect(scene, org, d, scene.eps, tmax)
             nrays = nrays + 1
             if h.hit == 0:
@@ -135,12 +165,14 @@ def make_kernel(features: frozenset):
                     if i >= 0 and limited == 0:
                         m = scene.dsrc_mat[i]
                         if m >= 0:
-                            if scene.mat_kind[m] >= MAT_LIGHT:
+                            km = scene.mat_kind[m]
+                            if km == MAT_LIGHT or km == MAT_GLOW or km == MAT_SPOT:
                                 color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
                                                                             spec_desc, opts.dv, d))
                 if depth < 0.0:
                     depth = FHUGE
-                break
+                end_path = 1
+                continue
             p = org + d * h.t
             m = h.mat
             rod = -wp.dot(d, h.normal)
@@ -156,7 +188,8 @@ def make_kernel(features: frozenset):
             if wp.static(has_illum):
                 if kind == MAT_ILLUM:
                     if spec_desc != 0 and rod > 0.0:
-                        break                           # badcomponent: black
+                        end_path = 1                           # badcomponent: black
+                        continue
                     m = scene.mat_alt[m]                # passillum: its alternate material,
                     if m < 0:                           # or raytrans
                         org = p
@@ -167,7 +200,7 @@ def make_kernel(features: frozenset):
                         continue
                     kind = scene.mat_kind[m]
             if wp.static(has_light):
-                if kind >= MAT_LIGHT:                   # light, glow, spotlight
+                if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind
                         org = p
                         tmax = tmax - h.t
@@ -176,7 +209,51 @@ def make_kernel(features: frozenset):
                             depth = -1.0
                         continue
                     color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv, d))
-                    break
+                    end_path = 1
+                    continue
+            if wp.static(has_glass):
+                if kind == MAT_GLASS:                   # m_glass
+                    gn = h.normal
+                    if rod <= 0.0 and opts.bv == 0:
+                        org = p                         # raytrans
+                        tmax = tmax - h.t
+                        if first != 0:
+                            tacc = depth
+                            depth = -1.0
+                        continue
+                    if rod < 0.0:
+                        gn = -gn
+                        rod = -rod
+                    gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], rod)
+                    # the reflected ray waits on the stack (REFLECTED: one more level)
+                    rw_r = rweight * wp.min(1.0, wp.max(gc.refl))
+                    if sp < 8 and rw_r >= opts.lw and (opts.lr <= 0 or rlvl + 1 <= opts.lr) \
+                            and (opts.lr >= 0 or rlvl + 1 <= -opts.lr):
+                        o2 = p + gn * (scene.eps * 10.0)
+                        d2 = wp.normalize(d + gn * (2.0 * rod))
+                        c2 = wp.cw_mul(coef, gc.refl)
+                        for j in range(3):
+                            st_org[sp, j] = o2[j]
+                            st_dir[sp, j] = d2[j]
+                            st_coef[sp, j] = c2[j]
+                        st_w[sp] = rw_r
+                        st_lvl[sp] = float(rlvl + 1)
+                        st_spec[sp] = float(spec_desc)
+                        sp = sp + 1
+                    # the transmitted ray goes on, unrefracted (TRANS: same level)
+                    rw_t = rweight * wp.min(1.0, wp.max(gc.trans))
+                    if wp.max(gc.trans) <= 0.0 or rw_t < opts.lw:
+                        end_path = 1
+                        continue
+                    coef = wp.cw_mul(coef, gc.trans)
+                    rweight = rw_t
+                    org = p - gn * (scene.eps * 10.0)
+                    tmax = FHUGE
+                    limited = 0
+                    if first != 0:                      # depth: through the pane
+                        tacc = depth
+                        depth = -1.0
+                    continue
             # plastic or metal (m_normal)
             pn = h.normal
             flipped = int(0)
@@ -238,7 +315,8 @@ def make_kernel(features: frozenset):
                 color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
                 if nd.rdiff > FTINY or nd.pure == 0:
-                    dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid)
+                    dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
+                                  opts.bv)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the one child ray
@@ -253,7 +331,8 @@ def make_kernel(features: frozenset):
                         break
                 spec_desc = 1
             if wp.length_sq(child) == 0.0:
-                break
+                end_path = 1
+                continue
             # rayorigin: weight, level, -lr, -lw and Russian roulette
             rw = wp.min(1.0, wp.max(nd.scolor))
             coef = wp.cw_mul(coef, nd.scolor)
@@ -261,14 +340,17 @@ def make_kernel(features: frozenset):
             rlvl = rlvl + 1
             if opts.lr > 0:
                 if rweight < opts.lw or rlvl > opts.lr:
-                    break
+                    end_path = 1
+                    continue
             else:
                 if opts.lr < 0 and rlvl > -opts.lr:
-                    break
+                    end_path = 1
+                    continue
                 if rweight < opts.lw:
                     rng2 = wp.rand_init(opts.seed + 3571 * step + 11, tid)
                     if wp.randf(rng2) * opts.lw > rweight:
-                        break
+                        end_path = 1
+                        continue
                     coef = coef * (opts.lw / rweight)
                     rweight = opts.lw
             org = p

@@ -162,10 +162,10 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
     return out
 
 
-def make_shadow_kernel(intersect, has_distant: bool):
+def make_shadow_kernel(intersect, has_distant: bool, transmit):
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
-                    src: wp.array(dtype=wp.int32), out: wp.array(dtype=wp.vec3)):
+                    src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):
         """One SHADOW ray per covered pixel, aimed at its source (rayvalue)."""
         k = wp.tid()
         r = viewray(view, cx[k], cy[k])
@@ -174,6 +174,7 @@ def make_shadow_kernel(intersect, has_distant: bool):
             return
         s = src[k]
         o = r.org
+        tr = wp.vec3(1.0)
         tmax = FHUGE
         if r.rmax > 0.0:
             tmax = r.rmax
@@ -184,19 +185,21 @@ def make_shadow_kernel(intersect, has_distant: bool):
                     if scene.src_kind[s] == SRC_DISTANT and r.rmax <= 0.0:
                         i = distant_hit(scene, r.dir)
                         if i >= 0 and scene.dsrc_obj[i] == scene.src_obj[s]:
-                            out[k] = scene.src_color[s]
+                            out[k] = wp.cw_mul(tr, scene.src_color[s])
                 return
             if h.obj == scene.src_obj[s]:
                 if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
-                    out[k] = scene.src_color[s]
+                    out[k] = wp.cw_mul(tr, scene.src_color[s])
                     sm = scene.src_mat[s]
                     if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
                         sp = scene.mat_spot[sm]
                         if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), r.dir)):
                             out[k] = wp.vec3(0.0)
                 return
-            if h.mat >= 0:
+            f = transmit(scene, h, r.dir, bv)
+            if f[3] == 0.0:
                 return                                   # blocked
+            tr = wp.cw_mul(tr, wp.vec3(f[0], f[1], f[2]))
             o = o + r.dir * h.t
             tmax = tmax - h.t
     return source_rays
@@ -207,7 +210,7 @@ def _bigdiff(c1, c2, md: float) -> bool:
 
 
 def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: View, view_gpu, psample: int,
-                 device, kernel) -> int:
+                 device, kernel, bv: bool = True) -> int:
     """drawsources over the whole picture (rows top to bottom); returns the
     number of pixels changed."""
     vres, hres = pixels.shape[:2]
@@ -236,7 +239,7 @@ def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: V
     cy = wp.array(np.array(cols[5], np.float32), dtype=float, device=device)
     src = wp.array(np.array(cols[3], np.int32), dtype=wp.int32, device=device)
     out = wp.zeros(n, dtype=wp.vec3, device=device)
-    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, out], device=device)
+    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, int(bv), out], device=device)
     vals = out.numpy()
     changed = 0
     for (row, x, w, sn, _, _), L in zip(todo, vals):

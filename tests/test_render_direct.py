@@ -97,6 +97,21 @@ void illum ill_clear 0 0 3 3 3 4
 ill_grey polygon lamp_face 0 0 12 5.99 2 .5  5.99 4 .5  5.99 4 2  5.99 2 2
 ill_clear polygon veil 0 0 12 1 2 0  1 2 2.5  1 4 2.5  1 4 0
 """,
+    # glass: a window the sun shines through, and a pane in the room that
+    # reflects and transmits (m_glass); shadow rays pass glass unrefracted
+    "glass": """
+void plastic ground_mat 0 0 5 .3 .3 .3 0 0
+void plastic box_mat 0 0 5 .6 .5 .4 0 0
+void light sunlight 0 0 3 5e4 5e4 4.8e4
+void glass clear 0 0 3 .96 .96 .96
+void glass tinted 0 0 4 .6 .8 .9 1.6
+sunlight source sun 0 0 4 .4 -.3 .8 .53
+ground_mat polygon ground 0 0 12 -20 -20 0  20 -20 0  20 20 0  -20 20 0
+!genbox box_mat tower 2 2 4 | xform -t -1 3 0
+clear polygon skylight 0 0 12 -3 1 2  3 1 2  3 6 2  -3 6 2
+tinted polygon pane 0 0 12 -2 2 0  2 2 0  2 2 1.8  -2 2 1.8
+box_mat sphere ball 0 0 4 1.5 4 .5 .5
+""",
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
 void glow lamp 0 0 4 15 12 9 4
