@@ -30,12 +30,12 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS = range(8)
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS = range(9)
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
-         "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS}
+         "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
-          "glass": (3, 4)}
+          "glass": (3, 4), "trans": (7,)}
 _NSARGS = {"illum": 1}       # at most: illum's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -275,6 +275,8 @@ class SceneGPU:
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
     mat_flen: wp.array(dtype=float)            # spotlight: focal distance
     mat_alt: wp.array(dtype=wp.int32)          # illum: alternate material (-1 none)
+    mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7)
+    mat_tspec: wp.array(dtype=float)
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -568,12 +570,16 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     rough = np.zeros(nm, np.float32)
     maxrad = np.zeros(nm, np.float32)
     spot = np.zeros((nm, 4), np.float32)
+    ttrans = np.zeros(nm, np.float32)
+    ttspec = np.zeros(nm, np.float32)
     flen = np.zeros(nm, np.float32)
     for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
         color[i] = reals[:3]
-        if k in (MAT_PLASTIC, MAT_METAL):
+        if k in (MAT_PLASTIC, MAT_METAL, MAT_TRANS):
             spec[i], rough[i] = reals[3], reals[4]
+        if k == MAT_TRANS:
+            ttrans[i], ttspec[i] = reals[5], reals[6]
         if k == MAT_GLASS:                      # spec holds glass's index of refraction
             spec[i] = reals[3] if len(reals) == 4 else 1.52
         if k == MAT_GLOW:
@@ -595,6 +601,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_maxrad = f1(maxrad)
     g.mat_spot = _arr(spot, wp.vec4, device)
     g.mat_flen = f1(flen)
+    g.mat_trans = f1(ttrans)
+    g.mat_tspec = f1(ttspec)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
         alt[r] = a

@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAT_GLASS, MAT_ILLUM, MAT_SPOT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAT_GLASS, MAT_ILLUM, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.glass import glass_coefs
-from .materials.normal import NormDat, dirnorm
+from .materials.normal import NormDat, dirnorm, trans_shadow
 from .trace import FHUGE, Hit
 
 MAXSPART = 64
@@ -93,6 +93,13 @@ def make_transmit(has_glass: bool):
             m = scene.mat_alt[m]             # passillum: another source's illum is its alternate
         if m < 0:
             return wp.vec4(1.0, 1.0, 1.0, 1.0)
+        if scene.mat_kind[m] == MAT_TRANS:
+            rod = -wp.dot(d, h.normal)
+            if bv == 0 and rod < 0.0:
+                return wp.vec4(1.0, 1.0, 1.0, 1.0)       # raytrans
+            t = trans_shadow(scene.mat_color[m], scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
+                             scene.mat_tspec[m], wp.abs(rod))
+            return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
         if wp.static(has_glass):
             if scene.mat_kind[m] == MAT_GLASS:
                 rod = -wp.dot(d, h.normal)
@@ -197,7 +204,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool):
         coef = dirnorm(nd, rdir, d, dom)
         if wp.max(coef) <= 0.0:
             return wp.vec4(0.0)
-        vis = shadow_trans(scene, org, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv)
+        o = org
+        if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
+            o = org - nd.ron * (scene.eps * 20.0)
+        vis = shadow_trans(scene, o, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 

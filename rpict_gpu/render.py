@@ -21,10 +21,10 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, SceneGPU
+from .compile import MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, MAT_TRANS, SceneGPU
 from .direct import make_direct
 from .materials.glass import glass_coefs
-from .materials.normal import gaussamp_dir, normal_setup, raynormal
+from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
 
 FTINY = 1.0e-6
@@ -90,6 +90,7 @@ def make_kernel(features: frozenset):
     has_smooth = "smooth_normals" in features
     has_illum = "illum" in features
     has_glass = "glass" in features
+    has_trans = "trans" in features
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass)
 
@@ -199,6 +200,13 @@ def make_kernel(features: frozenset):
                             depth = -1.0
                         continue
                     kind = scene.mat_kind[m]
+            if opts.irrad != 0 and rlvl == 0 and (kind == MAT_GLASS or kind == MAT_TRANS):
+                org = p                                 # -i: raytirrad passes transparent materials
+                tmax = tmax - h.t
+                if first != 0:
+                    tacc = depth
+                    depth = -1.0
+                continue
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind
@@ -303,7 +311,13 @@ def make_kernel(features: frozenset):
                         snorm = wp.vec3(rn[0], rn[1], rn[2])
                         sdot = rn[3]
                         hastexture = 1
-            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat, opts.st)
+            a6 = float(0.0)
+            a7 = float(0.0)
+            if wp.static(has_trans):
+                if kind == MAT_TRANS:
+                    a6 = scene.mat_trans[m]
+                    a7 = scene.mat_tspec[m]
+            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat, opts.st, a6, a7, pn)
             if hastexture != 0 and nd.refl != 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
@@ -313,8 +327,14 @@ def make_kernel(features: frozenset):
                 if nd.rblt != 0:
                     ac = ac + nd.scolor
                 color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
+            if wp.static(has_trans):
+                if nd.tdiff > FTINY:                    # ambient from the other side
+                    at = nd.mcolor * nd.tdiff
+                    if nd.tblt != 0:
+                        at = nd.mcolor * nd.trans
+                    color = color + wp.cw_mul(coef, wp.cw_mul(at, opts.av))
             if wp.static(has_sources):
-                if nd.rdiff > FTINY or nd.pure == 0:
+                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY):
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
                                   opts.bv)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
@@ -330,14 +350,53 @@ def make_kernel(features: frozenset):
                     if wp.length_sq(child) > 0.0:
                         break
                 spec_desc = 1
+            ccoef = nd.scolor
+            cinc = int(1)                               # REFLECTED, SPECULAR count toward -lr
+            corg = p
+            if wp.static(has_trans):
+                # trans: the transmitted ray, pure (TRANS) or one sample (SPECULAR)
+                tchild = wp.vec3(0.0)
+                tinc = int(0)
+                if nd.tran != 0 and nd.tblt == 0:
+                    if nd.pure != 0:
+                        tchild = nd.prdir
+                    else:
+                        rngt = wp.rand_init(opts.seed + 1499 * step + 7, tid)
+                        for trial in range(10):
+                            tchild = gaussamp_trans(nd, pn, wp.randf(rngt), wp.randf(rngt), opts.ss)
+                            if wp.length_sq(tchild) > 0.0:
+                                break
+                        tinc = 1
+                tcoef = nd.mcolor * nd.tspec
+                torg = p - pn * (scene.eps * 20.0)
+                if wp.length_sq(tchild) > 0.0:
+                    if wp.length_sq(child) == 0.0:      # the only child
+                        child = tchild
+                        ccoef = tcoef
+                        cinc = tinc
+                        corg = torg
+                        if tinc != 0:
+                            spec_desc = 1
+                    else:                               # both: the transmitted one waits
+                        tw = rweight * wp.min(1.0, wp.max(tcoef))
+                        if sp < 8 and tw >= opts.lw and (opts.lr <= 0 or rlvl + tinc <= opts.lr):
+                            c2 = wp.cw_mul(coef, tcoef)
+                            for j in range(3):
+                                st_org[sp, j] = torg[j]
+                                st_dir[sp, j] = tchild[j]
+                                st_coef[sp, j] = c2[j]
+                            st_w[sp] = tw
+                            st_lvl[sp] = float(rlvl + tinc)
+                            st_spec[sp] = float(wp.max(spec_desc, tinc))
+                            sp = sp + 1
             if wp.length_sq(child) == 0.0:
                 end_path = 1
                 continue
             # rayorigin: weight, level, -lr, -lw and Russian roulette
-            rw = wp.min(1.0, wp.max(nd.scolor))
-            coef = wp.cw_mul(coef, nd.scolor)
+            rw = wp.min(1.0, wp.max(ccoef))
+            coef = wp.cw_mul(coef, ccoef)
             rweight = rweight * rw
-            rlvl = rlvl + 1
+            rlvl = rlvl + cinc
             if opts.lr > 0:
                 if rweight < opts.lw or rlvl > opts.lr:
                     end_path = 1
@@ -353,7 +412,7 @@ def make_kernel(features: frozenset):
                         continue
                     coef = coef * (opts.lw / rweight)
                     rweight = opts.lw
-            org = p
+            org = corg
             d = child
         res = PathResult()
         res.color = color

@@ -112,6 +112,17 @@ clear polygon skylight 0 0 12 -3 1 2  3 1 2  3 6 2  -3 6 2
 tinted polygon pane 0 0 12 -2 2 0  2 2 0  2 2 1.8  -2 2 1.8
 box_mat sphere ball 0 0 4 1.5 4 .5 .5
 """,
+    # trans: translucent panels, smooth (shadow rays pass its pure
+    # transmission) and rough (diffuse and specular transmission of direct light)
+    "trans": ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void trans frosted 0 0 7 .8 .8 .7 .02 .1 .6 .2
+void trans clearish 0 0 7 .6 .7 .8 .04 0 .7 .8
+void trans leaf 0 0 7 .15 .4 .1 0 .1 .3 0
+frosted polygon screen 0 0 12 1.5 2 0  1.5 2 1.8  1.5 4 1.8  1.5 4 0
+clearish polygon diffuser 0 0 12 2.3 2.3 2.5  2.3 3.7 2.5  3.7 3.7 2.5  3.7 2.3 2.5
+leaf sphere bush 0 0 4 4.3 3.5 .6 .6
+""",
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
 void glow lamp 0 0 4 15 12 9 4

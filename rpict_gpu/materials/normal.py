@@ -1,4 +1,5 @@
-"""plastic and metal, as Radiance's rt/normal.c (m_normal, dirnorm, gaussamp).
+"""plastic, metal and trans, as Radiance's rt/normal.c (m_normal, dirnorm,
+gaussamp).
 
 ``normal_setup`` is m_normal's set-up of NORMDAT for a hit (after the
 surface was turned toward the ray); ``dirnorm`` is the coefficient for one
@@ -34,6 +35,13 @@ class NormDat:
     refl: int       # SP_REFL
     rblt: int       # SP_RBLT: specular below -st, folded into ambient
     vrefl: wp.vec3  # mirror direction
+    trans: float    # trans: transmitted fraction, its specular and diffuse parts
+    tspec: float
+    tdiff: float
+    tran: int       # SP_TRAN
+    tblt: int       # SP_TBLT: specular transmission below -st
+    prdir: wp.vec3  # the transmitted direction
+    ron: wp.vec3    # the surface normal, turned toward the ray
 
 
 @wp.func
@@ -54,8 +62,10 @@ def raynormal(ron: wp.vec3, pert: wp.vec3, rdir: wp.vec3, rod: float) -> wp.vec4
 
 @wp.func
 def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm: wp.vec3,
-                 pdot: float, rdir: wp.vec3, flat: int, specthresh: float) -> NormDat:
+                 pdot: float, rdir: wp.vec3, flat: int, specthresh: float,
+                 trans_a6: float, tspec_a7: float, ron: wp.vec3) -> NormDat:
     nd = NormDat()
+    nd.ron = ron
     nd.mcolor = color
     nd.pnorm = pnorm
     nd.flat = flat
@@ -67,7 +77,17 @@ def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm
     if nd.pure != 0 and nd.rspec >= FRESTHRESH:
         fest = fresne(nd.pdot)
         nd.rspec = nd.rspec + fest * (1.0 - nd.rspec)
-    nd.rdiff = 1.0 - nd.rspec
+    nd.trans = trans_a6 * (1.0 - nd.rspec)     # trans: A6 (0 for plastic, metal)
+    nd.tspec = nd.trans * tspec_a7
+    nd.tdiff = nd.trans - nd.tspec
+    nd.tran = 0
+    nd.tblt = 0
+    nd.prdir = rdir
+    if nd.tspec > FTINY:
+        nd.tran = 1
+        if nd.pure == 0 and specthresh >= nd.tspec - FTINY:
+            nd.tblt = 1
+    nd.rdiff = 1.0 - nd.trans - nd.rspec
     nd.refl = 0
     nd.rblt = 0
     nd.scolor = wp.vec3(0.0)
@@ -88,16 +108,24 @@ def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm
 
 @wp.func
 def dirnorm(nd: NormDat, rdir: wp.vec3, ldir: wp.vec3, omega: float) -> wp.vec3:
-    """Coefficient of one source sample (normal.c dirnorm), no transmission."""
+    """Coefficient of one source sample (normal.c dirnorm)."""
     cval = wp.vec3(0.0)
     ldot = wp.dot(nd.pnorm, ldir)
     if ldot < 0.0:
+        if nd.trans <= FTINY:
+            return cval                           # wrong side
+    elif nd.trans >= 1.0 - FTINY:
         return cval
     lrdiff = nd.rdiff
-    if nd.pure != 0 and nd.rspec >= FRESTHRESH and lrdiff > FTINY:
-        lrdiff = lrdiff * (1.0 - fresne(wp.abs(ldot)))
+    ltdiff = nd.tdiff
+    if nd.pure != 0 and nd.rspec >= FRESTHRESH and (lrdiff > FTINY or ltdiff > FTINY):
+        f = 1.0 - fresne(wp.abs(ldot))
+        lrdiff = lrdiff * f
+        ltdiff = ltdiff * f
     if ldot > FTINY and lrdiff > FTINY:
         cval = cval + nd.mcolor * (ldot * omega * lrdiff * (1.0 / PI))
+    if ldot < -FTINY and ltdiff > FTINY:          # diffuse transmission
+        cval = cval + nd.mcolor * (-ldot * omega * ltdiff * (1.0 / PI))
     if ldot > FTINY and nd.refl != 0 and nd.pure == 0:
         dtmp = nd.alpha2
         if nd.flat != 0:
@@ -110,6 +138,11 @@ def dirnorm(nd: NormDat, rdir: wp.vec3, ldir: wp.vec3, omega: float) -> wp.vec3:
         dtmp = wp.exp(-d4 / dtmp) * d3 / (PI * d2 * d2 * dtmp)
         if dtmp > FTINY:
             cval = cval + nd.scolor * (dtmp * ldot * omega)
+    if ldot < -FTINY and nd.tran != 0 and nd.pure == 0:   # specular transmission
+        dtmp = nd.alpha2 + omega * (1.0 / PI)
+        dtmp = wp.exp((2.0 * wp.dot(nd.prdir, ldir) - 2.0) / dtmp) / (PI * dtmp)
+        if dtmp > FTINY:
+            cval = cval + nd.mcolor * (nd.tspec * dtmp * omega * wp.sqrt(-ldot / nd.pdot))
     return cval
 
 
@@ -146,3 +179,37 @@ def gaussamp_dir(nd: NormDat, rdir: wp.vec3, ron: wp.vec3, rv0: float, rv1_in: f
     if wp.dot(sdir, ron) <= FTINY:
         return wp.vec3(0.0)
     return wp.normalize(sdir)
+
+
+@wp.func
+def gaussamp_trans(nd: NormDat, ron: wp.vec3, rv0: float, rv1_in: float, specjitter: float) -> wp.vec3:
+    """One rough-transmission sample (gaussamp's second half); zero if it
+    does not go through the surface."""
+    u = perpendicular(nd.pnorm)
+    v = wp.cross(nd.pnorm, u)
+    phi = 2.0 * PI * rv0
+    rv1 = rv1_in
+    if specjitter >= 0.0 and specjitter < 1.0:
+        rv1 = 1.0 - specjitter * rv1
+    d = float(1.0)
+    if rv1 > FTINY:
+        d = wp.sqrt(nd.alpha2 * -wp.log(rv1))
+    sdir = nd.prdir + d * (wp.cos(phi) * u + wp.sin(phi) * v)
+    if wp.dot(sdir, ron) >= -FTINY:
+        return wp.vec3(0.0)
+    return wp.normalize(sdir)
+
+
+@wp.func
+def trans_shadow(color: wp.vec3, spec: float, rough: float, a6: float, a7: float, pdot: float) -> wp.vec3:
+    """What a shadow ray keeps through trans: the pure transmission
+    (mcolor tspec) of a smooth one; a rough one stops it (m_normal)."""
+    if rough * rough > FTINY:
+        return wp.vec3(0.0)
+    rspec = spec
+    if spec >= FRESTHRESH:
+        rspec = spec + fresne(wp.max(pdot, 0.001)) * (1.0 - spec)
+    tspec = a6 * (1.0 - rspec) * a7
+    if tspec <= FTINY:
+        return wp.vec3(0.0)
+    return color * tspec
