@@ -58,6 +58,7 @@ def main():
     ap.add_argument("--size", default="1024x768")
     ap.add_argument("--scenes", default="office,hall")
     ap.add_argument("--quick", action="store_true", help="skip rpict's every-pixel run")
+    ap.add_argument("--skip-features", action="store_true", help="skip the plastic-only/every-feature part")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -160,12 +161,20 @@ def main():
             shutil.copy(work / "gpu_warm.hdr", out / f"{name}_gpu.hdr")
             shutil.copy(work / "rpict_every.hdr", out / f"{name}_rpict.hdr")
         results["scenes"][name] = r
-        print(json.dumps({name: r}, indent=1), flush=True)
+        (out / f"{name}.json").write_text(json.dumps(r, indent=1))
+        st = r["stages_s"]
+        print(f"SUMMARY {name} card={card} tris={r['triangles']} res={r['resolution']} "
+              f"rpict_ps4={r['rpict_default_s']:.2f}s rpict_ps1={r.get('rpict_every_pixel_s', float('nan')):.2f}s "
+              f"gpu_cold={r['gpu_cold_s']:.2f}s gpu_warm={r['gpu_warm_s']:.2f}s read={st['read_octree']:.2f} "
+              f"scene={st['compile_scene_bvh']:.2f} kernel={st['kernel_load']:.2f} render={st['render']:.4f} "
+              f"rays={r['rays']} rays_per_s={r['rays_per_s']:.3g} ceil_coh={r['ceiling']['coherent_rays_per_s']:.3g} "
+              f"ceil_inc={r['ceiling']['incoherent_rays_per_s']:.3g} mean_ratio={r.get('mean_ratio_to_rpict')}",
+              flush=True)
 
     # compile only what the scene needs: plastic-only against every feature
     from features_scenes import feature_scenes
     results["features"] = {}
-    for label, text in feature_scenes().items():
+    for label, text in ({} if args.skip_features else feature_scenes()).items():
         d = work / f"feat_{label}"
         d.mkdir()
         (d / "s.rad").write_text(text)
