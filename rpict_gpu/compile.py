@@ -30,12 +30,14 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS = range(9)
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC = \
+    range(10)
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
-         "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS}
+         "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
+         "dielectric": MAT_DIELECTRIC}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
-          "glass": (3, 4), "trans": (7,)}
+          "glass": (3, 4), "trans": (7,), "dielectric": (5,)}
 _NSARGS = {"illum": 1}       # at most: illum's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -582,6 +584,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             ttrans[i], ttspec[i] = reals[5], reals[6]
         if k == MAT_GLASS:                      # spec holds glass's index of refraction
             spec[i] = reals[3] if len(reals) == 4 else 1.52
+        if k == MAT_DIELECTRIC:                 # and dielectric's (with the Hartmann constant)
+            spec[i] = reals[3] + reals[4] / 500.0
         if k == MAT_GLOW:
             maxrad[i] = reals[3]
         if k == MAT_SPOT:                       # srcsupp.c makespot

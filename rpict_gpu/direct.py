@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAT_GLASS, MAT_ILLUM, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, dirnorm, trans_shadow
 from .trace import FHUGE, Hit
@@ -112,24 +113,49 @@ def make_transmit(has_glass: bool):
     return transmit
 
 
-def make_direct(intersect, has_distant: bool, has_glass: bool):
+def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool = False):
     transmit = make_transmit(has_glass)
 
     @wp.func
-    def shadow_trans(scene: SceneGPU, org: wp.vec3, d: wp.vec3, src_obj: int, distant: int,
-                     bv: int) -> wp.vec3:
+    def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
+                     bv: int, s: int) -> wp.vec3:
         """What of the source a shadow ray sees: 0 if blocked, else the
-        product of the transmissions of what it passes."""
+        product of the transmissions of what it passes.  A dielectric
+        refracts it (m_dielectric), so it may then miss its source."""
         o = org
+        d = d_in
         t = wp.vec3(1.0)
+        cext = wp.vec3(0.0)
+        bent = int(0)
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
-                if distant != 0:
-                    return t
+                if distant != 0 and wp.max(cext) <= 0.0:
+                    if bent == 0:
+                        return t
+                    if 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
+                        return t
                 return wp.vec3(0.0)
+            if wp.static(has_dielectric):
+                if wp.max(cext) > 0.0:
+                    t = wp.cw_mul(t, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
+                                             wp.exp(-cext[2] * h.t)))
             if h.obj == src_obj:
                 return t
+            if wp.static(has_dielectric):
+                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_DIELECTRIC:
+                    dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
+                    if dsp.trans <= 0.0:
+                        return wp.vec3(0.0)
+                    t = t * dsp.trans
+                    if dsp.entering != 0:
+                        cext = extinction(scene.mat_color[h.mat])
+                    else:
+                        cext = wp.vec3(0.0)
+                    o = o + d * h.t - dsp.dnorm * (scene.eps * 10.0)
+                    d = dsp.tdir
+                    bent = 1
+                    continue
             f = transmit(scene, h, d, bv)
             if f[3] == 0.0:
                 return wp.vec3(0.0)          # opaque
@@ -207,7 +233,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool):
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
             o = org - nd.ron * (scene.eps * 20.0)
-        vis = shadow_trans(scene, o, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv)
+        vis = shadow_trans(scene, o, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv, s)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 

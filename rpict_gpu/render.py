@@ -21,8 +21,10 @@ import numpy as np
 import warp as wp
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT, MAT_TRANS, SceneGPU
+from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT,
+                      MAT_TRANS, SceneGPU)
 from .direct import make_direct
+from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .trace import FHUGE, distant_hit, make_intersect
@@ -91,8 +93,9 @@ def make_kernel(features: frozenset):
     has_illum = "illum" in features
     has_glass = "glass" in features
     has_trans = "trans" in features
+    has_dielectric = "dielectric" in features
     intersect = _intersect_for(features)
-    direct = make_direct(intersect, has_distant, has_glass)
+    direct = make_direct(intersect, has_distant, has_glass, has_dielectric)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -142,6 +145,8 @@ def make_kernel(features: frozenset):
         st_w = stack8()
         st_lvl = stack8()
         st_spec = stack8()
+        st_cext = stack8x3()
+        cext = wp.vec3(0.0)                     # the medium's extinction along this ray
         sp = int(0)
         end_path = int(0)
         for step in range(512):
@@ -155,11 +160,19 @@ def make_kernel(features: frozenset):
                 rweight = st_w[sp]
                 rlvl = int(st_lvl[sp])
                 spec_desc = int(st_spec[sp])
+                cext = wp.vec3(st_cext[sp, 0], st_cext[sp, 1], st_cext[sp, 2])
                 tmax = FHUGE
                 limited = 0
                 end_path = 0
             h = intersect(scene, org, d, scene.eps, tmax)
             nrays = nrays + 1
+            if wp.static(has_dielectric):
+                if wp.max(cext) > 0.0:                  # rayparticipate: absorption on the way
+                    if h.hit == 0:
+                        end_path = 1
+                        continue
+                    coef = wp.cw_mul(coef, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
+                                                   wp.exp(-cext[2] * h.t)))
             if h.hit == 0:
                 if wp.static(has_distant):
                     i = distant_hit(scene, d)
@@ -219,6 +232,41 @@ def make_kernel(features: frozenset):
                     color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv, d))
                     end_path = 1
                     continue
+            if wp.static(has_dielectric):
+                if kind == MAT_DIELECTRIC:              # m_dielectric
+                    dsp = dielectric_split(h.normal, d, scene.mat_spec[m])
+                    rw_r = rweight * wp.min(1.0, dsp.refl)
+                    if sp < 8 and rw_r >= opts.lw and (opts.lr <= 0 or rlvl + 1 <= opts.lr) \
+                            and (opts.lr >= 0 or rlvl + 1 <= -opts.lr):
+                        o2 = p + dsp.dnorm * (scene.eps * 10.0)
+                        c2 = coef * dsp.refl
+                        for j in range(3):
+                            st_org[sp, j] = o2[j]
+                            st_dir[sp, j] = dsp.rdir[j]
+                            st_coef[sp, j] = c2[j]
+                            st_cext[sp, j] = cext[j]
+                        st_w[sp] = rw_r
+                        st_lvl[sp] = float(rlvl + 1)
+                        st_spec[sp] = float(spec_desc)
+                        sp = sp + 1
+                    rw_t = rweight * wp.min(1.0, dsp.trans)
+                    if dsp.trans <= 0.0 or rw_t < opts.lw:  # total internal reflection
+                        end_path = 1
+                        continue
+                    coef = coef * dsp.trans               # REFRACTED: the same level
+                    rweight = rw_t
+                    if dsp.entering != 0:
+                        cext = extinction(scene.mat_color[m])
+                    else:
+                        cext = wp.vec3(0.0)
+                    org = p - dsp.dnorm * (scene.eps * 10.0)
+                    d = dsp.tdir
+                    tmax = FHUGE
+                    limited = 0
+                    if first != 0:
+                        depth = -1.0                      # depth: the first opaque surface (approximate)
+                        tacc = tacc + h.t
+                    continue
             if wp.static(has_glass):
                 if kind == MAT_GLASS:                   # m_glass
                     gn = h.normal
@@ -244,6 +292,7 @@ def make_kernel(features: frozenset):
                             st_org[sp, j] = o2[j]
                             st_dir[sp, j] = d2[j]
                             st_coef[sp, j] = c2[j]
+                            st_cext[sp, j] = cext[j]
                         st_w[sp] = rw_r
                         st_lvl[sp] = float(rlvl + 1)
                         st_spec[sp] = float(spec_desc)
@@ -385,6 +434,7 @@ def make_kernel(features: frozenset):
                                 st_org[sp, j] = torg[j]
                                 st_dir[sp, j] = tchild[j]
                                 st_coef[sp, j] = c2[j]
+                                st_cext[sp, j] = cext[j]
                             st_w[sp] = tw
                             st_lvl[sp] = float(rlvl + tinc)
                             st_spec[sp] = float(wp.max(spec_desc, tinc))

@@ -7,6 +7,7 @@ import warp as wp
 
 from radparse.reader import read_bytes
 from rpict_gpu.compile import compile_scene
+from rpict_gpu.materials.dielectric import dielectric_split
 from rpict_gpu.materials.glass import glass_coefs
 from rpict_gpu.render import make_kernel
 
@@ -48,3 +49,35 @@ def test_glass_at_grazing_incidence_creates_no_energy():
         assert (v >= 0).all() and (v.sum(axis=1) <= 1.0 + 1e-5).all()
         # at grazing incidence the pane reflects nearly everything
         assert v[0, 1].min() > 0.99
+
+
+@wp.kernel
+def _dielectric(cos: wp.array(dtype=float), n: float, out: wp.array(dtype=wp.vec3)):
+    i = wp.tid()
+    c = cos[i]
+    nrm = wp.vec3(0.0, 0.0, 1.0)                           # a surface of normal +z
+    for side in range(2):
+        d = wp.vec3(wp.sqrt(1.0 - c * c), 0.0, -c)         # from outside
+        if side == 1:
+            d = wp.vec3(wp.sqrt(1.0 - c * c), 0.0, c)      # from inside
+        s = dielectric_split(nrm, d, n)
+        out[2 * i + side] = wp.vec3(s.refl, s.trans, wp.length(s.tdir) + wp.length(s.rdir))
+
+
+def test_dielectric_grazing_and_total_internal_reflection():
+    """From both sides, normal to grazing: finite; reflection plus the
+    transmitted fraction (trans / nratio^2) is 1; total internal reflection
+    past the critical angle from inside."""
+    cos = np.concatenate([[0.0, 1e-9], np.logspace(-6, 0, 100)]).astype(np.float32)
+    n = 1.5
+    out = wp.zeros(2 * len(cos), dtype=wp.vec3, device="cpu")
+    wp.launch(_dielectric, len(cos), [wp.array(cos, dtype=float, device="cpu"), n, out], device="cpu")
+    v = out.numpy().reshape(len(cos), 2, 3)
+    assert np.isfinite(v).all()
+    outside, inside = v[:, 0], v[:, 1]
+    np.testing.assert_allclose(outside[:, 0] + outside[:, 1] * n * n, 1.0, atol=1e-4)
+    critical = np.sqrt(1 - 1 / n ** 2)                    # cos of the critical angle inside
+    tir = cos < critical - 1e-3
+    assert (inside[tir, 0] == 1.0).all() and (inside[tir, 1] == 0.0).all()
+    ok = ~tir & (cos > critical + 1e-3)
+    np.testing.assert_allclose(inside[ok, 0] + inside[ok, 1] / n ** 2, 1.0, atol=1e-4)

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import run
+from radiance_tools import SCENES as SCENE_DIR, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
@@ -122,6 +122,15 @@ void trans leaf 0 0 7 .15 .4 .1 0 .1 .3 0
 frosted polygon screen 0 0 12 1.5 2 0  1.5 2 1.8  1.5 4 1.8  1.5 4 0
 clearish polygon diffuser 0 0 12 2.3 2.3 2.5  2.3 3.7 2.5  3.7 3.7 2.5  3.7 2.3 2.5
 leaf sphere bush 0 0 4 4.3 3.5 .6 .6
+""",
+    # dielectric: a water-like ball and a coloured block in front of the
+    # camera: refraction, total internal reflection, absorption inside
+    "dielectric": ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void dielectric water 0 0 5 .98 .98 .99 1.33 0
+void dielectric amber 0 0 5 .7 .5 .2 1.5 0
+water sphere ball 0 0 4 3 2.2 1.3 .5
+!genbox amber slab 1 .6 .8 | xform -t 1.2 2.5 .2
 """,
     # glow with a reach (maxrad) as a local source
     "glow": ROOM + """
@@ -308,3 +317,14 @@ void mesh mirrored 8 cyl.rtm -mx -s .8 -t 1.8 2.5 0 0 0
     args = COMMON + VIEW
     theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
     _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)
+
+
+def test_cornell_box_dielectric_matches_rpict(tmp_path):
+    """The Cornell box of ../shared: plastic walls, a light, a dielectric
+    sphere (refraction, Fresnel reflection, total internal reflection,
+    refracted shadow rays) and a glass sphere."""
+    where = SCENE_DIR / "cornell-box"
+    oct_path = tmp_path / "c.oct"
+    oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
+    args = ["-vf", str(where / "cornell.vf"), *COMMON]
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))

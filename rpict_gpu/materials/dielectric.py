@@ -1,0 +1,72 @@
+"""dielectric, as Radiance's rt/dielectric.c (m_dielectric): refraction
+with Fresnel reflection, total internal reflection, the nratio^2 solid-angle
+factor, and absorption along the inside path (the ray's extinction
+-log(colour) per unit length, applied by rayparticipate).
+
+``dielectric_split`` turns the hit into the reflected and refracted rays'
+coefficients and directions; the renderer and the shadow rays use it.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+FTINY = 1.0e-6
+MLAMBDA = 500.0      # dielectric.c: the mean wavelength for the Hartmann constant
+
+
+@wp.struct
+class Split:
+    refl: float          # reflected coefficient (grey)
+    trans: float         # refracted coefficient (grey), 0 for total internal reflection
+    rdir: wp.vec3        # reflected direction
+    tdir: wp.vec3        # refracted direction
+    dnorm: wp.vec3       # the normal on the ray's side
+    entering: int        # the refracted ray goes inside (its extinction is the material's)
+
+
+@wp.func
+def mylog(x: float) -> float:
+    if x < 1.0e-40:
+        return -100.0
+    if x >= 1.0:
+        return 0.0
+    return wp.log(x)
+
+
+@wp.func
+def extinction(color: wp.vec3) -> wp.vec3:
+    """The inside's extinction coefficient per unit length."""
+    return wp.vec3(-mylog(color[0]), -mylog(color[1]), -mylog(color[2]))
+
+
+@wp.func
+def dielectric_split(normal: wp.vec3, d: wp.vec3, n_inside: float) -> Split:
+    s = Split()
+    cos1 = -wp.dot(d, normal)
+    dnorm = normal
+    nratio = n_inside
+    s.entering = 1
+    if cos1 < 0.0:                       # inside
+        cos1 = -cos1
+        dnorm = -normal
+        s.entering = 0
+    else:
+        nratio = 1.0 / nratio
+    s.dnorm = dnorm
+    s.rdir = wp.normalize(d + dnorm * (2.0 * cos1))
+    d2 = 1.0 - nratio * nratio * (1.0 - cos1 * cos1)
+    s.trans = 0.0
+    s.tdir = d
+    if d2 < FTINY or cos1 < FTINY:       # total internal reflection (or grazing: all reflected)
+        s.refl = 1.0
+        return s
+    cos2 = wp.sqrt(d2)
+    d1 = (cos1 - nratio * cos2) / (cos1 + nratio * cos2)
+    refl = d1 * d1
+    d1 = (1.0 / cos1 - nratio / cos2) / (1.0 / cos1 + nratio / cos2)
+    refl = 0.5 * (refl + d1 * d1)
+    s.refl = refl
+    s.trans = (1.0 - refl) * nratio * nratio
+    s.tdir = wp.normalize(nratio * d + (nratio * cos1 - cos2) * dnorm)
+    return s
