@@ -23,7 +23,7 @@ import numpy as np
 import warp as wp
 
 from radparse import otypes as ot
-from radparse.errors import RadError
+from radparse.errors import RadError, warn
 from radparse.geometry import analytic, triangulate
 from radparse.scene import Scene
 
