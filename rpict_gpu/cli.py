@@ -170,8 +170,13 @@ def run(argv: list[str]) -> int:
         from .render import make_source_ray_kernel
         wp.load_module(make_source_ray_kernel(compiled.features).module, device=device)
     t_kernel = time.time()
+    if opts.z is not None and compiled.features & {"glass", "dielectric"}:
+        _warn(opts, "-z behind glass and dielectric surfaces is the distance to the surface seen "
+                    "through them, not rpict's virtual distance")
     if compiled.sources is None or not len(compiled.sources.kind):
         _warn(opts, "no light sources found")        # marksources
+    for text in compiled.notices:
+        _warn(opts, text)
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     g = OptsGPU()

@@ -160,11 +160,14 @@ def _find(entry: dict, obj: int) -> int:
     return k if k < len(entry["obj"]) and entry["obj"][k] == obj else -1
 
 
-def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> Sources:
+def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list,
+                  notices: list | None = None) -> Sources:
     """Radiance's marksources and the setsrc functions of rt/srcsupp.c for
     polygons (fsetsrc), spheres (sphsetsrc), rings (rsetsrc), cylinders
     (cylsetsrc) and distant sources (ssetsrc)."""
     rows = []
+    notices = [] if notices is None else notices
+    triangle_warned = False
     face_objs = {}
     if tris is not None and len(tris.polygons):
         face_objs = {int(o): k for k, o in enumerate(tris.polygons)}
@@ -200,6 +203,10 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list) -> S
             else:   # setflatss
                 ss[0] = _getperpendicular(snorm) * 0.5 * math.sqrt(ss2)
                 ss[1] = np.cross(snorm, ss[0])
+                if len(W) == 3 and not triangle_warned:
+                    triangle_warned = True
+                    notices.append(f"{scene.describe(obj)}: triangular light sources are sampled as other "
+                                   "polygons, not with Radiance 6's triangle vectors (see docs/design.md)")
             rows.append((SRC_FLAT, obj, sloc, snorm, ss, ss2, srad, rgb, maxrad, 0, mi))
         elif tname == "sphere" and "sphere" in ana and _find(ana["sphere"], obj) >= 0:
             k = _find(ana["sphere"], obj)
@@ -307,6 +314,7 @@ class CompiledScene:
     cube_size: float = 1.0
     sources: Sources | None = None             # host copy, for srcdraw
     material_kinds: list = field(default_factory=list)
+    notices: list = field(default_factory=list)  # differences from rpict to warn about
 
 
 def _arr(a, dtype, device):
@@ -481,7 +489,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     obj_mat = np.full(len(scene), -1, np.int32)
     obj_mat[objs] = mat
     mat_of = {int(o): int(m) for o, m in zip(objs, mat) if m >= 0}
-    srcs = light_sources(scene, tris, ana, mat_of, table.rows)
+    notices: list[str] = []
+    srcs = light_sources(scene, tris, ana, mat_of, table.rows, notices)
     # everything in world space: top-level surfaces, then instances and meshes
     geo = Geometry()
     geo.add_triangles(tris.vertices, tris.indices, obj_mat[tris.obj], tris.obj)
@@ -629,4 +638,4 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.eps = float(cube_size) * 1e-6
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
-                         material_kinds=[r[0] for r in table_rows])
+                         material_kinds=[r[0] for r in table_rows], notices=notices)
