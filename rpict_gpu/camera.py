@@ -32,6 +32,7 @@ class ViewGPU:
     voff: float
     vfore: float
     vaft: float
+    vdist: float
 
 
 def view_to_gpu(view: View) -> ViewGPU:
@@ -50,6 +51,7 @@ def view_to_gpu(view: View) -> ViewGPU:
     g.voff = float(view.voff)
     g.vfore = float(view.vfore)
     g.vaft = float(view.vaft)
+    g.vdist = float(view.vdist)
     return g
 
 
@@ -118,3 +120,59 @@ def viewray(v: ViewGPU, x_in: float, y_in: float) -> Ray:
         if v.vtype == 2:
             r.rmax = r.rmax * dl
     return r
+
+
+@wp.func
+def square2disk(seedx: float, seedy: float) -> wp.vec2:
+    """disk2square.c square2disk: Shirley's concentric map to the unit disk."""
+    a = 2.0 * seedx - 1.0
+    b = 2.0 * seedy - 1.0
+    r = float(0.0)
+    phi = float(0.0)
+    if a > -b:
+        if a > b:
+            r = a
+            phi = (PI / 4.0) * (b / a)
+        else:
+            r = b
+            phi = (PI / 4.0) * (2.0 - (a / b))
+    else:
+        if a < b:
+            r = -a
+            phi = (PI / 4.0) * (4.0 + (b / a))
+        else:
+            r = -b
+            if b != 0.0:
+                phi = (PI / 4.0) * (6.0 - (a / b))
+    return wp.vec2(r * wp.cos(phi), r * wp.sin(phi))
+
+
+@wp.func
+def jitteraperture(v: ViewGPU, r: Ray, dia: float, u1: float, u2: float, u3: float) -> Ray:
+    """jitteraperture.c: a random point of the aperture (diameter -pd), the
+    ray aimed through the focus at vdist."""
+    out = r
+    df = square2disk(u1, u2) * (0.5 * dia)
+    org = r.org
+    if v.vtype == 0 or v.vtype == 1:
+        adj = float(1.0)
+        if v.vtype == 0:
+            adj = adj / wp.dot(r.dir, v.vdir)
+        dx = df[0] / wp.sqrt(v.hn2)
+        dy = df[1] / wp.sqrt(v.vn2)
+        vc = v.vp + adj * v.vdist * r.dir
+        org = org + dx * v.hvec + dy * v.vvec
+        out.dir = wp.normalize(vc - org)
+    else:
+        dfd = PI / 4.0 * dia * (0.5 - u3)
+        dx = df[0]
+        dy = df[1]
+        if v.vtype != 4 and v.vtype != 5:
+            if v.vtype != 2:
+                dx = dx / wp.sqrt(v.hn2)
+            dy = dy / wp.sqrt(v.vn2)
+        vc = v.vp + v.vdist * r.dir
+        org = org + dx * v.hvec + dy * v.vvec + dfd * v.vdir
+        out.dir = wp.normalize(vc - org)
+    out.org = org
+    return out

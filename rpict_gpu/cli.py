@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-i", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -185,13 +185,17 @@ def run(argv: list[str]) -> int:
     g.av = wp.vec3(*map(float, opts.av))
     g.pj = float(opts.pj)
     g.irrad = int(opts.i)
+    g.pd = float(opts.pd)
+    if g.pd > 1e-6 and view.type != "v":
+        _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
+        g.pd = 0.0
     g.seed = int(time.time_ns() % 1000003) if opts.u else 0
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view)
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None)
     pixels = result.pixels
-    if opts.dv and compiled.sources is not None and len(compiled.sources.kind):
+    if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 import warp as wp
 
-from .camera import ViewGPU, viewray
+from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT,
                       MAT_TRANS, SceneGPU)
 from .direct import make_direct
@@ -57,6 +57,7 @@ class OptsGPU:
     av: wp.vec3     # -av
     pj: float       # -pj
     irrad: int      # -i
+    pd: float       # -pd
     seed: int
 
 
@@ -485,6 +486,8 @@ def make_kernel(features: frozenset):
         if r.rmax < 0.0:
             out[tid] = wp.vec4(0.0)
             return
+        if opts.pd > FTINY:                  # depth of field
+            r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
         res = trace_path(scene, opts, r.org, r.dir, r.rmax, tid + y0 * width)
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))

@@ -328,3 +328,19 @@ def test_cornell_box_dielectric_matches_rpict(tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
     args = ["-vf", str(where / "cornell.vf"), *COMMON]
     _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+@pytest.mark.parametrize("extra", [["-vd", "0", "3", "-.3"], ["-vd", ".5", "1.5", "-.3", "-vh", "70"]])
+def test_depth_of_field_mean_matches_rpict(extra, octrees, tmp_path):
+    """-pd: one random aperture point per pixel (jitteraperture), focused at
+    |vd|; both pictures are noisy, so only the means are compared."""
+    oct_path = octrees["spheres"]
+    args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "64", "-y", "64", "-pd", ".15",
+            "-vp", "3", ".3", "1.6", "-vu", "0", "0", "1", "-vh", "60", "-vv", "45", *extra]
+    ours, theirs = _ours(args, oct_path, tmp_path), _rpict(args, oct_path)
+    # the few pixels that see the bulb (radiance 20) dominate a mean and vary
+    # by 6% between two of rpict's own seeds: compare the rest, and their count
+    lo, lt = ours.mean(-1), theirs.mean(-1)
+    dim = (lo < 1.0) & (lt < 1.0)
+    np.testing.assert_allclose(ours[dim].mean(0), theirs[dim].mean(0), rtol=0.03)
+    assert abs(int((lo >= 1).sum()) - int((lt >= 1).sum())) <= 0.2 * max(1, int((lt >= 1).sum()))
