@@ -61,6 +61,20 @@ def quadratic_first(a: float, b: float, c: float, tmin: float, which: int) -> fl
 
 
 @wp.func
+def prim_hit(scene: SceneGPU, i: int, t: float, n: wp.vec3, flat: int) -> Hit:
+    """The Hit of analytic primitive i at distance t with normal n."""
+    out = Hit()
+    out.hit = 1
+    out.t = t
+    out.obj = scene.prim_obj[i]
+    out.mat = scene.prim_mat[i]
+    out.normal = n
+    out.flat = flat
+    out.face = -1
+    return out
+
+
+@wp.func
 def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, tmax: float, h: Hit) -> Hit:
     c = scene.prim_p0[i]
     r = scene.prim_r0[i]
@@ -76,18 +90,10 @@ def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, t
         t = -b + s
     if t <= tmin or t >= h.t:
         return h
-    out = Hit()
-    out.hit = 1
-    out.t = t
-    out.obj = scene.prim_obj[i]
-    out.mat = scene.prim_mat[i]
     n = wp.normalize(org + d * t - c)
     if scene.prim_type[i] == PRIM_BUBBLE:
         n = -n
-    out.normal = n
-    out.flat = 0
-    out.face = -1
-    return out
+    return prim_hit(scene, i, t, n, 0)
 
 
 @wp.func
@@ -135,15 +141,7 @@ def hit_conic(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h:
         n = wp.normalize(n)
         if kind == PRIM_CUP or kind == PRIM_TUBE:
             n = -n
-        out = Hit()
-        out.hit = 1
-        out.t = t
-        out.obj = scene.prim_obj[i]
-        out.mat = scene.prim_mat[i]
-        out.normal = n
-        out.flat = 0
-        out.face = -1
-        return out
+        return prim_hit(scene, i, t, n, 0)
     return h
 
 
@@ -160,15 +158,7 @@ def hit_ring(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: 
     r2 = wp.dot(q, q)
     if r2 < scene.prim_r0[i] * scene.prim_r0[i] or r2 > scene.prim_r1[i] * scene.prim_r1[i]:
         return h
-    out = Hit()
-    out.hit = 1
-    out.t = t
-    out.obj = scene.prim_obj[i]
-    out.mat = scene.prim_mat[i]
-    out.normal = n
-    out.flat = 1
-    out.face = -1
-    return out
+    return prim_hit(scene, i, t, n, 1)
 
 
 def make_intersect(has_mesh: bool, prim_kinds: frozenset):
