@@ -52,6 +52,19 @@ def timed(cmd, env, cwd, stdout=None):
     return dt, proc
 
 
+def start_timed(cmd, env, cwd, outpath):
+    """Start cmd in a thread of its own, stdout to outpath; .result() waits and gives its wall time."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    def job():
+        with open(outpath, "wb") as f:
+            return timed(cmd, env, cwd, stdout=f)[0]
+    pool = ThreadPoolExecutor(max_workers=1)
+    fut = pool.submit(job)
+    pool.shutdown(wait=False)
+    return fut
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
@@ -88,20 +101,25 @@ def main():
     from rpict_gpu.picture import read_picture, write_picture
     from rpict_gpu.render import OptsGPU, make_kernel, render
 
-    for name in args.scenes.split(","):
-        r = {}
-        octp = work / f"{name}.oct"
+    # real rpict runs single-core; the host has many cores, so every rpict run of every scene starts at once,
+    # in its own process, while the GPU part runs (each on a core of its own: its wall time is its own time)
+    names = args.scenes.split(",")
+    oconv_s, rpict_jobs = {}, {}
+    for name in names:
         dt, proc = timed(["oconv", f"{name}.rad"], env, work)
-        octp.write_bytes(proc.stdout)
-        r["oconv_s"] = dt
+        (work / f"{name}.oct").write_bytes(proc.stdout)
+        oconv_s[name] = dt
+        base = ["-vf", f"{name}.vf", "-x", str(W), "-y", str(H), "-ab", "0"]
+        runs = {"rpict_default_s": ([], f"{name}_rpict_default.hdr")}
+        if not args.quick:
+            runs["rpict_every_pixel_s"] = (["-ps", "1", "-pj", "0", "-dt", "0"], f"{name}_rpict_every.hdr")
+        for key, (extra, outname) in runs.items():
+            rpict_jobs[name, key] = start_timed(["rpict", *base, *extra, f"{name}.oct"], env, work, work / outname)
+
+    for name in names:
+        r = {"oconv_s": oconv_s[name]}
         vf = f"{name}.vf"
         base = ["-vf", vf, "-x", str(W), "-y", str(H), "-ab", "0"]
-        with open(work / "rpict_default.hdr", "wb") as f:
-            r["rpict_default_s"], _ = timed(["rpict", *base, f"{name}.oct"], env, work, stdout=f)
-        if not args.quick:
-            with open(work / "rpict_every.hdr", "wb") as f:
-                r["rpict_every_pixel_s"], _ = timed(["rpict", *base, "-ps", "1", "-pj", "0", "-dt", "0",
-                                                      f"{name}.oct"], env, work, stdout=f)
         # rpict-gpu as a user runs it: cold (empty kernel cache), then warm
         cache = work / "warpcache"
         shutil.rmtree(cache, ignore_errors=True)
@@ -150,26 +168,10 @@ def main():
             r["ceiling"] = measure_ceiling(compiled, vg, xr, yr, device)
         finally:
             os.chdir(cwd)
-        if not args.quick:
-            ours = read_picture(work / "gpu_warm.hdr").pixels
-            theirs = read_picture(work / "rpict_every.hdr").pixels
-            m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-            ok, msg = radcompare.check(ours, theirs)
-            r["mean_ratio_to_rpict"] = (m1 / np.maximum(m2, 1e-12)).tolist()
-            r["radcompare"] = msg
-            r["radcompare_pass"] = ok
-            shutil.copy(work / "gpu_warm.hdr", out / f"{name}_gpu.hdr")
-            shutil.copy(work / "rpict_every.hdr", out / f"{name}_rpict.hdr")
+        shutil.copy(work / "gpu_warm.hdr", work / f"{name}_gpu_warm.hdr")
+        print(f"GPU {name} card={card} gpu_cold={r['gpu_cold_s']:.2f}s gpu_warm={r['gpu_warm_s']:.2f}s "
+              f"render={r['stages_s']['render']:.4f}s rays_per_s={r['rays_per_s']:.3g}", flush=True)
         results["scenes"][name] = r
-        (out / f"{name}.json").write_text(json.dumps(r, indent=1))
-        st = r["stages_s"]
-        print(f"SUMMARY {name} card={card} tris={r['triangles']} res={r['resolution']} "
-              f"rpict_ps4={r['rpict_default_s']:.2f}s rpict_ps1={r.get('rpict_every_pixel_s', float('nan')):.2f}s "
-              f"gpu_cold={r['gpu_cold_s']:.2f}s gpu_warm={r['gpu_warm_s']:.2f}s read={st['read_octree']:.2f} "
-              f"scene={st['compile_scene_bvh']:.2f} kernel={st['kernel_load']:.2f} render={st['render']:.4f} "
-              f"rays={r['rays']} rays_per_s={r['rays_per_s']:.3g} ceil_coh={r['ceiling']['coherent_rays_per_s']:.3g} "
-              f"ceil_inc={r['ceiling']['incoherent_rays_per_s']:.3g} mean_ratio={r.get('mean_ratio_to_rpict')}",
-              flush=True)
 
     # compile only what the scene needs: plastic-only against every feature
     from features_scenes import feature_scenes
@@ -192,6 +194,30 @@ def main():
             return {k: float(v) for k, v in re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", line)}
         results["features"][label] = {"cold_s": cold, "warm_s": warm, "cold_stages": stages(p1),
                                       "warm_stages": stages(p2)}
+    for (name, key), job in rpict_jobs.items():
+        results["scenes"][name][key] = job.result()
+    for name in names:
+        r = results["scenes"][name]
+        if not args.quick:
+            ours = read_picture(work / f"{name}_gpu_warm.hdr").pixels
+            theirs = read_picture(work / f"{name}_rpict_every.hdr").pixels
+            m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+            ok, msg = radcompare.check(ours, theirs)
+            r["mean_ratio_to_rpict"] = (m1 / np.maximum(m2, 1e-12)).tolist()
+            r["radcompare"] = msg
+            r["radcompare_pass"] = ok
+            shutil.copy(work / f"{name}_gpu_warm.hdr", out / f"{name}_gpu.hdr")
+            shutil.copy(work / f"{name}_rpict_every.hdr", out / f"{name}_rpict.hdr")
+        (out / f"{name}.json").write_text(json.dumps(r, indent=1))
+        st = r["stages_s"]
+        print(f"SUMMARY {name} card={card} tris={r['triangles']} res={r['resolution']} "
+              f"rpict_ps4={r['rpict_default_s']:.2f}s rpict_ps1={r.get('rpict_every_pixel_s', float('nan')):.2f}s "
+              f"gpu_cold={r['gpu_cold_s']:.2f}s gpu_warm={r['gpu_warm_s']:.2f}s read={st['read_octree']:.2f} "
+              f"scene={st['compile_scene_bvh']:.2f} kernel={st['kernel_load']:.2f} render={st['render']:.4f} "
+              f"rays={r['rays']} rays_per_s={r['rays_per_s']:.3g} ceil_coh={r['ceiling']['coherent_rays_per_s']:.3g} "
+              f"ceil_inc={r['ceiling']['incoherent_rays_per_s']:.3g} mean_ratio={r.get('mean_ratio_to_rpict')}",
+              flush=True)
+
     (out / "results.json").write_text(json.dumps(results, indent=1))
 
     print(f"\ncard: {card}   commit: {commit}   size: {W}x{H}")

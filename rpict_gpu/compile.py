@@ -92,6 +92,7 @@ class MaterialTable:
                 t = int(otype[ref])
             name = ot.OTYPES[t]
             if ot.ismaterial(t):
+                self._note_modifiers(scene, int(omod[src_obj]))
                 if name in _KIND:
                     reals = scene.reals(src_obj)
                     if len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
@@ -120,6 +121,15 @@ class MaterialTable:
             raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
         self._cache[key] = idx
         return idx
+
+    def _note_modifiers(self, scene: Scene, m: int) -> None:
+        """Name in ``unsupported`` the patterns and textures that modify a material
+        (its own modifier chain, as Radiance's raytexture applies it)."""
+        for _ in range(10000):
+            if m == ot.OVOID:
+                return
+            self.unsupported.add(ot.OTYPES[int(scene.otype[m])])
+            m = int(scene.omod[m])
 
     def of_objects(self, scene: Scene, objs) -> np.ndarray:
         """The material row of each surface object in ``objs``."""
