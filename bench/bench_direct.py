@@ -139,7 +139,7 @@ def main():
             compiled = compile_scene(oc.scene, device, float(oc.cusize))
             wp.synchronize()
             t2 = time.perf_counter()
-            kernel = make_kernel(compiled.features)
+            kernel = make_kernel(compiled.features)[0]
             wp.load_module(kernel.module, device=device)
             t3 = time.perf_counter()
             view = View()

@@ -143,8 +143,9 @@ def run(argv: list[str]) -> int:
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
-    if opts.ab > 0:
-        _warn(opts, f"-ab {opts.ab}: ambient bounces are not yet implemented; rendering with -ab 0")
+    if opts.ab > 0 and opts.ad > 0 and opts.aa > 0.0:
+        _warn(opts, f"-aa {opts.aa:g}: the irradiance cache is not yet implemented; every diffuse hit "
+                    "samples its hemisphere, as with -aa 0 (the same expectation, more time)")
     if opts.o is not None and os.path.exists(opts.o):
         return _fatal(f'cannot open output file "{opts.o}": file exists')
     t0 = time.time()
@@ -158,14 +159,28 @@ def run(argv: list[str]) -> int:
         device = _choose_device(opts)
         from .camera import view_to_gpu
         from .compile import compile_scene
-        from .render import OptsGPU, make_kernel, render
+        from .render import OptsGPU, make_kernel, render, render_features
         t_read = time.time()
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
     except RadError as e:
         return _fatal(str(e))
     import warp as wp
     t_scene = time.time()
-    wp.load_module(make_kernel(compiled.features).module, device=device)   # compile (or load cached)
+    g = OptsGPU()
+    g.ds, g.dj, g.dv, g.bv = float(opts.ds), float(opts.dj), int(opts.dv), int(opts.bv)
+    g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
+    g.av = wp.vec3(*map(float, opts.av))
+    g.pj = float(opts.pj)
+    g.irrad = int(opts.i)
+    g.pd = float(opts.pd)
+    g.ambounce, g.ambdiv, g.ambssamp = int(opts.ab), int(opts.ad), int(opts.as_)
+    g.ambacc = 0.0                        # no irradiance cache yet: every diffuse hit samples (-aa 0)
+    g.cusize = float(compiled.cube_size)
+    if g.pd > 1e-6 and view.type != "v":
+        _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
+        g.pd = 0.0
+    g.seed = int(time.time_ns() % 1000003) if opts.u else 0
+    wp.load_module(make_kernel(render_features(compiled, g))[0].module, device=device)   # compile (or load cached)
     if opts.dv and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
         wp.load_module(make_source_ray_kernel(compiled.features).module, device=device)
@@ -179,17 +194,6 @@ def run(argv: list[str]) -> int:
         _warn(opts, text)
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
-    g = OptsGPU()
-    g.ds, g.dj, g.dv, g.bv = float(opts.ds), float(opts.dj), int(opts.dv), int(opts.bv)
-    g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
-    g.av = wp.vec3(*map(float, opts.av))
-    g.pj = float(opts.pj)
-    g.irrad = int(opts.i)
-    g.pd = float(opts.pd)
-    if g.pd > 1e-6 and view.type != "v":
-        _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
-        g.pd = 0.0
-    g.seed = int(time.time_ns() % 1000003) if opts.u else 0
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view)
     result = render(compiled, view_gpu, g, xres, yres, device,

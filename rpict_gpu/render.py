@@ -1,25 +1,36 @@
-"""The render kernel: one thread per pixel, Radiance's ray tree for -ab 0.
+"""The render kernel: one thread per pixel, Radiance's ray tree.
 
-At -ab 0 the materials here (plastic, metal, light, glow, void) spawn at
-most one child per ray: a mirror ray at a pure specular surface, or one
-rough-specular sample (gaussamp).  So Radiance's recursive ray tree is, for
-these materials, a single path, followed here by a loop carrying the path's
-coefficient (``rcoef`` products), its weight (``rweight``, for -lw and the
-source partitioning) and its level (``rlvl``, for -lr).  Branching
-materials (trans, glass, dielectric) will need an explicit stack.
+A ray's value is followed by ``trace_path``: a loop over the rays of the
+tree, carrying each ray's coefficient (the product of ``rcoef``), weight
+(``rweight``, for -lw and the source partitioning), level (``rlvl``, for
+-lr) and ambient depth.  Where a surface spawns more than one ray (glass
+and dielectric reflect and transmit, trans reflects and transmits, a
+diffuse surface samples its hemisphere besides), the others wait on an
+explicit stack of 8 rays (raytree.py) rather than in recursion: a GPU
+thread has no deep call stack, and the order in which the rays of a tree
+are traced does not change its value, which is a sum of coefficients
+times emitted radiance.
+
+Ambient (-ab > 0): a diffuse hit needing one hemisphere sample pushes it on
+the stack; one needing n x n > 1 samples requests the hemisphere, which
+ambient/hemisphere.py samples as a wavefront after the pixels' launch.
 
 ``make_kernel(features)`` builds the kernel for a scene's feature set: a
-scene without spheres never compiles sphere intersection (``wp.static``).
+scene without spheres never compiles sphere intersection, a render without
+ambient bounces never compiles hemisphere sampling (``wp.static``).
 """
 
 from __future__ import annotations
 
+import hashlib
 import time
 from dataclasses import dataclass
 
 import numpy as np
 import warp as wp
 
+from .ambient.hemisphere import (AmbQueue, Hemispheres, Overflow, hemi_dir, hemi_divisions, hemi_ux,
+                                 make_hemisphere_kernels, new_queue, request_hemisphere)
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT,
                       MAT_TRANS, SceneGPU)
@@ -27,14 +38,14 @@ from .direct import make_direct
 from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
+from .raytree import (STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
+                      stack_rows)
 from .trace import FHUGE, distant_hit, make_intersect
+
+__all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
-
-
-stack8x3 = wp.types.matrix(shape=(8, 3), dtype=float)   # pending rays: 8 at most
-stack8 = wp.types.vector(length=8, dtype=float)
 
 
 @wp.struct
@@ -42,23 +53,6 @@ class PathResult:
     color: wp.vec3
     depth: float
     nrays: int
-
-
-@wp.struct
-class OptsGPU:
-    ds: float       # -ds
-    dj: float       # -dj
-    dv: int         # -dv
-    bv: int         # -bv
-    st: float       # -st
-    ss: float       # -ss
-    lr: int         # -lr
-    lw: float       # -lw
-    av: wp.vec3     # -av
-    pj: float       # -pj
-    irrad: int      # -i
-    pd: float       # -pd
-    seed: int
 
 
 _kernels: dict = {}
@@ -80,8 +74,10 @@ def make_source_ray_kernel(features: frozenset):
     return _kernels[key]
 
 
-def make_kernel(features: frozenset):
-    """The render kernel compiled for ``features`` (cached per feature set)."""
+def make_kernel(features: frozenset) -> list:
+    """The kernels for ``features`` (cached per feature set): the pixels'
+    kernel, then, with "ambient", the hemisphere kernels.  All are in one
+    module: ``wp.load_module(make_kernel(f)[0].module)`` compiles them."""
     key = features
     if key in _kernels:
         return _kernels[key]
@@ -95,6 +91,9 @@ def make_kernel(features: frozenset):
     has_glass = "glass" in features
     has_trans = "trans" in features
     has_dielectric = "dielectric" in features
+    has_ambient = "ambient" in features
+    # every kernel of a feature set in one module, compiled once (the name is stable across runs)
+    module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric)
 
@@ -117,37 +116,35 @@ def make_kernel(features: frozenset):
         return scene.mat_color[m]
 
     @wp.func
-    def trace_path(scene: SceneGPU, opts: OptsGPU, org0: wp.vec3, dir0: wp.vec3, rmax: float,
-                   tid: int) -> PathResult:
-        """Radiance's value of one primary ray, its first hit distance and
-        the number of rays it traced."""
+    def trace_path(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
+                   tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
+                   pix: int, slot: int) -> PathResult:
+        """Radiance's value of one ray (times ``coef0``), its first hit
+        distance and the number of rays it traced.  ``base`` is the
+        coefficient from the pixel to this ray, for the hemispheres it
+        requests (``q``) for pixel ``pix``, from the hemisphere stratum
+        ``slot`` (-1 for a pixel's own path)."""
         org = org0
         d = dir0
-        coef = wp.vec3(1.0)
-        rweight = float(1.0)
-        rlvl = int(0)
-        spec_desc = int(0)         # crtype has SPECULAR (rough specular ancestor)
+        coef = coef0
+        rweight = w0
+        rlvl = lvl0
+        black_src = black0         # light sources are black (an ambient or rough-specular ancestor)
+        adepth = adepth0           # ambient depth (ambient.c rdepth)
         color = wp.vec3(0.0)
         nrays = int(0)
-        # -z: raydistance of the primary ray.  Radiance 6 adds a flat
-        # mirror's reflected distance (rmt) only for ambient rays, so for a
-        # primary ray it is the distance to the first surface that shades it,
-        # through any void (raytrans) surfaces before it
+        # -z: raydistance of the ray: the distance to the first surface that
+        # shades it, through void, glass and dielectric surfaces before it
+        # (Radiance 6 adds a flat mirror's reflected distance only for
+        # ambient rays)
         depth = float(-1.0)
         tacc = float(0.0)
         tmax = FHUGE
         limited = int(rmax > 0.0)          # -va: distant sources are beyond it
         if limited != 0:
             tmax = rmax
-        # rays still to trace (glass spawns two): an explicit stack
-        st_org = stack8x3()
-        st_dir = stack8x3()
-        st_coef = stack8x3()
-        st_w = stack8()
-        st_lvl = stack8()
-        st_spec = stack8()
-        st_cext = stack8x3()
-        cext = wp.vec3(0.0)                     # the medium's extinction along this ray
+        st = stack_rows()                  # rays still to trace: an explicit stack
+        cext = wp.vec3(0.0)                # the medium's extinction along this ray
         sp = int(0)
         end_path = int(0)
         for step in range(512):
@@ -155,13 +152,15 @@ def make_kernel(features: frozenset):
                 if sp == 0:
                     break
                 sp = sp - 1                     # the next pending ray
-                org = wp.vec3(st_org[sp, 0], st_org[sp, 1], st_org[sp, 2])
-                d = wp.vec3(st_dir[sp, 0], st_dir[sp, 1], st_dir[sp, 2])
-                coef = wp.vec3(st_coef[sp, 0], st_coef[sp, 1], st_coef[sp, 2])
-                rweight = st_w[sp]
-                rlvl = int(st_lvl[sp])
-                spec_desc = int(st_spec[sp])
-                cext = wp.vec3(st_cext[sp, 0], st_cext[sp, 1], st_cext[sp, 2])
+                row = st[sp]
+                org = row_org(row)
+                d = row_dir(row)
+                coef = row_coef(row)
+                cext = row_cext(row)
+                rweight = row[12]
+                rlvl = int(row[13])
+                black_src = int(row[14])
+                adepth = int(row[15])
                 tmax = FHUGE
                 limited = 0
                 end_path = 0
@@ -183,7 +182,7 @@ def make_kernel(features: frozenset):
                             km = scene.mat_kind[m]
                             if km == MAT_LIGHT or km == MAT_GLOW or km == MAT_SPOT:
                                 color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
-                                                                            spec_desc, opts.dv, d))
+                                                                            black_src, opts.dv, d))
                 if depth < 0.0:
                     depth = FHUGE
                 end_path = 1
@@ -191,71 +190,52 @@ def make_kernel(features: frozenset):
             p = org + d * h.t
             m = h.mat
             rod = -wp.dot(d, h.normal)
-            if m < 0:                                   # void: raytrans
+            kind = int(-1)
+            passes = int(m < 0)                         # void: raytrans
+            if m >= 0:
+                kind = scene.mat_kind[m]
+            if wp.static(has_illum):
+                if kind == MAT_ILLUM:
+                    if black_src != 0 and rod > 0.0:
+                        end_path = 1                    # badcomponent: black
+                        continue
+                    m = scene.mat_alt[m]                # passillum: its alternate material,
+                    kind = int(-1)                      # or raytrans
+                    passes = int(m < 0)
+                    if m >= 0:
+                        kind = scene.mat_kind[m]
+            if opts.irrad != 0 and rlvl == 0 and (kind == MAT_GLASS or kind == MAT_TRANS):
+                passes = 1                              # -i: raytirrad passes transparent materials
+            if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
+                if rod < 0.0 or kind == MAT_GLASS:
+                    if kind != MAT_DIELECTRIC:
+                        passes = 1
+            if passes != 0:
                 org = p
                 tmax = tmax - h.t
                 tacc = tacc + h.t
                 continue
-            first = int(depth < 0.0)
-            if first != 0:
-                depth = tacc + h.t
-            kind = scene.mat_kind[m]
-            if wp.static(has_illum):
-                if kind == MAT_ILLUM:
-                    if spec_desc != 0 and rod > 0.0:
-                        end_path = 1                           # badcomponent: black
-                        continue
-                    m = scene.mat_alt[m]                # passillum: its alternate material,
-                    if m < 0:                           # or raytrans
-                        org = p
-                        tmax = tmax - h.t
-                        if first != 0:
-                            tacc = depth
-                            depth = -1.0
-                        continue
-                    kind = scene.mat_kind[m]
-            if opts.irrad != 0 and rlvl == 0 and (kind == MAT_GLASS or kind == MAT_TRANS):
-                org = p                                 # -i: raytirrad passes transparent materials
-                tmax = tmax - h.t
-                if first != 0:
-                    tacc = depth
-                    depth = -1.0
-                continue
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
-                    if rod < 0.0 and opts.bv == 0:      # m_light: raytrans from behind
-                        org = p
-                        tmax = tmax - h.t
-                        if first != 0:
-                            tacc = depth
-                            depth = -1.0
-                        continue
-                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, spec_desc, opts.dv, d))
+                    if depth < 0.0:
+                        depth = tacc + h.t
+                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, black_src, opts.dv, d))
                     end_path = 1
                     continue
             if wp.static(has_dielectric):
                 if kind == MAT_DIELECTRIC:              # m_dielectric
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[m])
-                    rw_r = rweight * wp.min(1.0, dsp.refl)
-                    if sp < 8 and rw_r >= opts.lw and (opts.lr <= 0 or rlvl + 1 <= opts.lr) \
-                            and (opts.lr >= 0 or rlvl + 1 <= -opts.lr):
-                        o2 = p + dsp.dnorm * (scene.eps * 10.0)
-                        c2 = coef * dsp.refl
-                        for j in range(3):
-                            st_org[sp, j] = o2[j]
-                            st_dir[sp, j] = dsp.rdir[j]
-                            st_coef[sp, j] = c2[j]
-                            st_cext[sp, j] = cext[j]
-                        st_w[sp] = rw_r
-                        st_lvl[sp] = float(rlvl + 1)
-                        st_spec[sp] = float(spec_desc)
+                    o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
+                    if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
+                        st[sp] = ray_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
+                                         cext, o.w, rlvl + 1, black_src, adepth)
                         sp = sp + 1
-                    rw_t = rweight * wp.min(1.0, dsp.trans)
-                    if dsp.trans <= 0.0 or rw_t < opts.lw:  # total internal reflection
+                    o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
+                    if dsp.trans <= 0.0 or o.ok == 0:   # total internal reflection
                         end_path = 1
                         continue
-                    coef = coef * dsp.trans               # REFRACTED: the same level
-                    rweight = rw_t
+                    coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
+                    rweight = o.w
                     if dsp.entering != 0:
                         cext = extinction(scene.mat_color[m])
                     else:
@@ -264,65 +244,39 @@ def make_kernel(features: frozenset):
                     d = dsp.tdir
                     tmax = FHUGE
                     limited = 0
-                    if first != 0:
-                        depth = -1.0                      # depth: the first opaque surface (approximate)
-                        tacc = tacc + h.t
+                    tacc = tacc + h.t                   # depth: the first opaque surface (approximate)
                     continue
             if wp.static(has_glass):
                 if kind == MAT_GLASS:                   # m_glass
                     gn = h.normal
-                    if rod <= 0.0 and opts.bv == 0:
-                        org = p                         # raytrans
-                        tmax = tmax - h.t
-                        if first != 0:
-                            tacc = depth
-                            depth = -1.0
-                        continue
                     if rod < 0.0:
                         gn = -gn
                         rod = -rod
                     gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], rod)
                     # the reflected ray waits on the stack (REFLECTED: one more level)
-                    rw_r = rweight * wp.min(1.0, wp.max(gc.refl))
-                    if sp < 8 and rw_r >= opts.lw and (opts.lr <= 0 or rlvl + 1 <= opts.lr) \
-                            and (opts.lr >= 0 or rlvl + 1 <= -opts.lr):
-                        o2 = p + gn * (scene.eps * 10.0)
-                        d2 = wp.normalize(d + gn * (2.0 * rod))
-                        c2 = wp.cw_mul(coef, gc.refl)
-                        for j in range(3):
-                            st_org[sp, j] = o2[j]
-                            st_dir[sp, j] = d2[j]
-                            st_coef[sp, j] = c2[j]
-                            st_cext[sp, j] = cext[j]
-                        st_w[sp] = rw_r
-                        st_lvl[sp] = float(rlvl + 1)
-                        st_spec[sp] = float(spec_desc)
+                    o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
+                    if sp < STACK and o.ok != 0:
+                        st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gn * (2.0 * rod)),
+                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
-                    rw_t = rweight * wp.min(1.0, wp.max(gc.trans))
-                    if wp.max(gc.trans) <= 0.0 or rw_t < opts.lw:
+                    o = rayorigin(gc.trans, rweight, rlvl, opts, rand_at(opts, 23, step, tid))
+                    if wp.max(gc.trans) <= 0.0 or o.ok == 0:
                         end_path = 1
                         continue
-                    coef = wp.cw_mul(coef, gc.trans)
-                    rweight = rw_t
+                    coef = wp.cw_mul(coef, gc.trans) * o.scale
+                    rweight = o.w
                     org = p - gn * (scene.eps * 10.0)
                     tmax = FHUGE
                     limited = 0
-                    if first != 0:                      # depth: through the pane
-                        tacc = depth
-                        depth = -1.0
+                    tacc = tacc + h.t                   # depth: through the pane
                     continue
-            # plastic or metal (m_normal)
+            # plastic, metal or trans (m_normal)
+            if depth < 0.0:
+                depth = tacc + h.t
             pn = h.normal
             flipped = int(0)
             if rod < 0.0:
-                if opts.bv == 0:                        # raytrans
-                    org = p
-                    tmax = tmax - h.t
-                    if first != 0:
-                        tacc = depth
-                        depth = -1.0
-                    continue
                 pn = -pn                                # flipsurface
                 rod = -rod
                 flipped = 1
@@ -330,6 +284,7 @@ def make_kernel(features: frozenset):
             limited = 0
             # secondary rays leave from just off the surface, on the side the
             # ray came from (float32 cannot repeat Radiance's double hit tests)
+            p_hit = p
             p = p + pn * (scene.eps * 10.0)
             is_metal = int(0)
             if wp.static(has_metal):
@@ -371,26 +326,52 @@ def make_kernel(features: frozenset):
             if hastexture != 0 and nd.refl != 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
-            # ambient (-ab 0: the constant -av), multambient
-            if nd.rdiff > FTINY:
-                ac = nd.mcolor * nd.rdiff
-                if nd.rblt != 0:
-                    ac = ac + nd.scolor
-                color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
-            if wp.static(has_trans):
-                if nd.tdiff > FTINY:                    # ambient from the other side
-                    at = nd.mcolor * nd.tdiff
+            # ambient from this side, then (trans) from the other side: multambient
+            for side in range(wp.static(2 if has_trans else 1)):
+                ac = wp.vec3(0.0)
+                sgn = float(1.0)
+                if side == 0 and nd.rdiff > FTINY:
+                    ac = nd.mcolor * nd.rdiff
+                    if nd.rblt != 0:
+                        ac = ac + nd.scolor
+                if side == 1 and nd.tdiff > FTINY:
+                    ac = nd.mcolor * nd.tdiff
                     if nd.tblt != 0:
-                        at = nd.mcolor * nd.trans
-                    color = color + wp.cw_mul(coef, wp.cw_mul(at, opts.av))
+                        ac = nd.mcolor * nd.trans
+                    sgn = -1.0
+                if wp.max(ac) > 0.0:
+                    sampled = int(0)
+                    if wp.static(has_ambient):
+                        if adepth < opts.ambounce and opts.ambdiv > 0:
+                            nw = hemi_divisions(ac, rweight, rweight, opts)
+                            n = int(nw[0])
+                            onrm = pn * sgn
+                            if n >= 2:                  # a hemisphere of n x n strata, sampled in a wave
+                                request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
+                                                   rweight, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
+                                sampled = 1
+                            elif n == 1:                # a single sample, followed here
+                                lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
+                                o = rayorigin(ac, rweight, lvl, opts, rand_at(opts, 29 + side, step, tid))
+                                if o.ok != 0 and sp < STACK:
+                                    rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
+                                    ux = hemi_ux(onrm, wp.randf(rng))
+                                    adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
+                                    st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir, wp.cw_mul(coef, ac) * o.scale,
+                                                     cext, o.w, lvl, 1, adepth + 1)
+                                    sp = sp + 1
+                                    sampled = 1
+                    if sampled == 0:                    # dumbamb: the constant -av
+                        color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY):
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
                                   opts.bv)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
-            # the one child ray
+            # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
             child = wp.vec3(0.0)
+            child_black = black_src
             if nd.refl != 0 and nd.pure != 0:
                 child = nd.vrefl
             elif nd.refl != 0 and nd.rblt == 0:
@@ -399,9 +380,9 @@ def make_kernel(features: frozenset):
                     child = gaussamp_dir(nd, d, pn, wp.randf(rng), wp.randf(rng), opts.ss)
                     if wp.length_sq(child) > 0.0:
                         break
-                spec_desc = 1
+                child_black = 1
             ccoef = nd.scolor
-            cinc = int(1)                               # REFLECTED, SPECULAR count toward -lr
+            clvl = rlvl + 1                             # REFLECTED, SPECULAR count toward -lr
             corg = p
             if wp.static(has_trans):
                 # trans: the transmitted ray, pure (TRANS) or one sample (SPECULAR)
@@ -420,49 +401,30 @@ def make_kernel(features: frozenset):
                 tcoef = nd.mcolor * nd.tspec
                 torg = p - pn * (scene.eps * 20.0)
                 if wp.length_sq(tchild) > 0.0:
+                    tblack = wp.max(black_src, tinc)
                     if wp.length_sq(child) == 0.0:      # the only child
                         child = tchild
                         ccoef = tcoef
-                        cinc = tinc
+                        clvl = rlvl + tinc
                         corg = torg
-                        if tinc != 0:
-                            spec_desc = 1
+                        child_black = tblack
                     else:                               # both: the transmitted one waits
-                        tw = rweight * wp.min(1.0, wp.max(tcoef))
-                        if sp < 8 and tw >= opts.lw and (opts.lr <= 0 or rlvl + tinc <= opts.lr):
-                            c2 = wp.cw_mul(coef, tcoef)
-                            for j in range(3):
-                                st_org[sp, j] = torg[j]
-                                st_dir[sp, j] = tchild[j]
-                                st_coef[sp, j] = c2[j]
-                                st_cext[sp, j] = cext[j]
-                            st_w[sp] = tw
-                            st_lvl[sp] = float(rlvl + tinc)
-                            st_spec[sp] = float(wp.max(spec_desc, tinc))
+                        o = rayorigin(tcoef, rweight, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
+                        if sp < STACK and o.ok != 0:
+                            st[sp] = ray_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
+                                             rlvl + tinc, tblack, adepth)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
                 end_path = 1
                 continue
-            # rayorigin: weight, level, -lr, -lw and Russian roulette
-            rw = wp.min(1.0, wp.max(ccoef))
-            coef = wp.cw_mul(coef, ccoef)
-            rweight = rweight * rw
-            rlvl = rlvl + cinc
-            if opts.lr > 0:
-                if rweight < opts.lw or rlvl > opts.lr:
-                    end_path = 1
-                    continue
-            else:
-                if opts.lr < 0 and rlvl > -opts.lr:
-                    end_path = 1
-                    continue
-                if rweight < opts.lw:
-                    rng2 = wp.rand_init(opts.seed + 3571 * step + 11, tid)
-                    if wp.randf(rng2) * opts.lw > rweight:
-                        end_path = 1
-                        continue
-                    coef = coef * (opts.lw / rweight)
-                    rweight = opts.lw
+            o = rayorigin(ccoef, rweight, clvl, opts, rand_at(opts, 43, step, tid))
+            if o.ok == 0:
+                end_path = 1
+                continue
+            coef = wp.cw_mul(coef, ccoef) * o.scale
+            rweight = o.w
+            rlvl = clvl
+            black_src = child_black
             org = corg
             d = child
         res = PathResult()
@@ -471,8 +433,8 @@ def make_kernel(features: frozenset):
         res.nrays = nrays
         return res
 
-    @wp.kernel(enable_backward=False, module="unique")
-    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, width: int, height: int,
+    @wp.kernel(enable_backward=False, module=module)
+    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, q: AmbQueue, width: int, height: int,
                       y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64)):
         tid = wp.tid()
         px = tid % width
@@ -488,14 +450,16 @@ def make_kernel(features: frozenset):
             return
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
-        res = trace_path(scene, opts, r.org, r.dir, r.rmax, tid + y0 * width)
+        one = wp.vec3(1.0)
+        res = trace_path(scene, opts, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1)
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))
 
-    _kernels[key] = render_kernel
-    return render_kernel
-
-
+    kernels = [render_kernel]
+    if has_ambient:
+        kernels.extend(make_hemisphere_kernels(key, trace_path, module))
+    _kernels[key] = kernels
+    return kernels
 
 
 @dataclass
@@ -506,22 +470,57 @@ class RenderResult:
     rays: int
 
 
+def render_features(compiled, opts: OptsGPU) -> frozenset:
+    """The feature set of the kernels a render needs: the scene's, and
+    whether ambient bounces are computed."""
+    if opts.ambounce > 0 and opts.ambdiv > 0:
+        return compiled.features | {"ambient"}
+    return compiled.features
+
+
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
            progress=None) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports)."""
-    kernel = make_kernel(compiled.features)
+    features = render_features(compiled, opts)
+    kernels = make_kernel(features)
+    ambient = "ambient" in features
     t0 = time.perf_counter()
     band = max(1, min(height, (1 << 20) // max(width, 1)))
+    if ambient:                              # a band's hemispheres: about 512 strata per pixel
+        band = max(1, min(band, (1 << 16 if device.is_cuda else 1 << 12) // max(width, 1)))
     if progress is not None:                 # about 20 reports over the picture
         band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
     counter = wp.zeros(1, dtype=wp.int64, device=device)
     result = np.empty((height, width, 4), dtype=np.float32)
+    capacity = 2 * band * width + 64
+    hemis = accum = None
+    budget = (1 << 24) if device.is_cuda else (1 << 20)
     for y0 in range(0, height, band):
         n = min(band, height - y0)
-        wp.launch(kernel, dim=n * width, inputs=[compiled.gpu, view_gpu, opts, width, height, y0, out, counter],
-                  device=device)
-        result[y0:y0 + n] = out.numpy()[: n * width].reshape(n, width, 4)
+        for attempt in range(8):
+            if ambient and hemis is None:
+                hemis = Hemispheres(kernels[1:], device, capacity, budget)
+                accum = wp.zeros(band * width, dtype=wp.vec3, device=device)
+            q = hemis.queues[0] if ambient else new_queue(1, device)
+            q.count.zero_()
+            rays_before = int(counter.numpy()[0]) if ambient else 0
+            wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, q, width, height, y0, out,
+                                                       counter], device=device)
+            if not ambient:
+                break
+            accum.zero_()
+            try:
+                hemis.run(compiled.gpu, opts, accum, counter, max_waves=opts.ambounce + 1)
+                break
+            except Overflow:                 # more hemispheres than room: again, with more room
+                counter.assign(np.array([rays_before], dtype=np.int64))
+                capacity *= 4
+                hemis = None
+        band_px = out.numpy()[: n * width].reshape(n, width, 4)
+        if ambient:
+            band_px[..., :3] += accum.numpy()[: n * width].reshape(n, width, 3)
+        result[y0:y0 + n] = band_px
         if progress is not None:
             progress(y0 + n, height)
     seconds = time.perf_counter() - t0

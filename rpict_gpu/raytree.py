@@ -1,0 +1,118 @@
+"""Radiance's ray tree on the device: the options a ray needs, the weight and
+level rules of a new ray (raytrace.c ``rayorigin``), and the rows of the
+explicit stack that holds the rays still to trace.
+
+A ray's state on the stack is one row of 16 floats: origin, direction,
+coefficient (the product of ``rcoef`` down the tree), the medium's
+extinction, weight (``rweight``), level (``rlvl``), whether light sources are
+black to it (an ambient or rough-specular ancestor: source.c
+``badcomponent``) and its ambient depth (ambient.c's ``rdepth``).
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+STACK = 8                                               # pending rays per path
+
+row16 = wp.types.vector(length=16, dtype=float)
+stack_rows = wp.types.matrix(shape=(STACK, 16), dtype=float)
+
+
+@wp.struct
+class OptsGPU:
+    ds: float       # -ds
+    dj: float       # -dj
+    dv: int         # -dv
+    bv: int         # -bv
+    st: float       # -st
+    ss: float       # -ss
+    lr: int         # -lr (maxdepth)
+    lw: float       # -lw (minweight)
+    av: wp.vec3     # -av (ambval)
+    pj: float       # -pj
+    irrad: int      # -i
+    pd: float       # -pd
+    ambounce: int   # -ab
+    ambdiv: int     # -ad
+    ambssamp: int   # -as
+    ambacc: float   # -aa
+    cusize: float   # the octree cube's size (sample hit points are clamped to 10 cusize + 1000)
+    seed: int
+
+
+@wp.struct
+class Origin:
+    ok: int         # the ray is traced
+    w: float        # its weight
+    scale: float    # Russian roulette's promotion of its coefficient
+
+
+@wp.func
+def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float) -> Origin:
+    """raytrace.c rayorigin: the weight of a ray with coefficient ``rcoef``
+    spawned from a ray of weight ``parent_w``, at level ``lvl`` (already
+    counted), and whether it is traced (-lr, -lw, Russian roulette for
+    -lr <= 0 with the uniform number ``u``)."""
+    o = Origin()
+    o.scale = 1.0
+    o.w = parent_w * wp.min(1.0, wp.max(rcoef))
+    o.ok = int(o.w > 0.0)
+    if o.ok == 0:
+        return o
+    if opts.lr <= 0:
+        if opts.lr < 0 and lvl > -opts.lr:
+            o.ok = 0
+        elif o.w < opts.lw:
+            if u > o.w / opts.lw:
+                o.ok = 0                                # lost the gamble
+            else:
+                o.scale = opts.lw / o.w                 # promote the survivor
+                o.w = opts.lw
+    else:
+        o.ok = int(o.w >= opts.lw and lvl <= opts.lr)
+    return o
+
+
+@wp.func
+def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
+            adepth: int) -> row16:
+    """A pending ray as a stack row."""
+    r = row16()
+    for j in range(3):
+        r[j] = org[j]
+        r[3 + j] = d[j]
+        r[6 + j] = coef[j]
+        r[9 + j] = cext[j]
+    r[12] = w
+    r[13] = float(lvl)
+    r[14] = float(black_src)
+    r[15] = float(adepth)
+    return r
+
+
+@wp.func
+def row_org(r: row16) -> wp.vec3:
+    return wp.vec3(r[0], r[1], r[2])
+
+
+@wp.func
+def row_dir(r: row16) -> wp.vec3:
+    return wp.vec3(r[3], r[4], r[5])
+
+
+@wp.func
+def row_coef(r: row16) -> wp.vec3:
+    return wp.vec3(r[6], r[7], r[8])
+
+
+@wp.func
+def row_cext(r: row16) -> wp.vec3:
+    return wp.vec3(r[9], r[10], r[11])
+
+
+@wp.func
+def rand_at(opts: OptsGPU, salt: int, step: int, tid: int) -> float:
+    """A uniform number for decision ``salt`` at step ``step`` of thread ``tid``."""
+    rng = wp.rand_init(opts.seed + 3571 * step + 7919 * salt, tid)
+    return wp.randf(rng)
