@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-i", "-pd", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -143,9 +143,6 @@ def run(argv: list[str]) -> int:
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
-    if opts.ab > 0 and opts.ad > 0 and opts.aa > 0.0:
-        _warn(opts, f"-aa {opts.aa:g}: the irradiance cache is not yet implemented; every diffuse hit "
-                    "samples its hemisphere, as with -aa 0 (the same expectation, more time)")
     if opts.o is not None and os.path.exists(opts.o):
         return _fatal(f'cannot open output file "{opts.o}": file exists')
     t0 = time.time()
@@ -174,7 +171,8 @@ def run(argv: list[str]) -> int:
     g.irrad = int(opts.i)
     g.pd = float(opts.pd)
     g.ambounce, g.ambdiv, g.ambssamp = int(opts.ab), int(opts.ad), int(opts.as_)
-    g.ambacc = 0.0                        # no irradiance cache yet: every diffuse hit samples (-aa 0)
+    g.ambacc = float(opts.aa) if opts.aa > 0 else 0.0
+    g.ambdiv_final = int(opts.ag) if (opts.aa > 0 and opts.ag != -1) else int(opts.ad)   # Accelerad -ag
     g.cusize = float(compiled.cube_size)
     if g.pd > 1e-6 and view.type != "v":
         _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
@@ -197,7 +195,7 @@ def run(argv: list[str]) -> int:
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view)
     result = render(compiled, view_gpu, g, xres, yres, device,
-                    progress=(lambda d, n: report(d, n, d * xres)) if report else None)
+                    progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view)
     pixels = result.pixels
     if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
@@ -242,6 +240,13 @@ def run(argv: list[str]) -> int:
                          f"kernels {t_kernel - t_scene:.3f} s, render {t_render - t_kernel:.3f} s, "
                          f"write {t_end - t_render:.3f} s; {result.rays} rays in {result.seconds:.3f} s "
                          f"({result.rays / max(result.seconds, 1e-9) / 1e6:.2f} M rays/s) on {device}\n")
+        if result.cache_stats is not None:
+            for line in result.cache_stats.lines():
+                sys.stderr.write(f"{PROGNAME}: {line}\n")
+            sys.stderr.write(f"{PROGNAME}: final gather: {result.gathered} hemispheres where no record covers "
+                             f"({100 * result.gathered / max(1, xres * yres):.1f}% of the pixels)\n")
+        elif opts.ab > 0:
+            sys.stderr.write(f"{PROGNAME}: {result.gathered} hemispheres sampled at the pixels (-aa 0)\n")
     return 0
 
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 import warp as wp
 
 STACK = 8                                               # pending rays per path
+AMB_LOOKUP = 0                                          # ambmode: diffuse hits read the cache
+AMB_SEEDS = 1                                           # ambmode: diffuse hits at the first bounce are seeds
 
 row16 = wp.types.vector(length=16, dtype=float)
 stack_rows = wp.types.matrix(shape=(STACK, 16), dtype=float)
@@ -38,6 +40,8 @@ class OptsGPU:
     ambssamp: int   # -as
     ambacc: float   # -aa
     cusize: float   # the octree cube's size (sample hit points are clamped to 10 cusize + 1000)
+    ambmode: int    # with the cache: AMB_SEEDS (find record locations) or AMB_LOOKUP
+    ambdiv_final: int   # Accelerad -ag: the final gather's divisions where no record covers (0: none)
     seed: int
 
 

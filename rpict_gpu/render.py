@@ -31,6 +31,8 @@ import warp as wp
 
 from .ambient.hemisphere import (AmbQueue, Hemispheres, Overflow, hemi_dir, hemi_divisions, hemi_ux,
                                  make_hemisphere_kernels, new_queue, request_hemisphere)
+from .ambient.cache import AmbCache, empty_cache
+from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT,
                       MAT_TRANS, SceneGPU)
@@ -38,7 +40,7 @@ from .direct import make_direct
 from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
-from .raytree import (STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
+from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
 from .trace import FHUGE, distant_hit, make_intersect
 
@@ -92,6 +94,7 @@ def make_kernel(features: frozenset) -> list:
     has_trans = "trans" in features
     has_dielectric = "dielectric" in features
     has_ambient = "ambient" in features
+    has_cache = "ambcache" in features
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     intersect = _intersect_for(features)
@@ -116,7 +119,7 @@ def make_kernel(features: frozenset) -> list:
         return scene.mat_color[m]
 
     @wp.func
-    def trace_path(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
+    def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
                    pix: int, slot: int) -> PathResult:
         """Radiance's value of one ray (times ``coef0``), its first hit
@@ -343,28 +346,35 @@ def make_kernel(features: frozenset) -> list:
                     sampled = int(0)
                     if wp.static(has_ambient):
                         if adepth < opts.ambounce and opts.ambdiv > 0:
-                            nw = hemi_divisions(ac, rweight, rweight, opts)
-                            n = int(nw[0])
                             onrm = pn * sgn
-                            if n >= 2:                  # a hemisphere of n x n strata, sampled in a wave
-                                request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
-                                                   rweight, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
-                                sampled = 1
-                            elif n == 1:                # a single sample, followed here
-                                lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
-                                o = rayorigin(ac, rweight, lvl, opts, rand_at(opts, 29 + side, step, tid))
-                                if o.ok != 0 and sp < STACK:
-                                    rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
-                                    ux = hemi_ux(onrm, wp.randf(rng))
-                                    adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
-                                    st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir, wp.cw_mul(coef, ac) * o.scale,
-                                                     cext, o.w, lvl, 1, adepth + 1)
-                                    sp = sp + 1
+                            if wp.static(has_cache):
+                                a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, snorm * sgn, ac,
+                                                    coef, base, rweight, rlvl, adepth, side, pix, slot)
+                                sampled = int(a4[3])
+                                if sampled == 1:            # the records' value
+                                    color = color + wp.cw_mul(coef, wp.cw_mul(ac, wp.vec3(a4[0], a4[1], a4[2])))
+                            else:
+                                nw = hemi_divisions(ac, rweight, rweight, opts.ambdiv, opts)
+                                n = int(nw[0])
+                                if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
+                                    request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
+                                                       rweight, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
                                     sampled = 1
+                                elif n == 1:            # a single sample, followed here
+                                    lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
+                                    o = rayorigin(ac, rweight, lvl, opts, rand_at(opts, 29 + side, step, tid))
+                                    if o.ok != 0 and sp < STACK:
+                                        rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
+                                        ux = hemi_ux(onrm, wp.randf(rng))
+                                        adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
+                                        st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir,
+                                                         wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1)
+                                        sp = sp + 1
+                                        sampled = 1
                     if sampled == 0:                    # dumbamb: the constant -av
                         color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
-                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY):
+                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY) and opts.ambmode != AMB_SEEDS:
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
                                   opts.bv)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
@@ -434,7 +444,7 @@ def make_kernel(features: frozenset) -> list:
         return res
 
     @wp.kernel(enable_backward=False, module=module)
-    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, q: AmbQueue, width: int, height: int,
+    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, width: int, height: int,
                       y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64)):
         tid = wp.tid()
         px = tid % width
@@ -451,7 +461,7 @@ def make_kernel(features: frozenset) -> list:
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
         one = wp.vec3(1.0)
-        res = trace_path(scene, opts, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1)
+        res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1)
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))
 
@@ -468,33 +478,52 @@ class RenderResult:
     depth: np.ndarray         # (height, width) float32, first-hit distance
     seconds: float
     rays: int
+    cache_stats: object = None    # ambient.irradiance.CacheStats with -aa > 0
+    gathered: int = 0             # hemispheres sampled for the pixels (-aa 0: all; with the cache: the infill)
 
 
 def render_features(compiled, opts: OptsGPU) -> frozenset:
-    """The feature set of the kernels a render needs: the scene's, and
-    whether ambient bounces are computed."""
+    """The feature set of the kernels a render needs: the scene's, whether
+    ambient bounces are computed, and whether through the cache."""
+    f = compiled.features
     if opts.ambounce > 0 and opts.ambdiv > 0:
-        return compiled.features | {"ambient"}
-    return compiled.features
+        f = f | {"ambient"}
+        if opts.ambacc > FTINY:
+            f = f | {"ambcache"}
+    return f
 
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
-           progress=None) -> RenderResult:
-    """Render every pixel (in bands of scanlines, for progress reports)."""
+           progress=None, cache_opts=None, view=None) -> RenderResult:
+    """Render every pixel (in bands of scanlines, for progress reports).
+    With the cache (-aa > 0), ``cache_opts`` (the command line's options:
+    -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
+    (``view``, the radparse View, decides the records' placement)."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
     t0 = time.perf_counter()
+    counter = wp.zeros(1, dtype=wp.int64, device=device)
+    stats = None
+    if "ambcache" in features:
+        from .ambient.irradiance import build_cache
+        store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
+                                   view=view)
+        cache = store.cache
+    else:
+        store = None
+        cache = empty_cache(device)
+    opts.ambmode = AMB_LOOKUP
     band = max(1, min(height, (1 << 20) // max(width, 1)))
     if ambient:                              # a band's hemispheres: about 512 strata per pixel
         band = max(1, min(band, (1 << 16 if device.is_cuda else 1 << 12) // max(width, 1)))
     if progress is not None:                 # about 20 reports over the picture
         band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
-    counter = wp.zeros(1, dtype=wp.int64, device=device)
     result = np.empty((height, width, 4), dtype=np.float32)
     capacity = 2 * band * width + 64
     hemis = accum = None
+    gathered = 0
     budget = (1 << 24) if device.is_cuda else (1 << 20)
     for y0 in range(0, height, band):
         n = min(band, height - y0)
@@ -505,13 +534,14 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             q = hemis.queues[0] if ambient else new_queue(1, device)
             q.count.zero_()
             rays_before = int(counter.numpy()[0]) if ambient else 0
-            wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, q, width, height, y0, out,
-                                                       counter], device=device)
+            wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, cache, q, width, height, y0,
+                                                       out, counter], device=device)
             if not ambient:
                 break
             accum.zero_()
             try:
-                hemis.run(compiled.gpu, opts, accum, counter, max_waves=opts.ambounce + 1)
+                gathered += min(int(q.count.numpy()[0]), q.capacity)
+                hemis.run(compiled.gpu, opts, cache, accum, counter, max_waves=opts.ambounce + 1)
                 break
             except Overflow:                 # more hemispheres than room: again, with more room
                 counter.assign(np.array([rays_before], dtype=np.int64))
@@ -524,5 +554,6 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
         if progress is not None:
             progress(y0 + n, height)
     seconds = time.perf_counter() - t0
+    del store
     return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
-                        seconds=seconds, rays=int(counter.numpy()[0]))
+                        seconds=seconds, rays=int(counter.numpy()[0]), cache_stats=stats, gathered=gathered)

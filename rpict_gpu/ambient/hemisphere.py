@@ -26,6 +26,7 @@ import numpy as np
 import warp as wp
 
 from ..compile import SceneGPU
+from .cache import AmbCache
 from ..raytree import OptsGPU, rayorigin
 from ..camera import square2disk
 
@@ -70,7 +71,7 @@ def new_queue(capacity: int, device) -> AmbQueue:
 
 
 @wp.func
-def hemi_divisions(ac: wp.vec3, wt_in: float, rweight: float, opts: OptsGPU) -> wp.vec2:
+def hemi_divisions(ac: wp.vec3, wt_in: float, rweight: float, ad: int, opts: OptsGPU) -> wp.vec2:
     """samp_hemi: the divisions per axis (0 if insignificant) and the weight
     used for them, clamped at -aa 0 so that the samples survive -lw."""
     d = wp.max(ac)                                      # sintens
@@ -78,10 +79,10 @@ def hemi_divisions(ac: wp.vec3, wt_in: float, rweight: float, opts: OptsGPU) -> 
         return wp.vec2(0.0, 0.0)
     wt = wt_in
     if opts.ambacc <= FTINY:
-        d = d * 0.8 * rweight / (float(opts.ambdiv) * opts.lw + 1.0e-20)
+        d = d * 0.8 * rweight / (float(ad) * opts.lw + 1.0e-20)
         if wt > d:
             wt = d                                      # avoid ray termination
-    n = int(wp.sqrt(float(opts.ambdiv) * wt) + 0.5)
+    n = int(wp.sqrt(float(ad) * wt) + 0.5)
     nmin = 1
     if opts.ambacc > FTINY:
         nmin = MINADIV
@@ -174,7 +175,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         return _kernels[key]
 
     @wp.func
-    def hemi_sample(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, qn: AmbQueue, r: int, i: int, j: int,
+    def hemi_sample(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r: int, i: int, j: int,
                     ux: wp.vec3, tid: int, slot: int, rng: wp.uint32) -> Sample:
         """ambsample: trace stratum (i, j) of hemisphere r."""
         s = Sample()
@@ -184,14 +185,17 @@ def make_hemisphere_kernels(key, trace_path, module):
         lvl = q.rlvl[r]
         if q.atyp[r] == RAMBIENT:
             lvl = lvl + 1                                # RAMBIENT is a reflection (RAYREFL)
+        # with the cache the sample's weight is its parent's times AVGREFL, whatever the surface
         o = rayorigin(acoef, q.rweight[r], lvl, opts, wp.randf(rng))
+        if opts.ambacc > FTINY:
+            o = rayorigin(wp.vec3(AVGREFL), q.rweight[r], lvl, opts, wp.randf(rng))
         s0 = wp.randf(rng)
         s1 = wp.randf(rng)
         if o.ok == 0:
             return s
         d = hemi_dir(onrm, ux, i, j, n, s0, s1)
         org = q.pos[r] + onrm * (scene.eps * 10.0)
-        res = trace_path(scene, opts, qn, org, d, 0.0, tid, acoef * o.scale, o.w, lvl, 1, q.adepth[r],
+        res = trace_path(scene, opts, cache, qn, org, d, 0.0, tid, acoef * o.scale, o.w, lvl, 1, q.adepth[r],
                          q.coef[r], q.pix[r], slot)
         s.ok = 1
         s.color = res.color
@@ -208,7 +212,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         return hemi_ux(q.onrm[r], wp.randf(rng))
 
     @wp.kernel(enable_backward=False, module=module)
-    def sample_kernel(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
+    def sample_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
                       offs: wp.array(dtype=int), frame_seed: int, val: wp.array(dtype=wp.vec3),
                       dinv: wp.array(dtype=float), hitp: wp.array(dtype=wp.vec3), okf: wp.array(dtype=int),
                       nrays: wp.array(dtype=wp.int64)):
@@ -218,7 +222,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         n = q.ns[r]
         local = k - offs[lr]
         rng = wp.rand_init(opts.seed, k)
-        s = hemi_sample(scene, opts, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), k, k, rng)
+        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), k, k, rng)
         okf[k] = s.ok
         val[k] = s.color
         dinv[k] = 0.0
@@ -306,7 +310,7 @@ def make_hemisphere_kernels(key, trace_path, module):
             e2rem = e2rem - e1[b + k]
 
     @wp.kernel(enable_backward=False, module=module)
-    def supersample_kernel(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
+    def supersample_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
                            offs: wp.array(dtype=int), nslots: int, xoffs: wp.array(dtype=int), frame_seed: int,
                            xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int), dinv: wp.array(dtype=float),
                            nrays: wp.array(dtype=wp.int64)):
@@ -317,7 +321,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         n = q.ns[r]
         local = k - offs[lr]
         rng = wp.rand_init(opts.seed, t)
-        s = hemi_sample(scene, opts, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), t, k, rng)
+        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), t, k, rng)
         if s.ok != 0:
             wp.atomic_add(xval, k, s.color)
             wp.atomic_add(xok, k, 1)
@@ -409,7 +413,10 @@ class Hemispheres:
             self.e1 = wp.empty(s, dtype=float, device=dev)
             self.e2 = wp.empty(s, dtype=float, device=dev)
 
-    def run(self, scene, opts: OptsGPU, accum, nrays, max_waves: int):
+    def run(self, scene, opts: OptsGPU, cache, accum, nrays, max_waves: int, records=None):
+        """Sample the hemispheres of queue 0 (and those they ask for); add the
+        results to ``accum``, or, with ``records`` (a RecordMaker), make
+        them into cache records."""
         q, qn = self.queues
         base_seed = opts.seed
         for wave in range(max_waves + 1):
@@ -426,14 +433,14 @@ class Hemispheres:
                 # requests [a, b) whose strata fit the budget (at least one)
                 csum = np.cumsum(slots[a:])
                 b = a + max(1, int(np.searchsorted(csum, self.budget, side="right")))
-                self._chunk(scene, opts, q, qn, a, b, slots[a:b], accum, nrays, base_seed)
+                self._chunk(scene, opts, cache, q, qn, a, b, slots[a:b], accum, nrays, base_seed, records)
                 a = b
             if int(qn.count.numpy()[0]) > qn.capacity:
                 raise Overflow
             q, qn = qn, q
         opts.seed = base_seed
 
-    def _chunk(self, scene, opts, q, qn, a, b, slots, accum, nrays, base_seed):
+    def _chunk(self, scene, opts, cache, q, qn, a, b, slots, accum, nrays, base_seed, records):
         dev = self.device
         nreq = b - a
         offs_np = np.zeros(nreq + 1, dtype=np.int32)
@@ -445,7 +452,7 @@ class Hemispheres:
         self.launches += 1
         frame_seed = base_seed * 7919 + 17 * self.launches + 3
         opts.seed = base_seed + 1000003 * self.launches
-        wp.launch(self.sample, dim=total, inputs=[scene, opts, q, qn, a, nreq, offs, frame_seed, self.val,
+        wp.launch(self.sample, dim=total, inputs=[scene, opts, cache, q, qn, a, nreq, offs, frame_seed, self.val,
                                                   self.dinv, self.hitp, self.okf, nrays], device=dev)
         self.xval.zero_()
         self.xok.zero_()
@@ -459,10 +466,13 @@ class Hemispheres:
             xoffs = wp.array(xoffs_np, dtype=int, device=dev)
             self.launches += 1
             opts.seed = base_seed + 1000003 * self.launches
-            wp.launch(self.super, dim=nextra, inputs=[scene, opts, q, qn, a, nreq, offs, total, xoffs, frame_seed,
+            wp.launch(self.super, dim=nextra, inputs=[scene, opts, cache, q, qn, a, nreq, offs, total, xoffs, frame_seed,
                                                       self.xval, self.xok, self.dinv, nrays], device=dev)
         nested1 = min(int(qn.count.numpy()[0]), qn.capacity)
         if nextra and nested1 > nested0:
             wp.launch(self.share, dim=nested1 - nested0, inputs=[qn, nested0, self.xok], device=dev)
-        wp.launch(self.finish, dim=nreq, inputs=[opts, q, a, offs, frame_seed, self.val, self.okf, self.xval,
-                                                 self.xok, self.hitp, accum], device=dev)
+        if records is not None:
+            records.launch(q, a, nreq, offs, frame_seed, self)
+        else:
+            wp.launch(self.finish, dim=nreq, inputs=[opts, q, a, offs, frame_seed, self.val, self.okf, self.xval,
+                                                     self.xok, self.hitp, accum], device=dev)

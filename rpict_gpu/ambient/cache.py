@@ -1,0 +1,195 @@
+"""The irradiance cache's records on the device and their lookup: Radiance's
+ambient.c ``sumambient`` and ``extambient``, with the records in a wp.Bvh of
+the boxes around their elliptical discs instead of Radiance's octree.
+
+A record (ambient.h AMBVAL) holds its position, the unperturbed normal of
+the side it was sampled on, its u axis (the Hessian's first eigenvector),
+level, weight, the anisotropic radii (rad[0] <= rad[1], along u and v), the
+relative position and rotation gradients and its value, the mean radiance
+(E / pi).  The lookup at a point sums every record that passes sumambient's
+tests (level and weight, normal angle, behind, ellipse), each extrapolated
+by its gradients and weighted by the hat function.
+
+Two differences from Radiance, both documented in docs/design.md: every
+passing record is summed (Radiance's octree walk stops early when the
+finer nodes already give a weight of 0.05), and the light-leak test
+(corral, plugaleak) is not made.
+"""
+
+from __future__ import annotations
+
+import warp as wp
+
+FTINY = 1.0e-6
+PI = 3.14159265358979323846
+MINANGLE = 10.0 * PI / 180.0
+
+
+@wp.struct
+class AmbCache:
+    bvh: wp.uint64
+    n: int                              # records
+    pos: wp.array(dtype=wp.vec3)
+    ndir: wp.array(dtype=wp.vec3)       # the unperturbed normal, turned to the sampled side
+    udir: wp.array(dtype=wp.vec3)
+    val: wp.array(dtype=wp.vec3)        # mean radiance (E / pi)
+    lvl: wp.array(dtype=int)
+    weight: wp.array(dtype=float)
+    rad: wp.array(dtype=wp.vec2)        # rad[0] <= rad[1]
+    gpos: wp.array(dtype=wp.vec2)
+    gdir: wp.array(dtype=wp.vec2)
+    ambacc: float
+    minarad: float
+
+
+def ambient_radii(cusize: float, ar: int) -> tuple[float, float]:
+    """ambient.c setambres: (minarad, maxarad) from the cube size and -ar."""
+    if ar <= 0:
+        minarad, maxarad = 0.0, cusize * 0.2
+    else:
+        minarad = cusize / ar
+        maxarad = min(64.0 * minarad, cusize * 0.2)
+    if minarad <= FTINY:
+        minarad = 10.0 * FTINY
+    if maxarad <= minarad:
+        maxarad = 64.0 * minarad
+    return minarad, maxarad
+
+
+@wp.func
+def extambient(c: AmbCache, i: int, pv: wp.vec3, nv: wp.vec3) -> float:
+    """The gradient extrapolation factor of record i at pv with normal nv,
+    clamped to [0.05, 20] (0 where it reached the lower clamp: skipped)."""
+    u = c.udir[i]
+    w = c.ndir[i]
+    v = wp.cross(w, u)
+    gp = c.gpos[i]
+    gd = c.gdir[i]
+    dd = pv - c.pos[i]
+    d = 1.0 + wp.dot(dd, u * gp[0] + v * gp[1])           # translation
+    d = d + wp.dot(wp.cross(w, nv), u * gd[0] + v * gd[1])  # rotation
+    if d <= 0.05:
+        return 0.0
+    return wp.min(d, 20.0)
+
+
+@wp.func
+def sumambient(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight: float, al: int) -> wp.vec4:
+    """The weighted sum of the records that cover point rop (unperturbed
+    normal ron, shading normal rn) for a ray of weight rweight at ambient
+    level al: (sum of w val f, sum of w)."""
+    acol = wp.vec3(0.0)
+    wsum = float(0.0)
+    if c.n == 0:
+        return wp.vec4(0.0)
+    sgn = float(1.0)
+    if wp.dot(ron, rn) < 0.0:
+        sgn = -1.0
+    aa = c.ambacc
+    maxangle = MINANGLE + aa
+    if rweight < 0.6:                   # Radiance widens it where its node holds usable records
+        maxangle = (maxangle - PI / 2.0) * wp.pow(rweight, 0.13) + PI / 2.0
+    query = wp.bvh_query_aabb(c.bvh, rop, rop)
+    i = int(0)
+    while wp.bvh_query_next(query, i):
+        lv = c.lvl[i]
+        if lv > al or (lv == al and c.weight[i] < 0.9 * rweight):
+            continue                                        # ambient level test
+        w = c.ndir[i]
+        d = sgn * wp.dot(w, ron)                            # direction test, unperturbed normal
+        if d <= 0.0:
+            continue
+        delta_r2 = 2.0 - 2.0 * d
+        if delta_r2 >= maxangle * maxangle:
+            continue
+        ck0 = rop - c.pos[i]                                # modified ray behind test
+        d = wp.dot(ck0, w)
+        if d < -c.minarad * aa:
+            continue
+        rad = c.rad[i]
+        d = d / rad[0]
+        delta_t2 = d * d
+        if delta_t2 >= aa * aa:
+            continue
+        u = c.udir[i]                                       # elliptical radii test (Hessian)
+        v = wp.cross(w, u)
+        du = wp.dot(ck0, u) / rad[0]
+        dv = wp.dot(ck0, v) / rad[1]
+        delta_t2 = delta_t2 + du * du + dv * dv
+        if delta_t2 >= aa * aa:
+            continue
+        f = extambient(c, i, rop, rn)
+        if f <= 0.0:
+            continue
+        wt = (1.0 - wp.sqrt(delta_r2) / maxangle) * (1.0 - wp.sqrt(delta_t2) / aa)
+        acol = acol + c.val[i] * (f * wt)
+        wsum = wsum + wt
+    return wp.vec4(acol[0], acol[1], acol[2], wsum)
+
+
+class RecordStore:
+    """The records of every level built so far, on the device, with the
+    Bvh of their disc boxes rebuilt after each level."""
+
+    def __init__(self, capacity: int, ambacc: float, minarad: float, device):
+        self.device = device
+        self.capacity = max(capacity, 1)
+        self.count = 0
+        c = AmbCache()
+        for name, dt in (("pos", wp.vec3), ("ndir", wp.vec3), ("udir", wp.vec3), ("val", wp.vec3),
+                         ("lvl", int), ("weight", float), ("rad", wp.vec2), ("gpos", wp.vec2), ("gdir", wp.vec2)):
+            setattr(c, name, wp.zeros(self.capacity, dtype=dt, device=device))
+        c.ambacc = float(ambacc)
+        c.minarad = float(minarad)
+        c.n = 0
+        c.bvh = wp.uint64(0)
+        self.cache = c
+        self._bvh = None
+        self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
+        self.uppers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
+
+    def rebuild(self, count: int):
+        """Make records [0, count) the cache (their Bvh built)."""
+        self.count = count
+        c = self.cache
+        c.n = count
+        if count == 0:
+            self._bvh = None
+            c.bvh = wp.uint64(0)
+            return
+        wp.launch(_record_bounds, dim=count, inputs=[c, self.lowers, self.uppers], device=self.device)
+        self._bvh = wp.Bvh(self.lowers[:count], self.uppers[:count])
+        c.bvh = self._bvh.id
+
+    def numpy(self) -> dict:
+        c = self.cache
+        n = self.count
+        return {name: getattr(c, name).numpy()[:n] for name in
+                ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir")}
+
+
+@wp.kernel(enable_backward=False)
+def _record_bounds(c: AmbCache, lowers: wp.array(dtype=wp.vec3), uppers: wp.array(dtype=wp.vec3)):
+    """The box around record i's disc (and its depth along the normal) where
+    the lookup's tests can pass: the ellipse of radii rad * aa."""
+    i = wp.tid()
+    u = c.udir[i]
+    w = c.ndir[i]
+    v = wp.cross(w, u)
+    r = c.rad[i] * c.ambacc
+    ext = wp.vec3(0.0)
+    for k in range(3):
+        a = u[k] * r[0]
+        b = v[k] * r[1]
+        e = w[k] * r[0]
+        ext[k] = wp.sqrt(a * a + b * b + e * e) * 1.0001 + 1.0e-6
+    lowers[i] = c.pos[i] - ext
+    uppers[i] = c.pos[i] + ext
+
+
+def empty_cache(device) -> AmbCache:
+    """An AmbCache with no records (for kernels compiled with the cache but
+    launched before it exists)."""
+    return RecordStore(1, 0.1, 1e-5, device).cache
+
+

@@ -1,0 +1,237 @@
+"""Building the irradiance cache before the picture, as Jones & Reinhart's
+parallel irradiance cache (Accelerad's createAmbientRecords):
+
+1. seeds: the first diffuse hits of the eye's rays (one per pixel, or per
+   -al pixels), followed through specular and transmitting surfaces;
+2. record locations per level by k-means (-ac clusters, -an iterations, -at
+   threshold, -ax position weight): level 0 from the seeds; deeper levels
+   either reuse level 0's locations ("enclosed") or cluster the diffuse hits
+   of hemisphere rays cast from the level above ("open": what the eye does
+   not see still gets records).  Enclosed only where the eye's view frames
+   at least 95% of the first bounce's hits: a lookup no record covers gets
+   -av, so records must be where the bounces land;
+3. records computed from the deepest level (-ab - 1) up to 0, all of a
+   level at once, each from its hemisphere's samples (ambcomp.c doambient,
+   weight AVGREFL^level), whose diffuse hits read the level below through
+   the cache; after each level its records join the Bvh.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import warp as wp
+
+from ..raytree import AMB_LOOKUP, AMB_SEEDS
+from .cache import RecordStore, ambient_radii
+from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
+from .kmeans import kmeans
+from .records import make_records
+
+IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
+
+
+@dataclass
+class CacheStats:
+    levels: int = 0
+    placement: str = "enclosed"          # (one level: no choice made)
+    seeds: list = field(default_factory=list)          # candidate points per level
+    locations: list = field(default_factory=list)      # record locations per level
+    records: list = field(default_factory=list)        # records stored per level
+    kmeans_iterations: list = field(default_factory=list)
+    escape_fraction: float = 0.0
+    in_view: float = 0.0
+    seconds: dict = field(default_factory=dict)
+
+    def lines(self) -> list[str]:
+        out = [f"irradiance cache: {self.levels} levels"]
+        if self.levels > 1:
+            out[0] += (f", {self.placement} placement (of the first bounce's hits {100 * self.in_view:.0f}% in "
+                       f"view, {100 * self.escape_fraction:.0f}% leave the scene)")
+        for lv in range(self.levels):
+            out.append(f"  level {lv}: {self.seeds[lv]} candidates, {self.locations[lv]} locations "
+                       f"({self.kmeans_iterations[lv]} k-means iterations), {self.records[lv]} records")
+        out.append("  " + ", ".join(f"{k} {v:.3f} s" for k, v in self.seconds.items()))
+        return out
+
+
+class RecordMaker:
+    """Hemispheres.run's record mode: doambient's records for one level."""
+
+    def __init__(self, store: RecordStore, level: int, minarad: float, maxarad: float, device):
+        self.store = store
+        self.level = level
+        self.minarad = minarad
+        self.maxarad = maxarad
+        self.count = wp.array([store.count], dtype=int, device=device)
+        self.device = device
+
+    def launch(self, q, a, nreq, offs, frame_seed, h):
+        wp.launch(make_records, dim=nreq, inputs=[q, a, offs, frame_seed, h.val, h.okf, h.xval, h.xok, h.hitp, h.dinv,
+                                                  self.minarad, self.maxarad, self.level, self.store.cache,
+                                                  self.count, self.store.capacity], device=self.device)
+
+    def stored(self) -> int:
+        return min(int(self.count.numpy()[0]), self.store.capacity)
+
+
+def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None):
+    """Hemisphere requests at points ``pos`` (normals ``onrm``) for records
+    of ``level`` (or seed rays), into queue q."""
+    n = len(pos)
+    if n > q.capacity:
+        raise Overflow
+    def put(name, arr, dt):
+        wp.copy(getattr(q, name), wp.array(np.ascontiguousarray(arr), dtype=dt, device=device), count=n)
+    put("pos", pos, wp.vec3)
+    put("onrm", onrm, wp.vec3)
+    put("nrm", onrm, wp.vec3)
+    put("ac", np.full((n, 3), AVGREFL, np.float32), wp.vec3)
+    put("coef", np.ones((n, 3), np.float32), wp.vec3)
+    put("rweight", np.full(n, wt, np.float32), float)
+    put("wt", np.full(n, wt, np.float32), float)
+    put("ns", np.full(n, ns, np.int32), int)
+    put("rlvl", np.full(n, level, np.int32), int)
+    put("adepth", np.full(n, level + 1 if pix is None else 0, np.int32), int)
+    put("atyp", np.full(n, RAMBIENT, np.int32), int)
+    put("pix", np.arange(n, dtype=np.int32) if pix is None else pix, int)
+    put("parent", np.full(n, -1, np.int32), int)
+    q.count.assign(np.array([n], dtype=np.int32))
+
+
+def _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, counter, device):
+    """The first diffuse hits of hemisphere rays (max(sqrt(ad 0.5^lv), 6)
+    divisions, as Accelerad's ambientDivisions) from the locations
+    ``above``: the candidates for level lv's records."""
+    ppos, pnrm = above
+    div = max(int(round(math.sqrt(ropts.ad * AVGREFL ** lv))), 6)
+    nrays = len(ppos) * div * div
+    if hemis is None or hemis.capacity < 2 * nrays + 64:
+        hemis = Hemispheres(kernels[1:], device, 2 * nrays + 64, 1 << 22)
+    _fill_queue(hemis.queues[0], ppos, pnrm, div, 1.0, 0, device, pix=np.arange(len(ppos), dtype=np.int32))
+    mode, ss = opts.ambmode, opts.ambssamp
+    opts.ambmode, opts.ambssamp = AMB_SEEDS, 0
+    dummy = wp.zeros(max(1, len(ppos)), dtype=wp.vec3, device=device)
+    hemis.run(compiled.gpu, opts, store.cache, dummy, counter, max_waves=0)
+    opts.ambmode, opts.ambssamp = mode, ss
+    qs = hemis.queues[1]
+    n = min(int(qs.count.numpy()[0]), qs.capacity)
+    return hemis, qs.pos.numpy()[:n], qs.onrm.numpy()[:n], nrays
+
+
+def max_levels(ab: int, lr: int, lw: float) -> int:
+    """The levels worth computing (Accelerad): -ab, at most |-lr| (an
+    ambient ray is a reflection), and only while a level's samples keep a
+    weight of at least -lw."""
+    levels = ab
+    if lr != 0:
+        levels = min(levels, abs(lr))
+    while levels > 0 and AVGREFL ** levels < lw:
+        levels -= 1
+    return levels
+
+
+def _fraction_in_view(view, pts, sample: int = 2000) -> float:
+    """The fraction of points ``pts`` inside the view's frame (occlusion
+    not considered), from a sample of them (image.c viewloc)."""
+    from radparse.view import VL_GOOD, viewloc
+    if view is None or len(pts) == 0:
+        return 0.0
+    pick = pts[np.random.default_rng(1).choice(len(pts), min(sample, len(pts)), replace=False)]
+    seen = 0
+    for p in pick:
+        ip, flags = viewloc(view, p)
+        seen += int(flags == VL_GOOD and 0.0 <= ip[0] <= 1.0 and 0.0 <= ip[1] <= 1.0 and ip[2] > 0.0)
+    return seen / len(pick)
+
+
+def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device, kernels, counter,
+                view=None) -> tuple[RecordStore, CacheStats]:
+    """The records of every level for this view (``opts`` the device options,
+    ``ropts`` the command line's)."""
+    stats = CacheStats()
+    t0 = time.perf_counter()
+    minarad, maxarad = ambient_radii(float(compiled.cube_size), int(ropts.ar))
+    aa = float(ropts.aa)
+    levels = max_levels(int(ropts.ab), int(ropts.lr), float(ropts.lw))
+    stats.levels = levels
+    k = int(ropts.ac)
+    store = RecordStore(max(1, levels * k * 2), aa, minarad, device)
+    if levels == 0:
+        return store, stats
+    alpha = float(ropts.ax) / (aa * maxarad)                # Accelerad: the position's weight in k-means
+    mode0, seed0, ss0 = opts.ambmode, opts.seed, opts.ambssamp
+    # 1. seeds from the eye
+    stride = max(1, int(ropts.al))
+    sw, sh = max(1, -(-width // stride)), max(1, -(-height // stride))
+    cap = 2 * sw * sh + 64
+    out = wp.empty(sw * sh, dtype=wp.vec4, device=device)
+    opts.ambmode = AMB_SEEDS
+    for _ in range(6):
+        q = new_queue(cap, device)
+        wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
+                                                   counter], device=device)
+        nseeds = int(q.count.numpy()[0])
+        if nseeds <= cap:
+            break
+        cap = 2 * nseeds
+    stats.seconds["seeds"] = time.perf_counter() - t0
+    hemis = None
+    locs = []                   # per level: (pos, normal) arrays of the record locations
+    pos = q.pos.numpy()[:nseeds]
+    nrm = q.onrm.numpy()[:nseeds]
+    for lv in range(levels):
+        t1 = time.perf_counter()
+        if lv > 0 and (lv == 1 or stats.placement == "open"):
+            # 2. hemisphere rays from the level above: their first diffuse hits
+            hemis, pos, nrm, nrays = _hemisphere_seeds(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
+                                                       kernels, counter, device)
+            if lv == 1:
+                stats.escape_fraction = max(0.0, 1.0 - len(pos) / max(1, nrays))
+                stats.in_view = _fraction_in_view(view, pos)
+                if stats.in_view < IN_VIEW:
+                    stats.placement = "open"
+        if lv > 0 and stats.placement == "enclosed":
+            locs.append(locs[0])                        # the same locations at every level
+            stats.seeds.append(len(locs[0][0]))
+            stats.locations.append(len(locs[0][0]))
+            stats.kmeans_iterations.append(0)
+            continue
+        stats.seeds.append(len(pos))
+        if len(pos) == 0:
+            locs.append((pos, nrm))
+            stats.locations.append(0)
+            stats.kmeans_iterations.append(0)
+            continue
+        wpos = wp.array(np.ascontiguousarray(pos), dtype=wp.vec3, device=device)
+        wnrm = wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device)
+        cl = kmeans(wpos, wnrm, len(pos), k, alpha, int(ropts.an), float(ropts.at), device)
+        locs.append((pos[cl.chosen], nrm[cl.chosen]))
+        stats.locations.append(len(cl.chosen))
+        stats.kmeans_iterations.append(cl.iterations)
+        stats.seconds[f"locations {lv}"] = time.perf_counter() - t1
+    # 3. records from the deepest level up
+    opts.ambmode, opts.ambssamp = AMB_LOOKUP, ss0
+    stats.records = [0] * levels
+    for lv in range(levels - 1, -1, -1):
+        t1 = time.perf_counter()
+        lpos, lnrm = locs[lv]
+        if len(lpos) == 0:
+            continue
+        wt = AVGREFL ** lv
+        ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
+        if hemis is None or hemis.capacity < len(lpos):
+            hemis = Hemispheres(kernels[1:], device, max(len(lpos), 64), 1 << 22)
+        _fill_queue(hemis.queues[0], lpos, lnrm, ns, wt, lv, device)
+        maker = RecordMaker(store, lv, minarad, maxarad, device)
+        before = store.count
+        hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+        store.rebuild(maker.stored())
+        stats.records[lv] = store.count - before
+        stats.seconds[f"records {lv}"] = time.perf_counter() - t1
+    opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
+    stats.seconds["total"] = time.perf_counter() - t0
+    return store, stats

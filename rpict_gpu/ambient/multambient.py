@@ -1,0 +1,42 @@
+"""ambient.c ``multambient`` with the irradiance cache, for a diffuse hit
+of the render kernel: the records' value where they cover the point, else a
+final-gather hemisphere at the first bounce (Accelerad's infill, -ag), else
+the constant -av.  In the seed pass (before the cache exists) the first
+diffuse hits are only recorded, as the candidate record locations."""
+
+from __future__ import annotations
+
+import warp as wp
+
+from ..raytree import AMB_SEEDS, OptsGPU
+from .cache import AmbCache, sumambient
+from .hemisphere import AmbQueue, hemi_divisions, request_hemisphere
+
+FTINY = 1.0e-6
+
+
+@wp.func
+def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, ron: wp.vec3, onrm: wp.vec3,
+                   rn: wp.vec3, ac: wp.vec3, coef: wp.vec3, base: wp.vec3, rweight: float, rlvl: int,
+                   adepth: int, side: int, pix: int, slot: int) -> wp.vec4:
+    """multambient with the cache: (value, 1) where the records cover
+    the point, (0, 2) where the point was handed on (a seed for the
+    cache, or a final-gather hemisphere of -ag divisions at the first
+    bounce), (0, 0) where -av stands in."""
+    if opts.ambmode == AMB_SEEDS:
+        if adepth == 0:
+            request_hemisphere(q, p_hit, onrm, rn, ac, coef, rweight, 1.0, 0, rlvl, 0, side, pix, slot)
+        return wp.vec4(0.0, 0.0, 0.0, 2.0)
+    s4 = sumambient(cache, p_hit, ron, rn, rweight, adepth)
+    if s4[3] > FTINY:
+        return wp.vec4(s4[0] / s4[3], s4[1] / s4[3], s4[2] / s4[3], 1.0)
+    if adepth == 0 and opts.ambdiv_final > 0:   # the final gather's infill (makeambient, not stored)
+        wt = float(1.0)
+        if rweight < 0.1:
+            wt = 1.25 * rweight
+        nw = hemi_divisions(ac, wt, rweight, opts.ambdiv_final, opts)
+        if nw[0] > 0.0:
+            request_hemisphere(q, p_hit, onrm, rn, ac, wp.cw_mul(base, coef), rweight, nw[1], int(nw[0]),
+                                                  rlvl, adepth + 1, side, pix, slot)
+            return wp.vec4(0.0, 0.0, 0.0, 2.0)
+    return wp.vec4(0.0)
