@@ -44,6 +44,9 @@ def main():
     ap.add_argument("--acs", default="1024,4096,16384")
     ap.add_argument("--rpict-size", default="16x11")
     ap.add_argument("--ref-size", default="64x43")
+    ap.add_argument("--shared-ref", action="store_true",
+                    help="no real Radiance runs: compare the real office (sky pattern and all) with "
+                         "../shared/refs/office-256-ab5.hdr, whose header gives Radiance's time")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -52,12 +55,13 @@ def main():
     work = Path(tempfile.mkdtemp(prefix="bench_amb_"))
     subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,
                    stdout=subprocess.DEVNULL)
+    shared = ROOT.parent / "shared" / "refs" / "office-256-ab5.hdr"
     text = (work / "office.rad").read_text()
     assert "skyfunc glow sky_glow" in text and "skyfunc glow ground_glow" in text
     text = text.replace("skyfunc glow sky_glow", "void glow sky_glow").replace("skyfunc glow ground_glow",
                                                                                "void glow ground_glow")
     (work / "office_nosky.rad").write_text(text)
-    _, proc = timed(["oconv", "office_nosky.rad"], env, work)
+    _, proc = timed(["oconv", "office.rad" if args.shared_ref else "office_nosky.rad"], env, work)
     (work / "office.oct").write_bytes(proc.stdout)
     rw, rh = map(int, args.rpict_size.split("x"))
     fw, fh = map(int, args.ref_size.split("x"))
@@ -67,9 +71,13 @@ def main():
     ncpu = os.cpu_count() or 1
     ref_cmd = (f"vwrays -ff -vf office.vf -x {fw} -y {fh} | rtrace -n {ncpu} -ffc "
                f"$(vwrays -d -vf office.vf -x {fw} -y {fh}) {' '.join(radopts)} office.oct")
-    ref_job = start_timed(["sh", "-c", ref_cmd], env, work, work / "ref.hdr")
-    rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
-                             "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr")
+    if args.shared_ref:
+        fw, fh = 256, 170
+        ref_job = rpict_job = None
+    else:
+        ref_job = start_timed(["sh", "-c", ref_cmd], env, work, work / "ref.hdr")
+        rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
+                                 "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr")
     ref = None
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
@@ -116,14 +124,19 @@ def main():
     for ac in acs:
         ours(f"cache_ac{ac}", ["-aa", "0.1", "-ac", str(ac)])
     ours("bruteforce_aa0", ["-aa", "0"])
-    ref_s = ref_job.result()
-    ref = read_picture(work / "ref.hdr").pixels.astype(np.float64)
-    shutil.copy(work / "ref.hdr", out / "ref_nosky.hdr")
+    if args.shared_ref:
+        ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
+        ref = read_picture(shared).pixels.astype(np.float64)
+        rpict_s, rw, rh = ref_s * ncpu, 256, 170        # single-core equivalent, assuming perfect scaling
+        rpict_scaled = rpict_s * (W * H) / (rw * rh)
+    else:
+        ref_s = ref_job.result()
+        ref = read_picture(work / "ref.hdr").pixels.astype(np.float64)
+        shutil.copy(work / "ref.hdr", out / "ref_nosky.hdr")
+        rpict_s = rpict_job.result()
+        rpict_scaled = rpict_s / (rw * rh) * W * H
     for r in rows:
         error(r)
-    rpict_s = rpict_job.result()
-    rpict_per_px = rpict_s / (rw * rh)
-    rpict_scaled = rpict_per_px * W * H
     results = {"card": None, "commit": commit, "size": [W, H], "ref_size": [fw, fh], "ref_s": ref_s, "ref_cores": ncpu,
                "rpict_small": [rw, rh], "rpict_small_s": rpict_s,
                "rpict_scaled_s": rpict_scaled, "runs": rows}
@@ -137,11 +150,18 @@ def main():
     (out / "results.json").write_text(json.dumps(results, indent=1))
     print(f"\ncard: {results['card']}   commit: {commit}   size: {W}x{H}   reference: office_nosky {fw}x{fh}, "
           f"rtrace -n {ncpu} in {ref_s:.0f} s")
-    print(f"real rpict single core: {rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: {rpict_scaled:.0f} s")
-    print(f"{'run':24} {'wall s':>8} {'render s':>9} {'speedup':>8} {'mean ratio':>11} {'rel RMS':>8}")
+    if args.shared_ref:
+        print(f"Radiance: the reference's rtrace -n 16, {ref_s:.0f} s at 256x170; single core taken as 16 x that "
+              f"(perfect scaling), per pixel to {W}x{H}: {rpict_scaled:.0f} s")
+    else:
+        print(f"real rpict single core: {rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: {rpict_scaled:.0f} s")
+    ref16 = ref_s * (W * H) / (fw * fh)
+    print(f"{'run':24} {'wall s':>8} {'render s':>9} {'x 1 core':>9} {'x rtrace -n':>11} {'mean ratio':>11} "
+          f"{'rel RMS':>8}")
     for r in rows:
         print(f"{r['label']:24} {r['wall_s']:8.2f} {r['stages_s'].get('render', float('nan')):9.2f} "
-              f"{rpict_scaled / r['wall_s']:8.1f} {r['mean_ratio']:11.4f} {r['rel_rms']:8.4f}")
+              f"{rpict_scaled / r['wall_s']:9.1f} {ref16 / r['wall_s']:11.1f} {r['mean_ratio']:11.4f} "
+              f"{r['rel_rms']:8.4f}")
 
 
 if __name__ == "__main__":

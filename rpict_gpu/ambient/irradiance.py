@@ -235,3 +235,23 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
     stats.seconds["total"] = time.perf_counter() - t0
     return store, stats
+
+
+def records_at(compiled, opts, ropts, pos, nrm, level: int, device, kernels) -> dict:
+    """Records of ``level`` computed at the given points and (sampled-side)
+    normals, as makeambient would make them there: for tests and tools.
+    Returns their fields as numpy arrays (failed records left out)."""
+    minarad, maxarad = ambient_radii(float(compiled.cube_size), int(ropts.ar))
+    store = RecordStore(len(pos), float(ropts.aa), minarad, device)
+    wt = AVGREFL ** level
+    ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
+    hemis = Hemispheres(kernels[1:], device, max(len(pos), 64), 1 << 22)
+    _fill_queue(hemis.queues[0], np.asarray(pos, np.float32), np.asarray(nrm, np.float32), ns, wt, level, device)
+    maker = RecordMaker(store, level, minarad, maxarad, device)
+    mode = opts.ambmode
+    opts.ambmode = AMB_LOOKUP
+    counter = wp.zeros(1, dtype=wp.int64, device=device)
+    hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+    opts.ambmode = mode
+    store.count = maker.stored()
+    return store.numpy()
