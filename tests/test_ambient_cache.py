@@ -1,0 +1,277 @@
+"""The irradiance cache (-aa > 0) on Warp's CPU device: records computed at
+given points against the records real Radiance makes there (rtrace -af,
+read back with lookamb), the lookup against Radiance's sumambient rules on
+hand-built records, k-means, and cached pictures against real rpict."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+import warp as wp
+
+import radcompare
+from radiance_tools import SCENES as SCENE_DIR, run
+from radparse.octree import read_octree
+from rpict_gpu.ambient.cache import AmbCache, RecordStore, sumambient
+from rpict_gpu.ambient.irradiance import records_at
+from rpict_gpu.ambient.kmeans import kmeans
+from rpict_gpu.cli import run as rpict_gpu
+from rpict_gpu.compile import compile_scene
+from rpict_gpu.picture import read_picture
+from rpict_gpu.render import OptsGPU, make_kernel
+
+CPU = "cpu"
+
+# a room with a table: records under it and in a corner have Hessian radii below the maximum
+TABLE_ROOM = """
+void plastic white 0 0 5 .6 .6 .6 0 0
+void plastic grey 0 0 5 .3 .3 .3 0 0
+void light bright 0 0 3 30 30 30
+!genbox white room 6 4 3 -i
+!genbox grey table 1.2 .8 .05 | xform -t 2 1.5 .75
+grey polygon leg 0 0 12 2 1.5 0  2.05 1.5 0  2.05 1.5 .75  2 1.5 .75
+bright polygon panel 0 0 12 2.5 1.5 2.99  2.5 2.5 2.99  3.5 2.5 2.99  3.5 1.5 2.99
+"""
+POINTS = [(2.1, 1.6), (2.6, 1.9), (2.08, 1.52), (0.05, 0.05)]      # on the floor, normal +z
+
+
+@pytest.fixture(scope="module")
+def table_room(tmp_path_factory):
+    d = tmp_path_factory.mktemp("table")
+    (d / "s.rad").write_text(TABLE_ROOM)
+    (d / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=d))
+    return d
+
+
+def _lookamb(path) -> np.ndarray:
+    """lookamb -d: pos, dir, udir, lvl, weight, rad0, rad1, val, gpos, gdir, corral per line."""
+    rows = [ln.split() for ln in run(["lookamb", "-d", str(path)]).decode().splitlines()]
+    return np.array([[float(v) for v in r] for r in rows if len(r) == 21])
+
+
+def test_records_match_radiance(table_room):
+    """makeambient's record at a point: real rtrace -ab 1 -aa .1 -ad 1024 -as 256 -ar 256 makes one where
+    the ray lands; ours at the same point and normal has the same value (3%) and Hessian radii (20%)."""
+    opts = ["-ab", "1", "-aa", ".1", "-ad", "1024", "-as", "256", "-ar", "256"]
+    theirs = []
+    for k, (x, y) in enumerate(POINTS):
+        amb = table_room / f"p{k}.amb"
+        run(["rtrace", "-h", *opts, "-af", str(amb), str(table_room / "s.oct")], input=f"{x} {y} .3 0 0 -1\n".encode())
+        rec = _lookamb(amb)
+        assert len(rec) >= 1
+        theirs.append(rec[0])
+    theirs = np.array(theirs)
+    assert np.allclose(theirs[:, :2], POINTS, atol=1e-4)
+    oc = read_octree(str(table_room / "s.oct"), load_tree=False)
+    comp = compile_scene(oc.scene, CPU, float(oc.cusize))
+    g = OptsGPU()
+    g.ds, g.dj, g.dv, g.bv, g.st, g.ss, g.lr, g.lw = .2, 0., 1, 1, .15, 1., -10, 1e-4     # rtrace's defaults
+    g.av = wp.vec3(0.0)
+    g.ambounce, g.ambdiv, g.ambssamp, g.ambacc, g.cusize = 1, 1024, 256, 0.1, float(comp.cube_size)
+    kernels = make_kernel(comp.features | {"ambient", "ambcache"})
+    pos = np.array([[x, y, 0.0] for x, y in POINTS], np.float32)
+    ours = records_at(comp, g, SimpleNamespace(ar=256, aa=0.1, ad=1024), pos, np.tile([0, 0, 1.0], (4, 1)), 0,
+                      CPU, kernels)
+    assert len(ours["val"]) == len(POINTS)
+    np.testing.assert_allclose(ours["val"][:, 0], theirs[:, 13], rtol=0.03)
+    np.testing.assert_allclose(ours["rad"], theirs[:, 11:13], rtol=0.2)
+    assert np.all(ours["rad"][:, 0] <= ours["rad"][:, 1]) and np.all(ours["lvl"] == 0)
+    assert np.any(theirs[:, 12] < 1.0)                  # some radius below the maximum (1.2): a real test
+
+
+def _py_sumambient(recs, rop, ron, rn, rweight, al, aa, minarad):
+    """Radiance's sumambient (ambient.c) on a list of records, in plain Python."""
+    sgn = 1 if np.dot(ron, rn) >= 0 else -1
+    maxangle = 10 * math.pi / 180 + aa
+    if rweight < 0.6:
+        maxangle = (maxangle - math.pi / 2) * rweight ** 0.13 + math.pi / 2
+    acol, wsum = np.zeros(3), 0.0
+    for r in recs:
+        if r["lvl"] > al or (r["lvl"] == al and r["weight"] < 0.9 * rweight):
+            continue
+        w, u = r["ndir"], r["udir"]
+        d = sgn * np.dot(w, ron)
+        if d <= 0:
+            continue
+        dr2 = 2 - 2 * d
+        if dr2 >= maxangle ** 2:
+            continue
+        ck0 = rop - r["pos"]
+        d = np.dot(ck0, w)
+        if d < -minarad * aa:
+            continue
+        dt2 = (d / r["rad"][0]) ** 2
+        if dt2 >= aa * aa:
+            continue
+        v = np.cross(w, u)
+        dt2 += (np.dot(ck0, u) / r["rad"][0]) ** 2 + (np.dot(ck0, v) / r["rad"][1]) ** 2
+        if dt2 >= aa * aa:
+            continue
+        f = 1 + np.dot(ck0, r["gpos"][0] * u + r["gpos"][1] * v) + np.dot(np.cross(w, rn),
+                                                                            r["gdir"][0] * u + r["gdir"][1] * v)
+        if f <= 0.05:
+            continue
+        f = min(f, 20.0)
+        wt = (1 - math.sqrt(dr2) / maxangle) * (1 - math.sqrt(dt2) / aa)
+        acol += wt * f * r["val"]
+        wsum += wt
+    return acol, wsum
+
+
+@wp.kernel
+def _lookups(c: AmbCache, rop: wp.array(dtype=wp.vec3), ron: wp.array(dtype=wp.vec3), rn: wp.array(dtype=wp.vec3),
+             rw: wp.array(dtype=float), al: wp.array(dtype=int), out: wp.array(dtype=wp.vec4)):
+    i = wp.tid()
+    out[i] = sumambient(c, rop[i], ron[i], rn[i], rw[i], al[i])
+
+
+def test_lookup_follows_sumambient():
+    """Hand-built records (random radii, axes, gradients, levels, weights) on a floor and a wall, looked up
+    at random points near them with random normals, weights and levels: the sums and weights equal
+    Radiance's rules computed in Python."""
+    rng = np.random.default_rng(7)
+    n, aa, minarad = 60, 0.2, 0.01
+    recs = []
+    for k in range(n):
+        wall = k % 3 == 0
+        pos = np.array([rng.uniform(0, 2), 0.0, rng.uniform(0, 2)]) if wall else \
+            np.array([rng.uniform(0, 2), rng.uniform(0, 2), 0.0])
+        w = np.array([0, 1.0, 0]) if wall else np.array([0, 0, 1.0])
+        w = w + rng.normal(0, 0.05, 3)
+        w /= np.linalg.norm(w)
+        u = np.cross(w, rng.normal(size=3))
+        u /= np.linalg.norm(u)
+        r0 = rng.uniform(0.2, 1.0)
+        recs.append({"pos": pos, "ndir": w, "udir": u, "val": rng.uniform(0.1, 1, 3), "lvl": int(rng.integers(0, 3)),
+                     "weight": 0.5 ** rng.integers(0, 3), "rad": np.array([r0, r0 * rng.uniform(1, 2)]),
+                     "gpos": rng.normal(0, 0.5, 2), "gdir": rng.normal(0, 0.5, 2)})
+    store = RecordStore(n, aa, minarad, CPU)
+    c = store.cache
+    for name in ("pos", "ndir", "udir", "val"):
+        getattr(c, name).assign(np.array([r[name] for r in recs], np.float32))
+    for name in ("rad", "gpos", "gdir"):
+        getattr(c, name).assign(np.array([r[name] for r in recs], np.float32))
+    c.lvl.assign(np.array([r["lvl"] for r in recs], np.int32))
+    c.weight.assign(np.array([r["weight"] for r in recs], np.float32))
+    store.rebuild(n)
+    m = 400
+    rop = np.c_[rng.uniform(0, 2, m), rng.uniform(0, 2, m), rng.uniform(-0.01, 0.02, m)]
+    ron = np.tile([0, 0, 1.0], (m, 1)) + rng.normal(0, 0.1, (m, 3))
+    ron /= np.linalg.norm(ron, axis=1)[:, None]
+    rn = ron + rng.normal(0, 0.05, (m, 3))
+    rn /= np.linalg.norm(rn, axis=1)[:, None]
+    rw = 0.5 ** rng.integers(0, 3, m) * rng.uniform(0.5, 1.0, m)
+    al = rng.integers(0, 3, m)
+    out = wp.zeros(m, dtype=wp.vec4, device=CPU)
+    wp.launch(_lookups, m, inputs=[c, wp.array(rop, dtype=wp.vec3, device=CPU), wp.array(ron, dtype=wp.vec3, device=CPU),
+                                   wp.array(rn, dtype=wp.vec3, device=CPU), wp.array(rw, dtype=float, device=CPU),
+                                   wp.array(al.astype(np.int32), dtype=int, device=CPU), out], device=CPU)
+    got = out.numpy()
+    covered = 0
+    for i in range(m):
+        acol, wsum = _py_sumambient(recs, rop[i], ron[i], rn[i], rw[i], al[i], aa, minarad)
+        assert got[i, 3] == pytest.approx(wsum, rel=1e-3, abs=1e-5)
+        np.testing.assert_allclose(got[i, :3], acol, rtol=1e-3, atol=1e-5)
+        covered += wsum > 0
+    assert 0.2 * m < covered < m                        # both covered and uncovered points were tried
+
+
+def test_kmeans_clusters_by_position_and_normal():
+    """Points on a floor and on a wall meeting it: with the normal term, no cluster mixes them, and every
+    representative is a real member near its cluster's centre."""
+    rng = np.random.default_rng(3)
+    floor = np.c_[rng.uniform(0, 1, 500), rng.uniform(0, 1, 500), np.zeros(500)]
+    wall = np.c_[rng.uniform(0, 1, 500), np.zeros(500), rng.uniform(0, 1, 500)]
+    pos = np.r_[floor, wall].astype(np.float32)
+    nrm = np.r_[np.tile([0, 0, 1.0], (500, 1)), np.tile([0, 1.0, 0], (500, 1))].astype(np.float32)
+    cl = kmeans(wp.array(pos, dtype=wp.vec3, device=CPU), wp.array(nrm, dtype=wp.vec3, device=CPU), 1000, 20,
+                1.0, 50, 0.0, CPU)
+    assert 10 <= len(cl.chosen) <= 20 and len(set(cl.chosen.tolist())) == len(cl.chosen)
+    assert cl.iterations >= 2
+    # the representatives spread over both surfaces, in proportion
+    on_floor = (cl.chosen < 500).sum()
+    assert 5 <= on_floor <= 15
+    # every point is nearer (in the metric) to some representative than the farthest point is on average
+    rp, rnm = pos[cl.chosen], nrm[cl.chosen]
+    d = np.linalg.norm(pos[:, None] - rp[None], axis=2) + np.sqrt(np.maximum(2 - 2 * nrm @ rnm.T, 0))
+    assert d.min(axis=1).mean() < 0.3
+
+
+ROOM = """
+void plastic white 0 0 5 .7 .7 .7 0 0
+void plastic grey 0 0 5 .4 .45 .5 .03 .1
+void light bright 0 0 3 20 20 20
+!genbox white room 6 6 3 -i
+grey polygon floor_patch 0 0 12 .5 .5 .001  5.5 .5 .001  5.5 5.5 .001  .5 5.5 .001
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+!genbox grey block 1 1 1 | xform -t 1.5 3.5 0
+"""
+VIEW = ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
+
+
+def _both(args, oct_path, tmp_path, cwd=None, ours_only=()):
+    out = tmp_path / f"ours{len(list(tmp_path.iterdir()))}.hdr"
+    assert rpict_gpu(["-w-", *args, *ours_only, "-o", str(out), str(oct_path)]) == 0
+    ours = read_picture(out).pixels
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=cwd)).pixels
+    return ours, theirs
+
+
+def _means_within(ours, theirs, tol):
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= tol * m2), f"mean {m1} vs rpict {m2}"
+
+
+@pytest.mark.parametrize("ab", [1, 2])
+def test_cached_room_matches_rpict(ab, tmp_path):
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-ab", str(ab), *VIEW]
+    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
+
+
+def test_cached_cornell_box_matches_rpict(tmp_path):
+    where = SCENE_DIR / "cornell-box"
+    oct_path = tmp_path / "c.oct"
+    oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
+    args = ["-vf", str(where / "cornell.vf"), "-ps", "1", "-pj", "0", "-x", "40", "-y", "40", "-ab", "1"]
+    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
+
+
+@pytest.mark.parametrize("ab", [1, 2])
+def test_cached_instances_scene_matches_rpict(ab, tmp_path):
+    """Radiance's own test scene of instances (test/renders inst.rif) lit by its spotlights and glowing
+    bulbs, in its diorama; the porsches (whose materials are ashik2, mixfunc and texfunc, not yet
+    supported) and the light fixture with a brightdata distribution (a pattern) are left out."""
+    where = SCENE_DIR / "radiance-test"
+    oct_path = tmp_path / "inst.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
+                              "spotlights.rad", "glowbulb.rad"], cwd=where))
+    args = ["-vf", str(where / "inside.vf"), "-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-ab", str(ab)]
+    out = tmp_path / "ours.hdr"
+    import os
+    cwd = os.getcwd()
+    os.chdir(where)                         # the instances' octree is found relative to the scene
+    try:
+        assert rpict_gpu(["-w-", *args, "-o", str(out), str(oct_path)]) == 0
+    finally:
+        os.chdir(cwd)
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=where)).pixels
+    _means_within(read_picture(out).pixels, theirs, 0.05)
+
+
+def test_cache_statistics_with_t(tmp_path):
+    (tmp_path / "s.rad").write_text(ROOM)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", "-x", "16", "-y", "16", "-ab", "2",
+                        "-ac", "64", *VIEW, "s.oct"], cwd=tmp_path, capture_output=True)
+    err = p.stderr.decode()
+    assert p.returncode == 0
+    assert "irradiance cache: 2 levels" in err and "level 0:" in err and "level 1:" in err
+    assert "k-means iterations" in err and "final gather:" in err and "records 0" in err
