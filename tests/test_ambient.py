@@ -145,7 +145,7 @@ def test_hemisphere_divisions_follow_samp_hemi():
     def k(opts: wp.array(dtype=OptsGPU), c: wp.array(dtype=float), w: wp.array(dtype=float),
           out: wp.array(dtype=wp.vec2)):
         i = wp.tid()
-        out[i] = hemi_divisions(wp.vec3(c[i], c[i] * 0.5, c[i] * 0.25), w[i], w[i], opts[i])
+        out[i] = hemi_divisions(wp.vec3(c[i], c[i] * 0.5, c[i] * 0.25), w[i], w[i], opts[i].ambdiv, opts[i])
 
     optl = []
     for c, w, ad, lw, aa in cases:
@@ -166,13 +166,3 @@ def test_hemisphere_divisions_follow_samp_hemi():
             want_wt = min(w, 0.8 * c * w / (ad * lw))
         want_n = max(int(np.sqrt(ad * want_wt) + 0.5), 7 if aa > 1e-6 else 1)
         assert int(n) == want_n and wt == pytest.approx(want_wt, rel=1e-5)
-
-
-def test_cache_not_yet_warns(octrees, tmp_path):
-    """-aa > 0 asks for the irradiance cache, which is not built yet: one
-    warning says the hemisphere is sampled at every hit instead."""
-    import subprocess
-    import sys
-    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-x", "8", "-y", "8", "-ab", "1", "-ad", "16", *VIEW,
-                        str(octrees["room"])], capture_output=True)
-    assert p.returncode == 0 and p.stderr.count(b"irradiance cache is not yet implemented") == 1

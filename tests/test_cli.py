@@ -138,7 +138,7 @@ def test_unhonoured_options_warn_once():
     p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "-ps", "4", "-ab", "2", "room.oct"])
     err = p.stderr.decode()
     assert p.returncode == 0
-    assert err.count("-dp") == 1 and "every pixel is computed" in err and "irradiance cache" in err
+    assert err.count("-dp") == 1 and "every pixel is computed" in err and "-ab" not in err
     quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "room.oct"])
     assert b"-dp" not in quiet.stderr
 
