@@ -179,6 +179,15 @@ def test_lookup_follows_sumambient():
         np.testing.assert_allclose(got[i, :3], acol, rtol=1e-3, atol=1e-5)
         covered += wsum > 0
     assert 0.2 * m < covered < m                        # both covered and uncovered points were tried
+    # at a record's own point and normal (where float32 rounds n.n to just above 1) it covers with weight 1
+    own = np.array([r["pos"] for r in recs])
+    ownn = np.array([r["ndir"] for r in recs])
+    out = wp.zeros(n, dtype=wp.vec4, device=CPU)
+    wp.launch(_lookups, n, inputs=[c, wp.array(own, dtype=wp.vec3, device=CPU), wp.array(ownn, dtype=wp.vec3, device=CPU),
+                                   wp.array(ownn, dtype=wp.vec3, device=CPU), wp.array(np.full(n, 0.25), dtype=float,
+                                                                                        device=CPU),
+                                   wp.array(np.full(n, 2, np.int32), dtype=int, device=CPU), out], device=CPU)
+    assert np.all(np.isfinite(out.numpy())) and np.all(out.numpy()[:, 3] >= 0.99)
 
 
 def test_kmeans_clusters_by_position_and_normal():

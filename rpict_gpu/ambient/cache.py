@@ -99,7 +99,7 @@ def sumambient(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight: fl
         d = sgn * wp.dot(w, ron)                            # direction test, unperturbed normal
         if d <= 0.0:
             continue
-        delta_r2 = 2.0 - 2.0 * d
+        delta_r2 = wp.max(2.0 - 2.0 * d, 0.0)              # (float32: d may round above 1)
         if delta_r2 >= maxangle * maxangle:
             continue
         ck0 = rop - c.pos[i]                                # modified ray behind test

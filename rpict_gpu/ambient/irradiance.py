@@ -31,6 +31,7 @@ from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_q
 from .kmeans import kmeans
 from .records import make_records
 
+MAX_CANDIDATES_PER_CLUSTER = 256
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
 
@@ -206,6 +207,9 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             stats.locations.append(0)
             stats.kmeans_iterations.append(0)
             continue
+        if len(pos) > MAX_CANDIDATES_PER_CLUSTER * k:     # a random subset keeps k-means' cost bounded
+            pick = np.sort(np.random.default_rng(lv).choice(len(pos), MAX_CANDIDATES_PER_CLUSTER * k, replace=False))
+            pos, nrm = pos[pick], nrm[pick]
         wpos = wp.array(np.ascontiguousarray(pos), dtype=wp.vec3, device=device)
         wnrm = wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device)
         cl = kmeans(wpos, wnrm, len(pos), k, alpha, int(ropts.an), float(ropts.at), device)
