@@ -79,7 +79,9 @@ def main():
         rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
                                  "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr")
     ref = None
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+    # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
+    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                                                              capture_output=True,
                             text=True).stdout.strip()
     cache = work / "warpcache"
     genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")

@@ -52,13 +52,21 @@ def timed(cmd, env, cwd, stdout=None):
     return dt, proc
 
 
-def start_timed(cmd, env, cwd, outpath):
-    """Start cmd in a thread of its own, stdout to outpath; .result() waits and gives its wall time."""
+def start_timed(cmd, env, cwd, outpath, timeout=None):
+    """Start cmd in a thread of its own, stdout to outpath; .result() waits and gives its wall time
+    (nan where it ran past ``timeout`` seconds and was stopped)."""
     from concurrent.futures import ThreadPoolExecutor
 
     def job():
         with open(outpath, "wb") as f:
-            return timed(cmd, env, cwd, stdout=f)[0]
+            t = time.perf_counter()
+            try:
+                proc = subprocess.run(cmd, env=env, cwd=cwd, stdout=f, stderr=subprocess.PIPE, timeout=timeout)
+            except subprocess.TimeoutExpired:
+                return float("nan")
+            if proc.returncode != 0:
+                raise RuntimeError(f"{cmd} failed: {proc.stderr.decode(errors='replace')[-2000:]}")
+            return time.perf_counter() - t
     pool = ThreadPoolExecutor(max_workers=1)
     fut = pool.submit(job)
     pool.shutdown(wait=False)
@@ -72,6 +80,8 @@ def main():
     ap.add_argument("--scenes", default="office,hall")
     ap.add_argument("--quick", action="store_true", help="skip rpict's every-pixel run")
     ap.add_argument("--skip-features", action="store_true", help="skip the plastic-only/every-feature part")
+    ap.add_argument("--rpict-timeout", type=float, default=240.0,
+                    help="stop a real rpict run after this many seconds (its time is then reported as nan)")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -88,7 +98,9 @@ def main():
     wp.init()
     device = wp.get_cuda_device() if wp.is_cuda_available() else wp.get_device("cpu")
     card = device.name if device.is_cuda else "cpu"
-    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+    # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
+    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
+                                                              capture_output=True,
                             text=True).stdout.strip() or "unknown"
     results = {"card": card, "commit": commit, "size": [W, H], "scenes": {}, "make_scenes_s": make_s}
     from bench_ceiling import measure_ceiling
@@ -114,7 +126,8 @@ def main():
         if not args.quick:
             runs["rpict_every_pixel_s"] = (["-ps", "1", "-pj", "0", "-dt", "0"], f"{name}_rpict_every.hdr")
         for key, (extra, outname) in runs.items():
-            rpict_jobs[name, key] = start_timed(["rpict", *base, *extra, f"{name}.oct"], env, work, work / outname)
+            rpict_jobs[name, key] = start_timed(["rpict", *base, *extra, f"{name}.oct"], env, work, work / outname,
+                                                timeout=args.rpict_timeout)
 
     for name in names:
         r = {"oconv_s": oconv_s[name]}
@@ -198,7 +211,7 @@ def main():
         results["scenes"][name][key] = job.result()
     for name in names:
         r = results["scenes"][name]
-        if not args.quick:
+        if not args.quick and np.isfinite(r.get("rpict_every_pixel_s", float("nan"))):
             ours = read_picture(work / f"{name}_gpu_warm.hdr").pixels
             theirs = read_picture(work / f"{name}_rpict_every.hdr").pixels
             m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
