@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-i", "-pd", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-i", "-pd", "-ai", "-ae", "-aI", "-aE", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -176,6 +176,10 @@ def run(argv: list[str]) -> int:
     g.ambacc = float(opts.aa) if opts.aa > 0 else 0.0
     g.ambdiv_final = int(opts.ag) if (opts.aa > 0 and opts.ag != -1) else int(opts.ad)   # Accelerad -ag
     g.cusize = float(compiled.cube_size)
+    g.ambsel = 0 if opts.ambincl < 0 else 1
+    listed = set(opts.amblist)
+    skip = [int((name in listed) != bool(opts.ambincl)) for name in compiled.modifier_names] if g.ambsel else []
+    g.amb_skip = wp.array(np.array(skip + [0], dtype=np.int32), dtype=int, device=device)
     if g.pd > 1e-6 and view.type != "v":
         _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
         g.pd = 0.0

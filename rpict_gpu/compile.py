@@ -57,6 +57,7 @@ class MaterialTable:
 
     def __init__(self, unsupported: set[str]):
         self.rows: list[tuple[int, np.ndarray, int]] = []
+        self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
         self.alt: dict[int, int] = {}           # illum row -> its alternate material row
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
@@ -99,6 +100,7 @@ class MaterialTable:
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
+                    self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
                     if _KIND[name] == MAT_ILLUM:
@@ -325,6 +327,7 @@ class CompiledScene:
     sources: Sources | None = None             # host copy, for srcdraw
     material_kinds: list = field(default_factory=list)
     notices: list = field(default_factory=list)  # differences from rpict to warn about
+    modifier_names: list = field(default_factory=list)  # each material row's direct modifier
 
 
 def _arr(a, dtype, device):
@@ -648,4 +651,5 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.eps = float(cube_size) * 1e-6
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
-                         material_kinds=[r[0] for r in table_rows], notices=notices)
+                         material_kinds=[r[0] for r in table_rows], notices=notices,
+                         modifier_names=list(table.modnames))

@@ -42,6 +42,8 @@ class OptsGPU:
     cusize: float   # the octree cube's size (sample hit points are clamped to 10 cusize + 1000)
     ambmode: int    # with the cache: AMB_SEEDS (find record locations) or AMB_LOOKUP
     ambdiv_final: int   # Accelerad -ag: the final gather's divisions where no record covers (0: none)
+    ambsel: int     # 0: no -ai/-ae list; else amb_skip says which material rows take -av
+    amb_skip: wp.array(dtype=int)   # per material row: 1 where its direct modifier is excluded
     seed: int
 
 

@@ -345,7 +345,11 @@ def make_kernel(features: frozenset) -> list:
                 if wp.max(ac) > 0.0:
                     sampled = int(0)
                     if wp.static(has_ambient):
-                        if adepth < opts.ambounce and opts.ambdiv > 0:
+                        # -ai/-ae: the hit object's direct modifier in or out of the list
+                        listed_out = int(0)
+                        if opts.ambsel != 0:
+                            listed_out = opts.amb_skip[h.mat]
+                        if adepth < opts.ambounce and opts.ambdiv > 0 and listed_out == 0:
                             onrm = pn * sgn
                             if wp.static(has_cache):
                                 a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, snorm * sgn, ac,

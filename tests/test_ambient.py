@@ -81,6 +81,8 @@ def _means_agree(ours, theirs, tol=0.02):
     ("room", ["-ab", "3", "-lr", "-6", "-lw", ".003"]),       # Russian roulette
     ("room", ["-ab", "2", "-ad", "64", "-as", "0"]),          # few divisions, no super-samples
     ("room", ["-ab", "1", "-i"]),                             # irradiance picture
+    ("room", ["-ab", "1", "-ae", "white"]),                   # the walls' ambient from -av only
+    ("room", ["-ab", "2", "-ai", "grey", "-av", ".02", ".02", ".02"]),   # only the grey surfaces sample
     ("trans", ["-ab", "1"]),
     ("trans", ["-ab", "2"]),
 ])

@@ -161,6 +161,31 @@ class Sample:
     nrays: int
 
 
+@wp.func
+def stratum_value(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
+                  k: int) -> wp.vec3:
+    """A stratum's value: the running mean of its first sample and its super-samples."""
+    return (val[k] + xval[k]) / float(1 + xok[k])
+
+
+@wp.func
+def ambdirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
+               hitp: wp.array(dtype=wp.vec3), b: int, nn: int, pos: wp.vec3, onrm: wp.vec3, ux: wp.vec3,
+               uy: wp.vec3, dn: float, kk: float) -> wp.vec2:
+    """ambcomp.c ambdirgrad: the rotation gradient along (ux, uy) from the
+    strata's values normalised as v' = mean(v) dn + kk."""
+    dg0 = float(0.0)
+    dg1 = float(0.0)
+    for k in range(nn):
+        v = stratum_value(val, xval, xok, b + k)
+        vn = (v[0] + v[1] + v[2]) / 3.0 * dn + kk
+        vd = hitp[b + k] - pos
+        g = vn / wp.dot(onrm, vd)
+        dg0 = dg0 - wp.dot(uy, vd) * g
+        dg1 = dg1 + wp.dot(ux, vd) * g
+    return wp.vec2(dg0, dg1) / float(nn)
+
+
 class Overflow(Exception):
     """A hemisphere queue was too small: the caller renders again with a bigger one."""
 
@@ -343,7 +368,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         nok = int(0)
         for k in range(nn):
             if okf[b + k] != 0:
-                acol = acol + (val[b + k] + xval[b + k]) / float(1 + xok[b + k])
+                acol = acol + stratum_value(val, xval, xok, b + k)
                 nok = nok + 1
         if nok == 0:                                    # utter failure: dumbamb
             wp.atomic_add(accum, q.pix[r], wp.cw_mul(q.coef[r], wp.cw_mul(q.ac[r], opts.av)))
@@ -355,19 +380,8 @@ def make_hemisphere_kernels(key, trace_path, module):
             # a perturbed normal: the rotation gradient (ambdirgrad) extrapolates to it
             ux = frame_of(q, r, frame_seed)
             uy = wp.cross(onrm, ux)
-            dn = 0.99 * float(nn) / mean
-            dg0 = float(0.0)
-            dg1 = float(0.0)
-            for k in range(nn):
-                v = (val[b + k] + xval[b + k]) / float(1 + xok[b + k])
-                vn = (v[0] + v[1] + v[2]) / 3.0 * dn + 0.01
-                vd = hitp[b + k] - q.pos[r]
-                g = vn / wp.dot(onrm, vd)
-                dg0 = dg0 - wp.dot(uy, vd) * g
-                dg1 = dg1 + wp.dot(ux, vd) * g
-            dg0 = dg0 / float(nn)
-            dg1 = dg1 / float(nn)
-            f = 1.0 + wp.dot(wp.cross(onrm, nrm), ux * dg0 + uy * dg1)
+            dg = ambdirgrad(val, xval, xok, hitp, b, nn, q.pos[r], onrm, ux, uy, 0.99 * float(nn) / mean, 0.01)
+            f = 1.0 + wp.dot(wp.cross(onrm, nrm), ux * dg[0] + uy * dg[1])
             if f >= 0.05:
                 acol = acol * f
         wp.atomic_add(accum, q.pix[r], wp.cw_mul(q.coef[r], acol))

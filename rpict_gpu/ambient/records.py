@@ -16,7 +16,7 @@ from __future__ import annotations
 import warp as wp
 
 from .cache import AmbCache
-from .hemisphere import AmbQueue, hemi_ux
+from .hemisphere import AmbQueue, ambdirgrad, hemi_ux, stratum_value
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
@@ -106,12 +106,6 @@ def v3d(v: wp.vec3) -> wp.vec3d:
 @wp.func
 def v3f(v: wp.vec3d) -> wp.vec3:
     return wp.vec3(float(v[0]), float(v[1]), float(v[2]))
-
-
-@wp.func
-def stratum_value(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
-                  k: int) -> wp.vec3:
-    return (val[k] + xval[k]) / float(1 + xok[k])
 
 
 @wp.kernel(enable_backward=False)
@@ -214,14 +208,9 @@ def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: in
     if use_grad != 0:
         pg0 = float(wp.dot(grad, v3d(uvx)))             # tangential position gradient
         pg1 = float(wp.dot(grad, v3d(uvy)))
-        for k in range(nn):                             # ambdirgrad
-            vk = wp.dot(stratum_value(val, xval, xok, b + k), wp.vec3(1.0 / 3.0)) * dn + kk
-            vdir = hitp[b + k] - q.pos[r]
-            gf = vk / wp.dot(onrm, vdir)
-            dg0 = dg0 - wp.dot(uvy, vdir) * gf
-            dg1 = dg1 + wp.dot(uvx, vdir) * gf
-        dg0 = dg0 / float(nn)
-        dg1 = dg1 / float(nn)
+        dg = ambdirgrad(val, xval, xok, hitp, b, nn, q.pos[r], onrm, uvx, uvy, dn, kk)
+        dg0 = dg[0]
+        dg1 = dg[1]
         # scale and clamp the radii
         if ra0 * wp.abs(pg0) > 1.0:
             ra0 = 1.0 / wp.abs(pg0)
