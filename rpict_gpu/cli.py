@@ -143,8 +143,6 @@ def run(argv: list[str]) -> int:
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
-    if opts.aw > 0 and opts.aa > 0 and opts.ab > 0:
-        _warn(opts, "-aw is not yet honoured with the irradiance cache (-av is used as given)")
     if opts.o is not None and os.path.exists(opts.o):
         return _fatal(f'cannot open output file "{opts.o}": file exists')
     t0 = time.time()

@@ -284,3 +284,18 @@ def test_cache_statistics_with_t(tmp_path):
     assert p.returncode == 0
     assert "irradiance cache: 2 levels" in err and "level 0:" in err and "level 1:" in err
     assert "k-means iterations" in err and "final gather:" in err and "records 0" in err
+
+
+def test_aw_averages_av_with_the_records(tmp_path):
+    """-aw 20 -av .3: the constant past the last bounce is pulled toward the records' (log) mean, as in
+    rpict; the two differ from the plain -av picture by more than they differ from each other.  rpict's
+    average depends on the order it makes records in (each sees those before it), so 8% here."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    base = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "1", "-av", ".3", ".3", ".3", *VIEW]
+    ours, theirs = _both([*base, "-aw", "20"], oct_path, tmp_path, ours_only=["-ac", "512"])
+    plain, _ = _both(base, oct_path, tmp_path, ours_only=["-ac", "512"])
+    _means_within(ours, theirs, 0.08)
+    m_aw, m_plain = radcompare.mean_radiance(ours).mean(), radcompare.mean_radiance(plain).mean()
+    assert abs(m_aw - m_plain) > 2 * abs(m_aw - radcompare.mean_radiance(theirs).mean())

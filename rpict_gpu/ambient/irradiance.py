@@ -123,6 +123,24 @@ def _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, c
     return hemis, qs.pos.numpy()[:n], qs.onrm.numpy()[:n], nrays
 
 
+def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
+    """ambient.c dumbamb with -aw: -av averaged (in logs) with the values of
+    the records computed so far, aw times its own weight; -av itself where
+    -aw is 0 or there are no records."""
+    av = np.asarray(av, np.float64)
+    b = vals.astype(np.float64) @ np.array([0.265074126, 0.670114631, 0.064811243]) if len(vals) else np.zeros(0)
+    b = b[b > 1e-6]
+    if aw <= 0 or len(b) == 0:
+        return av
+    avsum, navsum = float(np.log(b).sum()), len(b)
+    log_absorp = math.log(1.0 - AVGREFL)
+    lum = float(av @ np.array([0.265074126, 0.670114631, 0.064811243]))
+    if lum > 1e-6:
+        d = math.exp((math.log(lum) * aw + avsum + log_absorp * navsum) / (aw + navsum)) / lum
+        return av * d
+    return np.full(3, math.exp(avsum / navsum + log_absorp))
+
+
 def max_levels(ab: int, lr: int, lw: float) -> int:
     """The levels worth computing (Accelerad): -ab, at most |-lr| (an
     ambient ray is a reflection), and only while a level's samples keep a
@@ -229,14 +247,22 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
         if hemis is None or hemis.capacity < len(lpos):
             hemis = Hemispheres(kernels[1:], device, max(len(lpos), 64), 1 << 22)
-        _fill_queue(hemis.queues[0], lpos, lnrm, ns, wt, lv, device)
-        maker = RecordMaker(store, lv, minarad, maxarad, device)
         before = store.count
-        hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
-        store.rebuild(maker.stored())
+        # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
+        # own order, so most of its records already see an averaged -av: the deepest level is made
+        # twice here, the first time only to give the average
+        passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
+        for _ in range(passes):
+            store.rebuild(before)
+            _fill_queue(hemis.queues[0], lpos, lnrm, ns, wt, lv, device)
+            maker = RecordMaker(store, lv, minarad, maxarad, device)
+            hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+            store.rebuild(maker.stored())
+            if int(ropts.aw) > 0:
+                opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
-    opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
+    opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
     stats.seconds["total"] = time.perf_counter() - t0
     return store, stats
 
