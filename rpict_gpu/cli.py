@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-i", "-pd", "-ai", "-ae", "-aI", "-aE", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-i", "-pd", "-ai", "-ae", "-aI", "-aE", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}

@@ -472,6 +472,23 @@ def make_kernel(features: frozenset) -> list:
     kernels = [render_kernel]
     if has_ambient:
         kernels.extend(make_hemisphere_kernels(key, trace_path, module))
+    if has_cache:
+        @wp.kernel(enable_backward=False, module=module)
+        def sphere_seed_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org: wp.vec3,
+                               res: int, nrays: wp.array(dtype=wp.int64)):
+            """Accelerad's -az: seeds from res/2 x res directions of equal solid angle around the eye."""
+            tid = wp.tid()
+            i = tid // res
+            j = tid % res
+            cost = 1.0 - 2.0 * (float(i) + 0.5) / float(res // 2)
+            sint = wp.sqrt(wp.max(0.0, 1.0 - cost * cost))
+            phi = 2.0 * PI * (float(j) + 0.5) / float(res)
+            d = wp.vec3(sint * wp.cos(phi), sint * wp.sin(phi), cost)
+            one = wp.vec3(1.0)
+            res_ = trace_path(scene, opts, cache, q, org, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1)
+            wp.atomic_add(nrays, 0, wp.int64(res_.nrays))
+
+        kernels.append(sphere_seed_kernel)
     _kernels[key] = kernels
     return kernels
 

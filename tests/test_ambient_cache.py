@@ -299,3 +299,16 @@ def test_aw_averages_av_with_the_records(tmp_path):
     _means_within(ours, theirs, 0.08)
     m_aw, m_plain = radcompare.mean_radiance(ours).mean(), radcompare.mean_radiance(plain).mean()
     assert abs(m_aw - m_plain) > 2 * abs(m_aw - radcompare.mean_radiance(theirs).mean())
+
+
+def test_az_seeds_from_a_sphere_of_directions(tmp_path):
+    """-az 64: record locations from 32 x 64 directions around the eye rather than from the view's
+    pixels; the picture still agrees with rpict."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "1", *VIEW]
+    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-az", "64", "-ac", "1024"]), 0.05)
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-az", "64", "-ac", "4096",
+                        str(oct_path)], capture_output=True)
+    assert b"level 0: 2048 candidates" in p.stderr or b"level 0: 20" in p.stderr, p.stderr.decode()[-800:]

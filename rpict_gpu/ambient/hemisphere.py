@@ -404,7 +404,7 @@ class Hemispheres:
     the results to ``accum`` (one colour per pixel of the band)."""
 
     def __init__(self, kernels, device, capacity: int, slot_budget: int):
-        self.sample, self.alloc, self.super, self.finish, self.share = kernels
+        self.sample, self.alloc, self.super, self.finish, self.share = kernels[:5]
         self.device = device
         self.capacity = capacity
         self.budget = slot_budget

@@ -2,7 +2,9 @@
 parallel irradiance cache (Accelerad's createAmbientRecords):
 
 1. seeds: the first diffuse hits of the eye's rays (one per pixel, or per
-   -al pixels), followed through specular and transmitting surfaces;
+   -al pixels, or with -az a sphere of directions of equal solid angle around
+   the eye, for animations), followed through specular and transmitting
+   surfaces;
 2. record locations per level by k-means (-ac clusters, -an iterations, -at
    threshold, -ax position weight): level 0 from the seeds; deeper levels
    either reuse level 0's locations ("enclosed") or cluster the diffuse hits
@@ -183,16 +185,22 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         return store, stats
     alpha = float(ropts.ax) / (aa * maxarad)                # Accelerad: the position's weight in k-means
     mode0, seed0, ss0 = opts.ambmode, opts.seed, opts.ambssamp
-    # 1. seeds from the eye
+    # 1. seeds from the eye: the view's pixels (every -al), or -az's sphere of directions
     stride = max(1, int(ropts.al))
     sw, sh = max(1, -(-width // stride)), max(1, -(-height // stride))
-    cap = 2 * sw * sh + 64
+    az = int(getattr(ropts, "az", 0))
+    nprim = (az // 2) * az if az > 1 else sw * sh
+    cap = 2 * nprim + 64
     out = wp.empty(sw * sh, dtype=wp.vec4, device=device)
     opts.ambmode = AMB_SEEDS
     for _ in range(6):
         q = new_queue(cap, device)
-        wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
-                                                   counter], device=device)
+        if az > 1:
+            wp.launch(kernels[-1], dim=nprim, inputs=[compiled.gpu, opts, store.cache, q, view_gpu.vp, az, counter],
+                      device=device)
+        else:
+            wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
+                                                       counter], device=device)
         nseeds = int(q.count.numpy()[0])
         if nseeds <= cap:
             break
