@@ -33,7 +33,7 @@ from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_q
 from .kmeans import kmeans
 from .records import make_records
 
-MAX_CANDIDATES_PER_CLUSTER = 256
+MAX_CANDIDATES_PER_CLUSTER = 64
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
 
