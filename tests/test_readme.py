@@ -60,3 +60,16 @@ def test_census_against_oconv(tmp_path):
     assert json.loads(p2.stdout)["objects"] == got["objects"]
     bad = subprocess.run([sys.executable, "-m", "radparse", "census", "nosuch.rad"], capture_output=True)
     assert bad.returncode == 1 and bad.stderr.decode().startswith("radparse: fatal - ")
+
+
+def test_every_package_is_installed():
+    """pyproject's package list finds every package of the tree, subpackages too (a non-editable
+    install would otherwise leave rpict_gpu.ambient out)."""
+    import pytest
+    tomllib = pytest.importorskip("tomllib")            # Python 3.11 and later
+    from setuptools import find_packages
+    root = Path(__file__).resolve().parents[1]
+    conf = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    found = set(find_packages(str(root), include=conf["include"]))
+    have = {str(p.parent.relative_to(root)).replace("/", ".") for p in root.glob("r*/**/__init__.py")}
+    assert have and have <= found
