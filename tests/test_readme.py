@@ -67,7 +67,7 @@ def test_every_package_is_installed():
     install would otherwise leave rpict_gpu.ambient out)."""
     import pytest
     tomllib = pytest.importorskip("tomllib")            # Python 3.11 and later
-    from setuptools import find_packages
+    find_packages = pytest.importorskip("setuptools").find_packages
     root = Path(__file__).resolve().parents[1]
     conf = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
     found = set(find_packages(str(root), include=conf["include"]))
