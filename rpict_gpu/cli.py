@@ -28,12 +28,13 @@ RADIANCE_VERSION = "6.0a"
 WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 
 # Options whose meaning rpict-gpu reproduces.  -dt/-dc: every shadow ray is
-# traced (Radiance's estimate at -dt 0, the same expectation); the ambient
-# options only matter for -ab > 0, which checks itself below.
+# traced (Radiance's estimate at -dt 0, the same expectation).
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-i", "-pd", "-ai", "-ae", "-aI", "-aE", "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
+    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
+    "-vl", "-vf", "-e",
+    "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
