@@ -80,6 +80,9 @@ def main():
     ap.add_argument("--scenes", default="office,hall")
     ap.add_argument("--quick", action="store_true", help="skip rpict's every-pixel run")
     ap.add_argument("--skip-features", action="store_true", help="skip the plastic-only/every-feature part")
+    ap.add_argument("--module-options", default="",
+                    help="Warp module options for the render kernels, as JSON (RPICT_GPU_MODULE_OPTIONS), "
+                         "e.g. '{\"max_unroll\": 1, \"optimization_level\": 2}' for cold-compile experiments")
     ap.add_argument("--rpict-timeout", type=float, default=240.0,
                     help="stop a real rpict run after this many seconds (its time is then reported as nan)")
     args = ap.parse_args()
@@ -87,6 +90,9 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     W, H = map(int, args.size.split("x"))
     env = radiance_env()
+    if args.module_options:
+        env["RPICT_GPU_MODULE_OPTIONS"] = args.module_options
+        os.environ["RPICT_GPU_MODULE_OPTIONS"] = args.module_options
     work = Path(tempfile.mkdtemp(prefix="bench_direct_"))
     t = time.perf_counter()
     subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,

@@ -23,6 +23,8 @@ ambient bounces never compiles hemisphere sampling (``wp.static``).
 from __future__ import annotations
 
 import hashlib
+import json
+import os
 import time
 from dataclasses import dataclass
 
@@ -97,6 +99,9 @@ def make_kernel(features: frozenset) -> list:
     has_cache = "ambcache" in features
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
+    extra = os.environ.get("RPICT_GPU_MODULE_OPTIONS")     # for compile-time experiments, e.g. '{"max_unroll": 1}'
+    if extra:
+        wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric)
 
