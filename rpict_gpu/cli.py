@@ -35,6 +35,7 @@ HONOURED = {
     "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
+    "-au",                                                 # rpict-gpu's: the cache's coverage
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}

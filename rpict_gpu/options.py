@@ -276,6 +276,7 @@ class RenderOptions:
     an: int = 100  # Accelerad -an: ambient k-means iterations
     at: float = 0.05  # Accelerad -at: ambient k-means threshold
     ax: float = 1.0  # Accelerad -ax: ambient k-means weighting factor
+    au: float = 0.005  # rpict-gpu -au: the cache's uncovered fraction to refine down to (1: no refinement)
     # -- bookkeeping
     action: str | None = None  # "defaults", "version" or "features": stop and do that
     features_args: list[str] = field(default_factory=list)  # words after -features
@@ -314,7 +315,7 @@ VIEW_OPTIONS = frozenset("-vt -vp -vd -vu -vh -vv -vo -va -vs -vl -vf".split())
 #: Accelerad's GPU options.
 ACCELERAD_OPTIONS = frozenset("-g -gv -al -ag -az -ay -ac -an -at -ax".split())
 #: Other options real rpict does not have.
-EXTRA_OPTIONS = frozenset({"-n"})
+EXTRA_OPTIONS = frozenset({"-n", "-au"})
 
 
 # ---------------------------------------------------------------------------
@@ -449,7 +450,9 @@ def _getrenderopt(o: RenderOptions, args: list[str], i: int, reason: list[str]) 
                  "s": ("i", "as_"), "b": ("i", "ab"),
                  # Accelerad
                  "l": ("i", "al"), "g": ("i", "ag"), "z": ("i", "az"), "y": ("i", "ay"),
-                 "c": ("i", "ac"), "n": ("i", "an"), "t": ("f", "at"), "x": ("f", "ax")}
+                 "c": ("i", "ac"), "n": ("i", "an"), "t": ("f", "at"), "x": ("f", "ax"),
+                 # rpict-gpu's own
+                 "u": ("f", "au")}
         if c2 in table:
             fl, attr = table[c2]
             n = num(3, fl, attr, "-a" + c2)
@@ -908,6 +911,8 @@ def defaults_text(opts: RenderOptions, view: View, accelerad: bool = True) -> st
         a("-an %-9d\t\t\t# ambient k-means iterations (GPU only)\n" % o.an)
         a("-at %f\t\t\t# ambient k-means threshold (GPU only)\n" % o.at)
         a("-ax %f\t\t\t# ambient k-means weighting factor (GPU only)\n" % o.ax)
+        a("# rpict-gpu options (not in rpict or Accelerad):\n")
+        a("-au %f\t\t\t# ambient uncovered fraction refined down to\n" % o.au)
     return "".join(L)
 
 

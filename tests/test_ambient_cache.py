@@ -312,3 +312,29 @@ def test_az_seeds_from_a_sphere_of_directions(tmp_path):
     p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-az", "64", "-ac", "4096",
                         str(oct_path)], capture_output=True)
     assert b"level 0: 2048 candidates" in p.stderr or b"level 0: 20" in p.stderr, p.stderr.decode()[-800:]
+
+
+def test_refinement_covers_an_integrating_sphere(tmp_path):
+    """Records of maximum radius inside a closed sphere: 512 per level cover about a fifth of the deeper
+    bounces' lookups, which then take -av (0) and lose light (the paper's method, -au 1); refining the
+    cache where lookups find no record (-au, the default) brings the illuminance to the analytic value."""
+    R, r0, L, rho, ab = 1.0, 0.05, 100.0, 0.5, 6
+    (tmp_path / "s.rad").write_text(f"void plastic wall 0 0 5 {rho} {rho} {rho} 0 0\n"
+                                    f"void light lamp 0 0 3 {L} {L} {L}\n"
+                                    f"wall bubble shell 0 0 4 0 0 0 {R}\nlamp sphere bulb 0 0 4 0 0 0 {r0}\n")
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    phi = 4 * np.pi * r0 ** 2 * np.pi * L
+    expected = 179.0 * phi / (4 * np.pi * R ** 2) * (1 - rho ** (ab + 1)) / (1 - rho)
+    args = ["-i", "-ab", str(ab), "-ad", "256", "-lw", "1e-6", "-lr", "30", "-ps", "1", "-pj", "0", "-x", "12",
+            "-y", "12", "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120", "-vv", "120", "-ac", "512",
+            "-aa", ".1"]
+
+    def illuminance(extra):
+        out = tmp_path / f"o{len(list(tmp_path.iterdir()))}.hdr"
+        assert rpict_gpu(["-w-", *args, *extra, "-o", str(out), str(oct_path)]) == 0
+        return 179.0 * (read_picture(out).pixels.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065])).mean()
+
+    plain, refined = illuminance(["-au", "1"]), illuminance([])
+    assert plain < 0.9 * expected                       # the gaps lose light
+    assert abs(refined - expected) <= 0.03 * expected, (refined, expected)

@@ -193,3 +193,12 @@ def empty_cache(device) -> AmbCache:
     return RecordStore(1, 0.1, 1e-5, device).cache
 
 
+
+
+@wp.kernel(enable_backward=False)
+def covered_kernel(c: AmbCache, pos: wp.array(dtype=wp.vec3), nrm: wp.array(dtype=wp.vec3), rweight: float,
+                   level: int, out: wp.array(dtype=int)):
+    """1 where the records cover point i (normal i) for a lookup at ``level``."""
+    i = wp.tid()
+    s4 = sumambient(c, pos[i], nrm[i], nrm[i], rweight, level)
+    out[i] = int(s4[3] > FTINY)

@@ -28,12 +28,14 @@ import numpy as np
 import warp as wp
 
 from ..raytree import AMB_LOOKUP, AMB_SEEDS
-from .cache import RecordStore, ambient_radii
+from .cache import RecordStore, ambient_radii, covered_kernel
 from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
 from .kmeans import kmeans
 from .records import make_records
 
 MAX_CANDIDATES_PER_CLUSTER = 64
+REFINE_PASSES = 8           # -au refinement passes per level at the most
+COVERAGE_SAMPLE = 65536     # query points per level tested for coverage
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
 
@@ -47,6 +49,7 @@ class CacheStats:
     kmeans_iterations: list = field(default_factory=list)
     escape_fraction: float = 0.0
     in_view: float = 0.0
+    uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     seconds: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
@@ -57,6 +60,10 @@ class CacheStats:
         for lv in range(self.levels):
             out.append(f"  level {lv}: {self.seeds[lv]} candidates, {self.locations[lv]} locations "
                        f"({self.kmeans_iterations[lv]} k-means iterations), {self.records[lv]} records")
+        for lv, fr in zip(range(self.levels - 1, -1, -1), self.uncovered):
+            if fr:
+                out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
+                           + f" ({len(fr) - 1} refinement passes)")
         out.append("  " + ", ".join(f"{k} {v:.3f} s" for k, v in self.seconds.items()))
         return out
 
@@ -155,6 +162,24 @@ def max_levels(ab: int, lr: int, lw: float) -> int:
     return levels
 
 
+def _subset(pos, nrm, n: int, seed: int):
+    """At most n of the points (a random subset)."""
+    if len(pos) <= n:
+        return pos, nrm
+    pick = np.sort(np.random.default_rng(seed).choice(len(pos), n, replace=False))
+    return pos[pick], nrm[pick]
+
+
+def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
+    """1 where a lookup at level ``level`` by a ray of weight ``rweight`` finds records."""
+    out = wp.zeros(len(pos), dtype=int, device=device)
+    wp.launch(covered_kernel, dim=len(pos), inputs=[store.cache, wp.array(np.ascontiguousarray(pos), dtype=wp.vec3,
+                                                                           device=device),
+                                                    wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device),
+                                                    rweight, level, out], device=device)
+    return out.numpy()
+
+
 def _fraction_in_view(view, pts, sample: int = 2000) -> float:
     """The fraction of points ``pts`` inside the view's frame (occlusion
     not considered), from a sample of them (image.c viewloc)."""
@@ -180,7 +205,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     levels = max_levels(int(ropts.ab), int(ropts.lr), float(ropts.lw))
     stats.levels = levels
     k = int(ropts.ac)
-    store = RecordStore(max(1, levels * k * 2), aa, minarad, device)
+    store = RecordStore(max(1, levels * k * (2 + 8 * REFINE_PASSES)), aa, minarad, device)
     if levels == 0:
         return store, stats
     alpha = float(ropts.ax) / (aa * maxarad)                # Accelerad: the position's weight in k-means
@@ -208,10 +233,13 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     stats.seconds["seeds"] = time.perf_counter() - t0
     hemis = None
     locs = []                   # per level: (pos, normal) arrays of the record locations
+    queries = []                # per level: points its lookups will be made at (the candidates), for -au
     pos = q.pos.numpy()[:nseeds]
     nrm = q.onrm.numpy()[:nseeds]
     for lv in range(levels):
         t1 = time.perf_counter()
+        if lv > 1 and stats.placement == "enclosed":
+            queries.append(queries[1])                  # the first bounce's hits stand for the deeper ones
         if lv > 0 and (lv == 1 or stats.placement == "open"):
             # 2. hemisphere rays from the level above: their first diffuse hits
             hemis, pos, nrm, nrays = _hemisphere_seeds(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
@@ -221,6 +249,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                 stats.in_view = _fraction_in_view(view, pos)
                 if stats.in_view < IN_VIEW:
                     stats.placement = "open"
+        if len(queries) == lv:                          # the lookups' points: the candidates
+            queries.append(_subset(pos, nrm, COVERAGE_SAMPLE, 100 + lv))
         if lv > 0 and stats.placement == "enclosed":
             locs.append(locs[0])                        # the same locations at every level
             stats.seeds.append(len(locs[0][0]))
@@ -253,8 +283,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             continue
         wt = AVGREFL ** lv
         ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
-        if hemis is None or hemis.capacity < len(lpos):
-            hemis = Hemispheres(kernels[1:], device, max(len(lpos), 64), 1 << 22)
+        if hemis is None or hemis.capacity < max(len(lpos), k):
+            hemis = Hemispheres(kernels[1:], device, max(len(lpos), k, 64), 1 << 22)
         before = store.count
         # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
         # own order, so most of its records already see an averaged -av: the deepest level is made
@@ -268,6 +298,33 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             store.rebuild(maker.stored())
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
+        # -au: records where the level's lookups would find none, until few are left uncovered
+        qpos, qnrm = queries[lv]
+        uncovered = []
+        for refine in range(REFINE_PASSES + 1):
+            if len(qpos) == 0:
+                break
+            cov = _covered(store, qpos, qnrm, 1.0 if lv == 0 else wt, lv, device)
+            uncovered.append(float(1.0 - cov.mean()))
+            if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
+                break
+            upos, unrm = qpos[cov == 0], qnrm[cov == 0]
+            # as many new records as the level's records so far covered per point, times the uncovered
+            # points (at least 64, at most 8 x -ac a pass)
+            f = uncovered[-1]
+            kn = int(min(len(upos), 8 * k, max(64, math.ceil((store.count - before) * f / max(1.0 - f, 0.05)))))
+            cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
+                        len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
+            if hemis.capacity < len(cl.chosen):
+                hemis = Hemispheres(kernels[1:], device, len(cl.chosen), 1 << 22)
+            n0 = store.count
+            _fill_queue(hemis.queues[0], upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, device)
+            maker = RecordMaker(store, lv, minarad, maxarad, device)
+            hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+            store.rebuild(maker.stored())
+            if store.count == n0:
+                break                                   # no record could be made there
+        stats.uncovered.append(uncovered)
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
