@@ -202,8 +202,8 @@ def test_defaults_exact_bytes(tmp):
     assert text.startswith(out)
     tail = text[len(out):].splitlines()
     assert tail[0].startswith("#")
-    assert {ln.split()[0].rstrip("+-") for ln in tail[1:]} == {
-        "-g", "-al", "-ag", "-az", "-ac", "-an", "-at", "-ax"}
+    assert {ln.split()[0].rstrip("+-") for ln in tail[1:] if not ln.startswith("#")} == {
+        "-g", "-al", "-ag", "-az", "-ac", "-an", "-at", "-ax", "-au"}
 
 
 BAD = [
