@@ -36,6 +36,7 @@ HONOURED = {
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
+    "-af",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -161,8 +162,19 @@ def run(argv: list[str]) -> int:
         from .render import OptsGPU, make_kernel, render, render_features
         t_read = time.time()
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
+        ambfile = None
+        if opts.af and opts.ab > 0 and opts.aa > 0 and opts.ad > 0:
+            from .ambient.ambfile import read_records
+            recs = read_records(opts.af) if os.path.exists(opts.af) else None
+            line = (f"{PROGNAME} -av {opts.av[0]:g} {opts.av[1]:g} {opts.av[2]:g} -aw {opts.aw} -ab {opts.ab} "
+                    f"-aa {opts.aa:g} -ad {opts.ad} -as {opts.as_} -ar {opts.ar} -dr {opts.dr} -ds {opts.ds:g} "
+                    f"-dt {opts.dt:g} -dc {opts.dc:g} -ss {opts.ss:g} -st {opts.st:g} -lr {opts.lr} -lw {opts.lw:g} "
+                    f"-cw 380 780 -cs 3 {octree or ''}".rstrip())
+            ambfile = (opts.af, recs, line)
     except RadError as e:
         return _fatal(str(e))
+    except OSError as e:
+        return _fatal(f'cannot open ambient file "{opts.af}": {e.strerror}')
     import warp as wp
     t_scene = time.time()
     g = OptsGPU()
@@ -201,7 +213,8 @@ def run(argv: list[str]) -> int:
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view)
     result = render(compiled, view_gpu, g, xres, yres, device,
-                    progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view)
+                    progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
+                    ambfile=ambfile)
     pixels = result.pixels
     if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel

@@ -520,11 +520,13 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
-           progress=None, cache_opts=None, view=None) -> RenderResult:
+           progress=None, cache_opts=None, view=None, ambfile=None) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
-    (``view``, the radparse View, decides the records' placement)."""
+    (``view``, the radparse View, decides the records' placement).
+    ``ambfile`` = (path, its records or None, the header's option line):
+    -af, whose records are used and to which the new ones are appended."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -534,7 +536,11 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     if "ambcache" in features:
         from .ambient.irradiance import build_cache
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
-                                   view=view)
+                                   view=view, preload=None if ambfile is None else ambfile[1])
+        if ambfile is not None:                 # -af: the records made here go to the file
+            from .ambient.ambfile import append_records
+            rec = store.numpy()
+            append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()})
         cache = store.cache
     else:
         store = None

@@ -338,3 +338,45 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
     plain, refined = illuminance(["-au", "1"]), illuminance([])
     assert plain < 0.9 * expected                       # the gaps lose light
     assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
+
+
+def test_ambient_file_round_trips_with_radiance(tmp_path):
+    """-af: the records rpict-gpu makes are appended to a Radiance ambient file that real lookamb lists
+    with the same values; a file real rpict wrote is read (our reader equals lookamb) and used, and the
+    picture agrees with rpict's made from the same file; a foreign file stops with one line."""
+    from rpict_gpu.ambient.ambfile import read_records
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "1", *VIEW]
+    ours_amb = tmp_path / "ours.amb"
+    out = tmp_path / "a.hdr"
+    assert rpict_gpu(["-w-", *args, "-ac", "256", "-af", str(ours_amb), "-o", str(out), str(oct_path)]) == 0
+    listed = _lookamb(ours_amb)
+    mine = read_records(str(ours_amb))
+    assert 100 < len(listed) == len(mine["val"])
+    np.testing.assert_allclose(listed[:, 0:3], mine["pos"], rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(listed[:, 11:13], mine["rad"], rtol=1e-5)
+    np.testing.assert_allclose(listed[:, 13:16], mine["val"], rtol=1e-5)
+    np.testing.assert_allclose(listed[:, 3:6], mine["ndir"], atol=2e-4)
+    # a file real rpict wrote: read as lookamb reads it, and used
+    theirs_amb = tmp_path / "theirs.amb"
+    run(["rpict", *args, "-af", str(theirs_amb), str(oct_path)])
+    listed = _lookamb(theirs_amb)
+    recs = read_records(str(theirs_amb))
+    np.testing.assert_allclose(listed[:, 13:16], recs["val"], rtol=1e-5)
+    np.testing.assert_allclose(listed[:, 6:9], recs["udir"], atol=2e-4)
+    second = read_picture(run(["rpict", *args, "-af", str(theirs_amb), str(oct_path)])).pixels
+    recs = read_records(str(theirs_amb))                # rpict's second run added its own records
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-af", str(theirs_amb), "-o",
+                        str(tmp_path / "b.hdr"), str(oct_path)], capture_output=True)
+    assert p.returncode == 0 and f"{len(recs['val'])} records from the ambient file".encode() in p.stderr, \
+        p.stderr.decode()[-1500:]
+    _means_within(read_picture(tmp_path / "b.hdr").pixels, second, 0.05)
+    (tmp_path / "bad.amb").write_text("#?RADIANCE\nFORMAT=ascii\n\nnot records\n")
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-w-", *args, "-af", str(tmp_path / "bad.amb"),
+                        str(oct_path)], capture_output=True)
+    err = p.stderr.decode()
+    assert p.returncode == 1 and p.stdout == b"" and "Traceback" not in err
+    assert [ln for ln in err.splitlines() if ln.startswith("rpict-gpu:")] == \
+        [f"rpict-gpu: fatal - {tmp_path / 'bad.amb'}: not a Radiance ambient file (no FORMAT=Radiance_ambval)"]

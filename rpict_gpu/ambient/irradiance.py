@@ -49,11 +49,14 @@ class CacheStats:
     kmeans_iterations: list = field(default_factory=list)
     escape_fraction: float = 0.0
     in_view: float = 0.0
+    loaded: int = 0                                     # records read from the ambient file
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     seconds: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
         out = [f"irradiance cache: {self.levels} levels"]
+        if self.loaded:
+            out[0] += f", {self.loaded} records from the ambient file"
         if self.levels > 1:
             out[0] += (f", {self.placement} placement (of the first bounce's hits {100 * self.in_view:.0f}% in "
                        f"view, {100 * self.escape_fraction:.0f}% leave the scene)")
@@ -150,6 +153,39 @@ def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
     return np.full(3, math.exp(avsum / navsum + log_absorp))
 
 
+def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
+            counter, device):
+    """-au: test the level's lookup points ``query`` against the records, cluster the uncovered ones into
+    new locations and make records there, until at most -au of them is uncovered (or REFINE_PASSES).
+    Returns the hemisphere sampler and the uncovered fraction before each pass."""
+    qpos, qnrm = query
+    uncovered = []
+    for refine in range(REFINE_PASSES + 1):
+        if len(qpos) == 0:
+            break
+        cov = _covered(store, qpos, qnrm, 1.0 if lv == 0 else wt, lv, device)
+        uncovered.append(float(1.0 - cov.mean()))
+        if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
+            break
+        upos, unrm = qpos[cov == 0], qnrm[cov == 0]
+        # as many new records as the level's records so far covered per point, times the uncovered
+        # points (at least 64, at most 8 x -ac a pass)
+        f = uncovered[-1]
+        kn = int(min(len(upos), 8 * k, max(64, math.ceil((store.count - before) * f / max(1.0 - f, 0.05)))))
+        cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
+                    len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
+        if hemis is None or hemis.capacity < len(cl.chosen):
+            hemis = Hemispheres(kernels[1:], device, max(len(cl.chosen), 64), 1 << 22)
+        n0 = store.count
+        _fill_queue(hemis.queues[0], upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, device)
+        maker = RecordMaker(store, lv, minarad, maxarad, device)
+        hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+        store.rebuild(maker.stored())
+        if store.count == n0:
+            break                                   # no record could be made there
+    return hemis, uncovered
+
+
 def max_levels(ab: int, lr: int, lw: float) -> int:
     """The levels worth computing (Accelerad): -ab, at most |-lr| (an
     ambient ray is a reflection), and only while a level's samples keep a
@@ -195,7 +231,7 @@ def _fraction_in_view(view, pts, sample: int = 2000) -> float:
 
 
 def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device, kernels, counter,
-                view=None) -> tuple[RecordStore, CacheStats]:
+                view=None, preload=None) -> tuple[RecordStore, CacheStats]:
     """The records of every level for this view (``opts`` the device options,
     ``ropts`` the command line's)."""
     stats = CacheStats()
@@ -232,6 +268,27 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         cap = 2 * nseeds
     stats.seconds["seeds"] = time.perf_counter() - t0
     hemis = None
+    if preload is not None and len(preload["val"]):
+        # records from an ambient file: used as they are (as Accelerad does), with records added only
+        # where this view's first bounce finds none (-au)
+        n = min(len(preload["val"]), store.capacity // 2)
+        for name, arr in preload.items():
+            getattr(store.cache, name).assign(np.concatenate([arr[:n], np.zeros((store.capacity - n,) + arr.shape[1:],
+                                                                                 arr.dtype)]))
+        store.rebuild(n)
+        stats.loaded = n
+        opts.ambmode = AMB_LOOKUP
+        ns = max(MINADIV, int(math.sqrt(ropts.ad) + 0.5))
+        hemis, unc = _refine(compiled, opts, ropts, store, hemis,
+                             _subset(q.pos.numpy()[:nseeds], q.onrm.numpy()[:nseeds], COVERAGE_SAMPLE, 100), 0, 1.0,
+                             ns, n, k, alpha, minarad, maxarad, kernels, counter, device)
+        stats.uncovered = [[] for _ in range(levels - 1)] + [unc]
+        stats.records = [0] * levels
+        stats.records[0] = store.count - n
+        stats.seeds, stats.locations, stats.kmeans_iterations = [0] * levels, [0] * levels, [0] * levels
+        opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
+        stats.seconds["total"] = time.perf_counter() - t0
+        return store, stats
     locs = []                   # per level: (pos, normal) arrays of the record locations
     queries = []                # per level: points its lookups will be made at (the candidates), for -au
     pos = q.pos.numpy()[:nseeds]
@@ -299,31 +356,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
-        qpos, qnrm = queries[lv]
-        uncovered = []
-        for refine in range(REFINE_PASSES + 1):
-            if len(qpos) == 0:
-                break
-            cov = _covered(store, qpos, qnrm, 1.0 if lv == 0 else wt, lv, device)
-            uncovered.append(float(1.0 - cov.mean()))
-            if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
-                break
-            upos, unrm = qpos[cov == 0], qnrm[cov == 0]
-            # as many new records as the level's records so far covered per point, times the uncovered
-            # points (at least 64, at most 8 x -ac a pass)
-            f = uncovered[-1]
-            kn = int(min(len(upos), 8 * k, max(64, math.ceil((store.count - before) * f / max(1.0 - f, 0.05)))))
-            cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
-                        len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
-            if hemis.capacity < len(cl.chosen):
-                hemis = Hemispheres(kernels[1:], device, len(cl.chosen), 1 << 22)
-            n0 = store.count
-            _fill_queue(hemis.queues[0], upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, device)
-            maker = RecordMaker(store, lv, minarad, maxarad, device)
-            hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
-            store.rebuild(maker.stored())
-            if store.count == n0:
-                break                                   # no record could be made there
+        hemis, uncovered = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k, alpha,
+                                   minarad, maxarad, kernels, counter, device)
         stats.uncovered.append(uncovered)
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
