@@ -36,7 +36,7 @@ HONOURED = {
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
-    "-af",
+    "-af", "-ao",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -253,6 +253,16 @@ def run(argv: list[str]) -> int:
     else:
         sys.stdout.buffer.write(buf.getvalue())
         sys.stdout.buffer.flush()
+    if opts.ao is not None and result.cache_stats is not None:
+        # -ao: where the first bounce found no record (the final gather's infill), as a picture
+        if os.path.exists(opts.ao):
+            _warn(opts, f'coverage picture "{opts.ao}" exists: not written')
+        else:
+            cov = io.BytesIO()
+            write_picture(cov, np.repeat(result.uncovered[..., None], 3, axis=2),
+                          [*header, "rpict-gpu: pixels' hemispheres where no record covered (-ao)"])
+            with open(opts.ao, "wb") as f:
+                f.write(cov.getvalue())
     if opts.t > 0:
         t_end = time.time()
         sys.stderr.write(f"{PROGNAME}: read {t_read - t0:.3f} s, scene {t_scene - t_read:.3f} s, "

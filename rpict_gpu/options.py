@@ -277,6 +277,7 @@ class RenderOptions:
     at: float = 0.05  # Accelerad -at: ambient k-means threshold
     ax: float = 1.0  # Accelerad -ax: ambient k-means weighting factor
     au: float = 0.005  # rpict-gpu -au: the cache's uncovered fraction to refine down to (1: no refinement)
+    ao: str | None = None  # rpict-gpu -ao: a picture of where the first bounce found no record
     # -- bookkeeping
     action: str | None = None  # "defaults", "version" or "features": stop and do that
     features_args: list[str] = field(default_factory=list)  # words after -features
@@ -315,7 +316,7 @@ VIEW_OPTIONS = frozenset("-vt -vp -vd -vu -vh -vv -vo -va -vs -vl -vf".split())
 #: Accelerad's GPU options.
 ACCELERAD_OPTIONS = frozenset("-g -gv -al -ag -az -ay -ac -an -at -ax".split())
 #: Other options real rpict does not have.
-EXTRA_OPTIONS = frozenset({"-n", "-au"})
+EXTRA_OPTIONS = frozenset({"-n", "-au", "-ao"})
 
 
 # ---------------------------------------------------------------------------
@@ -489,6 +490,12 @@ def _getrenderopt(o: RenderOptions, args: list[str], i: int, reason: list[str]) 
                 return -1
             o.af = args[i + 1]
             o.mark("-af")
+            return 1
+        if c2 == "o":                   # rpict-gpu's own: the cache's coverage picture
+            if not check(3, "s"):
+                return -1
+            o.ao = args[i + 1]
+            o.mark("-ao")
             return 1
     elif c1 == "m":
         if c2 == "e":

@@ -506,6 +506,7 @@ class RenderResult:
     rays: int
     cache_stats: object = None    # ambient.irradiance.CacheStats with -aa > 0
     gathered: int = 0             # hemispheres sampled for the pixels (-aa 0: all; with the cache: the infill)
+    uncovered: np.ndarray | None = None   # (height, width): hemispheres the pixel's own paths asked for
 
 
 def render_features(compiled, opts: OptsGPU) -> frozenset:
@@ -556,6 +557,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     capacity = 2 * band * width + 64
     hemis = accum = None
     gathered = 0
+    uncovered = np.zeros((height, width), np.float32)
     budget = (1 << 24) if device.is_cuda else (1 << 20)
     for y0 in range(0, height, band):
         n = min(band, height - y0)
@@ -572,7 +574,11 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
                 break
             accum.zero_()
             try:
-                gathered += min(int(q.count.numpy()[0]), q.capacity)
+                nq = min(int(q.count.numpy()[0]), q.capacity)
+                gathered += nq
+                if nq:                       # where the pixels' own paths asked (the infill, with the cache)
+                    own = q.parent.numpy()[:nq] < 0
+                    np.add.at(uncovered.reshape(-1), y0 * width + q.pix.numpy()[:nq][own], 1)
                 hemis.run(compiled.gpu, opts, cache, accum, counter, max_waves=opts.ambounce + 1)
                 break
             except Overflow:                 # more hemispheres than room: again, with more room
@@ -588,4 +594,5 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     seconds = time.perf_counter() - t0
     del store
     return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
-                        seconds=seconds, rays=int(counter.numpy()[0]), cache_stats=stats, gathered=gathered)
+                        seconds=seconds, rays=int(counter.numpy()[0]), cache_stats=stats, gathered=gathered,
+                        uncovered=uncovered)

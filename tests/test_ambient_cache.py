@@ -380,3 +380,24 @@ def test_ambient_file_round_trips_with_radiance(tmp_path):
     assert p.returncode == 1 and p.stdout == b"" and "Traceback" not in err
     assert [ln for ln in err.splitlines() if ln.startswith("rpict-gpu:")] == \
         [f"rpict-gpu: fatal - {tmp_path / 'bad.amb'}: not a Radiance ambient file (no FORMAT=Radiance_ambval)"]
+
+
+def test_coverage_picture(tmp_path):
+    """-ao: a Radiance picture, per pixel the final-gather hemispheres its own paths needed (where no
+    record covered the first bounce); it sums to the count -t reports and shrinks with refinement."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-x", "24", "-y", "24", "-ab", "1", "-ac", "32", "-al", "3", *VIEW, str(oct_path)]
+    counts = []
+    for au, name in (("1", "plain.hdr"), ("0.005", "refined.hdr")):
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", "-au", au, "-ao", str(tmp_path / name),
+                            *args], capture_output=True)
+        assert p.returncode == 0, p.stderr.decode()[-800:]
+        import re
+        n = int(re.search(rb"final gather: (\d+) hemispheres", p.stderr).group(1))
+        pic = read_picture(tmp_path / name).pixels
+        assert pic.shape[1] == 24 and pic[..., 0].sum() == pytest.approx(n, rel=0.02)   # RGBE precision
+        assert b"(-ao)" in run(["getinfo", str(tmp_path / name)])
+        counts.append(n)
+    assert counts[0] > 0 and counts[1] < counts[0]
