@@ -401,3 +401,32 @@ def test_coverage_picture(tmp_path):
         assert b"(-ao)" in run(["getinfo", str(tmp_path / name)])
         counts.append(n)
     assert counts[0] > 0 and counts[1] < counts[0]
+
+
+def _append_some(path, seed):
+    from rpict_gpu.ambient.ambfile import append_records
+    rng = np.random.default_rng(seed)
+    n = 50
+    w = np.tile([0, 0, 1.0], (n, 1))
+    rec = {"pos": rng.uniform(0, 1, (n, 3)), "ndir": w, "udir": np.tile([1.0, 0, 0], (n, 1)),
+           "val": rng.uniform(0.1, 1, (n, 3)), "lvl": np.zeros(n, int), "weight": np.ones(n),
+           "rad": np.full((n, 2), 0.3), "gpos": np.zeros((n, 2)), "gdir": np.zeros((n, 2))}
+    for _ in range(8):
+        append_records(path, "rpict-gpu test", rec)
+
+
+def test_concurrent_ambient_file_writers(tmp_path):
+    """Four processes appending to one ambient file at once (under lockf, as Radiance's writers): every
+    record arrives whole, and real lookamb reads them all."""
+    import multiprocessing as mp
+    from rpict_gpu.ambient.ambfile import read_records
+    path = str(tmp_path / "shared.amb")
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_append_some, args=(path, k)) for k in range(4)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join()
+        assert p.exitcode == 0
+    assert len(read_records(path)["val"]) == 4 * 8 * 50
+    assert len(_lookamb(path)) == 4 * 8 * 50
