@@ -337,6 +337,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         t1 = time.perf_counter()
         lpos, lnrm = locs[lv]
         if len(lpos) == 0:
+            stats.uncovered.append([])
             continue
         wt = AVGREFL ** lv
         ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
