@@ -123,8 +123,9 @@ def main():
 
     acs = [int(a) for a in args.acs.split(",") if a]
     ours(f"cache_ac{acs[0]}_cold", ["-aa", "0.1", "-ac", str(acs[0])], cold=True)
-    for ac in acs:
-        ours(f"cache_ac{ac}", ["-aa", "0.1", "-ac", str(ac)])
+    for ac in acs:                  # the paper's method (-au 1) and refined to 0.5% uncovered (the default)
+        ours(f"cache_ac{ac}_paper", ["-aa", "0.1", "-ac", str(ac), "-au", "1"])
+        ours(f"cache_ac{ac}_refined", ["-aa", "0.1", "-ac", str(ac)])
     ours("bruteforce_aa0", ["-aa", "0"])
     if args.shared_ref:
         ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
