@@ -430,3 +430,12 @@ def test_concurrent_ambient_file_writers(tmp_path):
         assert p.exitcode == 0
     assert len(read_records(path)["val"]) == 4 * 8 * 50
     assert len(_lookamb(path)) == 4 * 8 * 50
+
+
+def test_cached_irradiance_picture_matches_rpict(tmp_path):
+    """-i with the cache: the primary surfaces turn Lamb (raytirrad), their ambient read from the records."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-i", *VIEW]
+    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
