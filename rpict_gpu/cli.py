@@ -208,6 +208,9 @@ def run(argv: list[str]) -> int:
         _warn(opts, "no light sources found")        # marksources
     for text in compiled.notices:
         _warn(opts, text)
+    if "mirror" in compiled.features and opts.dr > 0 and compiled.sources is not None and len(compiled.sources.kind):
+        _warn(opts, f"-dr {opts.dr}: light sources reflected in mirrors do not yet light other surfaces "
+                    "(virtual sources); as rpict -dr 0")
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     report = _progress_printer(opts, t0)

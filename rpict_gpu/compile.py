@@ -30,15 +30,16 @@ from radparse.scene import Scene
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
-MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC = \
-    range(10)
+MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
+    MAT_MIRROR = range(11)
+NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
-         "dielectric": MAT_DIELECTRIC}
+         "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
-          "glass": (3, 4), "trans": (7,), "dielectric": (5,)}
-_NSARGS = {"illum": 1}       # at most: illum's alternate material
+          "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,)}
+_NSARGS = {"illum": 1, "mirror": 1}       # at most: illum's and mirror's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -103,10 +104,11 @@ class MaterialTable:
                     self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
-                    if _KIND[name] == MAT_ILLUM:
-                        # the alternate material rays see (m_light passillum)
-                        alt = -1
+                    if _KIND[name] in (MAT_ILLUM, MAT_MIRROR):
+                        # the alternate material rays see (m_light passillum; m_mirror for all but
+                        # virtual-source rays): -1 void; a mirror without one reflects (NO_ALT)
                         sa = scene.sargs[src_obj]
+                        alt = NO_ALT if (_KIND[name] == MAT_MIRROR and not sa) else -1
                         if sa and sa[0] != "void":
                             am = scene.lastmod(src_obj, sa[0])
                             if am == ot.OVOID:

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import NO_ALT, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, dirnorm, trans_shadow
@@ -92,6 +92,8 @@ def make_transmit(has_glass: bool):
         m = h.mat
         if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
             m = scene.mat_alt[m]             # passillum: another source's illum is its alternate
+        if m >= 0 and scene.mat_kind[m] == MAT_MIRROR and scene.mat_alt[m] != NO_ALT:
+            m = scene.mat_alt[m]             # m_mirror: a shadow ray sees the alternate material
         if m < 0:
             return wp.vec4(1.0, 1.0, 1.0, 1.0)
         if scene.mat_kind[m] == MAT_TRANS:

@@ -36,8 +36,8 @@ from .ambient.hemisphere import (AmbQueue, Hemispheres, Overflow, hemi_dir, hemi
 from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
-from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_SPOT,
-                      MAT_TRANS, SceneGPU)
+from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_MIRROR,
+                      MAT_SPOT, MAT_TRANS, NO_ALT, SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, extinction
 from .materials.glass import glass_coefs
@@ -96,6 +96,7 @@ def make_kernel(features: frozenset) -> list:
     has_trans = "trans" in features
     has_dielectric = "dielectric" in features
     has_ambient = "ambient" in features
+    has_mirror = "mirror" in features
     has_cache = "ambcache" in features
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
@@ -212,11 +213,18 @@ def make_kernel(features: frozenset) -> list:
                     passes = int(m < 0)
                     if m >= 0:
                         kind = scene.mat_kind[m]
+            if wp.static(has_mirror):
+                if kind == MAT_MIRROR and scene.mat_alt[m] != NO_ALT:
+                    m = scene.mat_alt[m]                # m_mirror: every ray but a virtual source's sees
+                    kind = int(-1)                      # the alternate material (or raytrans for void)
+                    passes = int(m < 0)
+                    if m >= 0:
+                        kind = scene.mat_kind[m]
             if opts.irrad != 0 and rlvl == 0 and (kind == MAT_GLASS or kind == MAT_TRANS):
                 passes = 1                              # -i: raytirrad passes transparent materials
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
-                    if kind != MAT_DIELECTRIC:
+                    if kind != MAT_DIELECTRIC and kind != MAT_MIRROR:
                         passes = 1
             if passes != 0:
                 org = p
@@ -229,6 +237,25 @@ def make_kernel(features: frozenset) -> list:
                         depth = tacc + h.t
                     color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, black_src, opts.dv, d))
                     end_path = 1
+                    continue
+            if wp.static(has_mirror):
+                if kind == MAT_MIRROR:                  # m_mirror: one mirror ray (REFLECTED), the back black
+                    if depth < 0.0:
+                        depth = tacc + h.t
+                    if rod < 0.0:
+                        end_path = 1
+                        continue
+                    o = rayorigin(scene.mat_color[m], rweight, rlvl + 1, opts, rand_at(opts, 47, step, tid))
+                    if o.ok == 0:
+                        end_path = 1
+                        continue
+                    coef = wp.cw_mul(coef, scene.mat_color[m]) * o.scale
+                    rweight = o.w
+                    rlvl = rlvl + 1
+                    org = p + h.normal * (scene.eps * 10.0)
+                    d = wp.normalize(d + h.normal * (2.0 * rod))
+                    tmax = FHUGE
+                    limited = 0
                     continue
             if wp.static(has_dielectric):
                 if kind == MAT_DIELECTRIC:              # m_dielectric

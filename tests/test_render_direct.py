@@ -344,3 +344,40 @@ def test_depth_of_field_mean_matches_rpict(extra, octrees, tmp_path):
     dim = (lo < 1.0) & (lt < 1.0)
     np.testing.assert_allclose(ours[dim].mean(0), theirs[dim].mean(0), rtol=0.03)
     assert abs(int((lo >= 1).sum()) - int((lt >= 1).sum())) <= 0.2 * max(1, int((lt >= 1).sum()))
+
+
+MIRRORS = ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void mirror silver 0 0 3 .9 .85 .8
+silver polygon wall_mirror 0 0 12 5.99 1 .3  5.99 5 .3  5.99 5 2.6  5.99 1 2.6
+void mirror one_way 1 void 0 3 .9 .9 .9
+one_way polygon window_mirror 0 0 12 .01 1 .5  .01 1 2.5  .01 4 2.5  .01 4 .5
+void mirror painted 1 grey 0 3 .9 .9 .9
+painted sphere ball 0 0 4 3 4 .6 .5
+!genbox grey block 1 1 1 | xform -t 1.5 3.5 0
+"""
+
+
+@pytest.mark.parametrize("extra", [[], ["-bv-"], ["-lr", "2"]])
+def test_mirror_matches_rpict_dr0(extra, tmp_path):
+    """m_mirror without virtual sources (rpict -dr 0): a mirror ray per hit, the back black; a mirror
+    whose alternate is void is invisible to every ray (shadow rays too), one with a material alternate
+    is that material to every ray."""
+    (tmp_path / "m.rad").write_text(MIRRORS)
+    oct_path = tmp_path / "m.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
+    args = COMMON + ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-vh", "90", "-vv", "60", "-dr", "0", *extra]
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+def test_mirror_warns_about_virtual_sources(tmp_path):
+    import subprocess
+    import sys
+    (tmp_path / "m.rad").write_text(MIRRORS)
+    (tmp_path / "m.oct").write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
+    view = ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-x", "8", "-y", "8"]
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", *view, "m.oct"], cwd=tmp_path, capture_output=True)
+    assert p.returncode == 0 and p.stderr.count(b"(virtual sources)") == 1
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", *view, "-dr", "0", "m.oct"], cwd=tmp_path,
+                       capture_output=True)
+    assert p.returncode == 0 and b"virtual sources" not in p.stderr
