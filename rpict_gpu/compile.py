@@ -31,14 +31,14 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR = range(11)
+    MAT_MIRROR, MAT_INTERFACE = range(12)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
-         "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR}
+         "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
-          "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,)}
+          "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,)}
 _NSARGS = {"illum": 1, "mirror": 1}       # at most: illum's and mirror's alternate material
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -300,6 +300,7 @@ class SceneGPU:
     mat_alt: wp.array(dtype=wp.int32)          # illum: alternate material (-1 none)
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7)
     mat_tspec: wp.array(dtype=float)
+    mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -599,6 +600,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     ttrans = np.zeros(nm, np.float32)
     ttspec = np.zeros(nm, np.float32)
     flen = np.zeros(nm, np.float32)
+    color2 = np.zeros((nm, 3), np.float32)
     for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
         color[i] = reals[:3]
@@ -610,6 +612,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             spec[i] = reals[3] if len(reals) == 4 else 1.52
         if k == MAT_DIELECTRIC:                 # and dielectric's (with the Hartmann constant)
             spec[i] = reals[3] + reals[4] / 500.0
+        if k == MAT_INTERFACE:                  # and interface's ratio n1 / n2, the outside's colour
+            spec[i] = reals[3] / reals[7]
+            color2[i] = reals[4:7]
         if k == MAT_GLOW:
             maxrad[i] = reals[3]
         if k == MAT_SPOT:                       # srcsupp.c makespot
@@ -631,6 +636,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_flen = f1(flen)
     g.mat_trans = f1(ttrans)
     g.mat_tspec = f1(ttspec)
+    g.mat_color2 = f3(color2)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
         alt[r] = a

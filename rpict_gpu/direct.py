@@ -21,8 +21,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
-from .materials.dielectric import dielectric_split, extinction
+from .compile import NO_ALT, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, dirnorm, trans_shadow
 from .trace import FHUGE, Hit
@@ -145,15 +145,14 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if h.obj == src_obj:
                 return t
             if wp.static(has_dielectric):
-                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_DIELECTRIC:
+                if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
                     if dsp.trans <= 0.0:
                         return wp.vec3(0.0)
-                    t = t * dsp.trans
-                    if dsp.entering != 0:
-                        cext = extinction(scene.mat_color[h.mat])
-                    else:
-                        cext = wp.vec3(0.0)
+                    md = media(int(scene.mat_kind[h.mat] == MAT_INTERFACE), dsp.entering, scene.mat_color[h.mat],
+                               scene.mat_color2[h.mat], cext)
+                    t = reabsorb(t, cext, md.before, h.t) * dsp.trans
+                    cext = md.after
                     o = o + d * h.t - dsp.dnorm * (scene.eps * 10.0)
                     d = dsp.tdir
                     bent = 1

@@ -36,10 +36,10 @@ from .ambient.hemisphere import (AmbQueue, Hemispheres, Overflow, hemi_dir, hemi
 from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
-from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_LIGHT, MAT_METAL, MAT_MIRROR,
-                      MAT_SPOT, MAT_TRANS, NO_ALT, SceneGPU)
+from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
+                      MAT_MIRROR, MAT_SPOT, MAT_TRANS, NO_ALT, SceneGPU)
 from .direct import make_direct
-from .materials.dielectric import dielectric_split, extinction
+from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
@@ -94,7 +94,7 @@ def make_kernel(features: frozenset) -> list:
     has_illum = "illum" in features
     has_glass = "glass" in features
     has_trans = "trans" in features
-    has_dielectric = "dielectric" in features
+    has_dielectric = "dielectric" in features or "interface" in features
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
     has_cache = "ambcache" in features
@@ -224,7 +224,7 @@ def make_kernel(features: frozenset) -> list:
                 passes = 1                              # -i: raytirrad passes transparent materials
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
-                    if kind != MAT_DIELECTRIC and kind != MAT_MIRROR:
+                    if kind != MAT_DIELECTRIC and kind != MAT_INTERFACE and kind != MAT_MIRROR:
                         passes = 1
             if passes != 0:
                 org = p
@@ -258,8 +258,12 @@ def make_kernel(features: frozenset) -> list:
                     limited = 0
                     continue
             if wp.static(has_dielectric):
-                if kind == MAT_DIELECTRIC:              # m_dielectric
+                if kind == MAT_DIELECTRIC or kind == MAT_INTERFACE:     # m_dielectric
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[m])
+                    md = media(int(kind == MAT_INTERFACE), dsp.entering, scene.mat_color[m], scene.mat_color2[m],
+                               cext)
+                    coef = reabsorb(coef, cext, md.before, h.t)
+                    cext = md.before
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = ray_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
@@ -271,10 +275,7 @@ def make_kernel(features: frozenset) -> list:
                         continue
                     coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
                     rweight = o.w
-                    if dsp.entering != 0:
-                        cext = extinction(scene.mat_color[m])
-                    else:
-                        cext = wp.vec3(0.0)
+                    cext = md.after
                     org = p - dsp.dnorm * (scene.eps * 10.0)
                     d = dsp.tdir
                     tmax = FHUGE

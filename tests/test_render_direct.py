@@ -381,3 +381,25 @@ def test_mirror_warns_about_virtual_sources(tmp_path):
     p = subprocess.run([sys.executable, "-m", "rpict_gpu", *view, "-dr", "0", "m.oct"], cwd=tmp_path,
                        capture_output=True)
     assert p.returncode == 0 and b"virtual sources" not in p.stderr
+
+
+INTERFACE = ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void dielectric glass_body 0 0 5 .95 .97 .96 1.5 0
+void interface water_in_glass 0 0 8 .7 .85 .95 1.33 .95 .97 .96 1.5
+glass_body sphere bowl 0 0 4 3 3.5 .8 .7
+water_in_glass sphere water 0 0 4 3 3.5 .8 .55
+void interface tinted_air 0 0 8 .6 .9 .6 1.2 1 1 1 1
+tinted_air sphere bubble_of_gas 0 0 4 1.8 2.8 .5 .35
+"""
+
+
+def test_interface_matches_rpict(tmp_path):
+    """interface (m_dielectric between two media): water inside a glass bowl, each side's absorption
+    (the inside's colour for rays that arrive from inside, the outside's for those from outside),
+    refracted shadow rays through both."""
+    (tmp_path / "i.rad").write_text(INTERFACE)
+    oct_path = tmp_path / "i.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "i.rad"], cwd=tmp_path))
+    args = COMMON + VIEW
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))

@@ -1,4 +1,4 @@
-"""dielectric, as Radiance's rt/dielectric.c (m_dielectric): refraction
+"""dielectric and interface, as Radiance's rt/dielectric.c (m_dielectric): refraction
 with Fresnel reflection, total internal reflection, the nratio^2 solid-angle
 factor, and absorption along the inside path (the ray's extinction
 -log(colour) per unit length, applied by rayparticipate).
@@ -70,3 +70,35 @@ def dielectric_split(normal: wp.vec3, d: wp.vec3, n_inside: float) -> Split:
     s.trans = (1.0 - refl) * nratio * nratio
     s.tdir = wp.normalize(nratio * d + (nratio * cos1 - cos2) * dnorm)
     return s
+
+
+@wp.struct
+class Media:
+    before: wp.vec3      # extinction of the medium the ray came through (r->cext as m_dielectric sets it)
+    after: wp.vec3       # extinction beyond the surface, for the refracted ray
+
+
+@wp.func
+def media(interface: int, entering: int, color1: wp.vec3, color2: wp.vec3, current: wp.vec3) -> Media:
+    """m_dielectric's media: dielectric's inside is color1, its outside the
+    ray's own (none here); interface's inside is color1, its outside color2."""
+    md = Media()
+    if entering != 0:
+        md.after = extinction(color1)
+        md.before = current
+        if interface != 0:
+            md.before = extinction(color2)
+    else:
+        md.before = extinction(color1)
+        md.after = wp.vec3(0.0)
+        if interface != 0:
+            md.after = extinction(color2)
+    return md
+
+
+@wp.func
+def reabsorb(coef: wp.vec3, applied: wp.vec3, before: wp.vec3, t: float) -> wp.vec3:
+    """The incoming segment's absorption redone with the medium m_dielectric
+    says it crossed (where that differs from the one it was given)."""
+    e = before - applied
+    return wp.cw_mul(coef, wp.vec3(wp.exp(-e[0] * t), wp.exp(-e[1] * t), wp.exp(-e[2] * t)))
