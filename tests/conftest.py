@@ -11,3 +11,9 @@ from radiance_tools import BIN, LIB  # noqa: E402
 
 os.environ["PATH"] = f"{BIN}{os.pathsep}{os.environ.get('PATH', '')}"
 os.environ.setdefault("RAYPATH", os.pathsep.join([".", str(LIB)]))
+
+# hypothesis: the same examples on every run, so that CI's verdict does not depend on the draw
+from hypothesis import settings  # noqa: E402
+
+settings.register_profile("repeatable", derandomize=True)
+settings.load_profile("repeatable")

@@ -355,10 +355,13 @@ def check_even_odd_area(scene, objs, tri):
 
 
 def check_winding(scene, tri):
-    """Every triangle's geometric normal agrees with Radiance's polygon normal."""
+    """Every triangle's geometric normal agrees with Radiance's polygon normal (triangles whose area
+    is rounding noise, as of a collinear outline far from the origin, have no direction to agree on)."""
     tv = tri.vertices[tri.indices].astype(np.float64)
     g = np.cross(tv[:, 1] - tv[:, 0], tv[:, 2] - tv[:, 0])
-    assert ((g * tri.triangle_normals()).sum(1) > 0).all()
+    scale = np.abs(tv).max() if len(tv) else 1.0
+    real = np.linalg.norm(g, axis=1) > 1e-12 * max(scale, 1.0) ** 2
+    assert ((g * tri.triangle_normals()).sum(1) > 0)[real].all()
 
 
 def _rot(axis, ang):
