@@ -153,6 +153,20 @@ def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
     return np.full(3, math.exp(avsum / navsum + log_absorp))
 
 
+def record_divisions(ad: int, wt: float) -> int:
+    """samp_hemi's divisions per axis for a record of weight wt (at least MINADIV with the cache)."""
+    return max(MINADIV, int(math.sqrt(ad * wt) + 0.5))
+
+
+def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device):
+    """makeambient's records of level lv at points ``pos`` (normals ``nrm``), appended to ``store``,
+    whose Bvh is rebuilt."""
+    _fill_queue(hemis.queues[0], pos, nrm, ns, wt, lv, device)
+    maker = RecordMaker(store, lv, minarad, maxarad, device)
+    hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+    store.rebuild(maker.stored())
+
+
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
             counter, device):
     """-au: test the level's lookup points ``query`` against the records, cluster the uncovered ones into
@@ -177,10 +191,8 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if hemis is None or hemis.capacity < len(cl.chosen):
             hemis = Hemispheres(kernels[1:], device, max(len(cl.chosen), 64), 1 << 22)
         n0 = store.count
-        _fill_queue(hemis.queues[0], upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, device)
-        maker = RecordMaker(store, lv, minarad, maxarad, device)
-        hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
-        store.rebuild(maker.stored())
+        _add_records(compiled, opts, store, hemis, upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, minarad, maxarad,
+                     counter, device)
         if store.count == n0:
             break                                   # no record could be made there
     return hemis, uncovered
@@ -278,7 +290,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         store.rebuild(n)
         stats.loaded = n
         opts.ambmode = AMB_LOOKUP
-        ns = max(MINADIV, int(math.sqrt(ropts.ad) + 0.5))
+        ns = record_divisions(ropts.ad, 1.0)
         hemis, unc = _refine(compiled, opts, ropts, store, hemis,
                              _subset(q.pos.numpy()[:nseeds], q.onrm.numpy()[:nseeds], COVERAGE_SAMPLE, 100), 0, 1.0,
                              ns, n, k, alpha, minarad, maxarad, kernels, counter, device)
@@ -340,7 +352,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             stats.uncovered.append([])
             continue
         wt = AVGREFL ** lv
-        ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
+        ns = record_divisions(ropts.ad, wt)
         if hemis is None or hemis.capacity < max(len(lpos), k):
             hemis = Hemispheres(kernels[1:], device, max(len(lpos), k, 64), 1 << 22)
         before = store.count
@@ -350,10 +362,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
         for _ in range(passes):
             store.rebuild(before)
-            _fill_queue(hemis.queues[0], lpos, lnrm, ns, wt, lv, device)
-            maker = RecordMaker(store, lv, minarad, maxarad, device)
-            hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
-            store.rebuild(maker.stored())
+            _add_records(compiled, opts, store, hemis, lpos, lnrm, ns, wt, lv, minarad, maxarad, counter, device)
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
@@ -374,14 +383,12 @@ def records_at(compiled, opts, ropts, pos, nrm, level: int, device, kernels) -> 
     minarad, maxarad = ambient_radii(float(compiled.cube_size), int(ropts.ar))
     store = RecordStore(len(pos), float(ropts.aa), minarad, device)
     wt = AVGREFL ** level
-    ns = max(MINADIV, int(math.sqrt(ropts.ad * wt) + 0.5))
+    ns = record_divisions(ropts.ad, wt)
     hemis = Hemispheres(kernels[1:], device, max(len(pos), 64), 1 << 22)
-    _fill_queue(hemis.queues[0], np.asarray(pos, np.float32), np.asarray(nrm, np.float32), ns, wt, level, device)
-    maker = RecordMaker(store, level, minarad, maxarad, device)
     mode = opts.ambmode
     opts.ambmode = AMB_LOOKUP
     counter = wp.zeros(1, dtype=wp.int64, device=device)
-    hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
+    _add_records(compiled, opts, store, hemis, np.asarray(pos, np.float32), np.asarray(nrm, np.float32), ns, wt,
+                 level, minarad, maxarad, counter, device)
     opts.ambmode = mode
-    store.count = maker.stored()
     return store.numpy()
