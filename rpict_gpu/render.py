@@ -584,6 +584,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     result = np.empty((height, width, 4), dtype=np.float32)
     capacity = 2 * band * width + 64
     hemis = accum = None
+    no_queue = None if ambient else new_queue(1, device)       # -ab 0: the kernel's queue argument, unused
     gathered = 0
     uncovered = np.zeros((height, width), np.float32)
     budget = (1 << 24) if device.is_cuda else (1 << 20)
@@ -593,7 +594,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             if ambient and hemis is None:
                 hemis = Hemispheres(kernels[1:], device, capacity, budget)
                 accum = wp.zeros(band * width, dtype=wp.vec3, device=device)
-            q = hemis.queues[0] if ambient else new_queue(1, device)
+            q = hemis.queues[0] if ambient else no_queue
             q.count.zero_()
             rays_before = int(counter.numpy()[0]) if ambient else 0
             wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, cache, q, width, height, y0,
