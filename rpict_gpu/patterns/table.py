@@ -1,0 +1,186 @@
+"""A scene's patterns: brightfunc and colorfunc modifiers compiled to one generated Warp module.
+
+Each pattern object is a row: its program (the compiled expressions of its
+string arguments; patterns that compile to the same code share one), its
+real arguments, and its function-space transform (rt/func.c ``getfunc``:
+the inverse of the transform arguments).  Each material row has the chain of
+pattern rows that ``raytexture`` and ``rayshade`` would apply to it; a
+pattern multiplies the material's colour (p_func.c ``p_bfunc``/``p_cfunc``).
+
+The generated module is written to the kernel cache folder under a name
+that is the hash of its source, so an unchanged scene reuses its compiled
+kernels, and imported; ``pattern_program(prog, ...)`` dispatches on the
+program number.  A scene without patterns generates nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import os
+import sys
+
+import numpy as np
+
+from radparse import otypes as ot
+from radparse.calc import Definitions, context_of, parse_expression, ray_definitions
+from radparse.errors import RadError
+from radparse.xform import invxf
+
+from .calcgen import NOISE, CalcCompiler, emit_function
+
+PATTERN_TYPES = {"brightfunc": 1, "colorfunc": 3}     # the number of expression arguments
+
+_CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
+                 7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
+                 13: "pr.org[0]", 14: "pr.org[1]", 15: "pr.org[2]", 16: "pr.i[0]", 17: "pr.i[1]", 18: "pr.i[2]",
+                 19: "pr.j[0]", 20: "pr.j[1]", 21: "pr.j[2]", 22: "pr.k[0]", 23: "pr.k[1]", 24: "pr.k[2]",
+                 25: "pr.ts", 26: "pr.uv[0]", 27: "pr.uv[1]"}
+SIGNATURE = "pr: PatRay, args: wp.array(dtype=float), a0: int, na: int"
+
+
+def isxfopt(a: str) -> bool:
+    """xf.c isxfopt: does this argument start a transform?"""
+    if not a.startswith("-"):
+        return False
+    p = a[1:]
+    if p in ("t", "s", "i"):
+        return True
+    return len(p) == 2 and p[0] in "rm" and p[1] in "xyz"
+
+
+def _inputs(n) -> str:
+    if n.op == "chan":
+        t = _CHANNEL_TEXT.get(n.val)
+        if t is None:
+            raise RadError(f"illegal channel number ${n.val}")
+        return t
+    if n.op == "nargs":
+        return "float(na)"
+    if n.op == "arg":
+        return f"cal_arg(args, a0, na, {float(n.val)!r})"
+    raise RadError(f"cannot compile {n.op}")
+
+
+def _uses(nodes, ops) -> set:
+    seen, out, stack = set(), set(), list(nodes)
+    while stack:
+        n = stack.pop()
+        if id(n) in seen:
+            continue
+        seen.add(id(n))
+        if n.op in ops:
+            out.add(n.op)
+        stack.extend(n.args)
+    return out
+
+
+class PatternSet:
+    """The pattern rows of a scene, and the programs they run."""
+
+    def __init__(self, searchpath: str | None = None, cwd: str | None = None):
+        self.searchpath = searchpath
+        self.cwd = cwd
+        self._defs: Definitions | None = None
+        self._compiler: CalcCompiler | None = None
+        self.programs: list[str] = []            # generated function sources
+        self._program_of: dict[str, int] = {}
+        self.rows: list[dict] = []
+        self._row_of: dict = {}
+
+    def _calc(self) -> CalcCompiler:
+        if self._compiler is None:
+            self._defs = ray_definitions(self.searchpath)
+            self._compiler = CalcCompiler(self._defs)
+        return self._compiler
+
+    def row(self, scene, obj: int) -> int:
+        """The pattern row of object ``obj`` (a brightfunc or colorfunc) of ``scene``."""
+        key = (id(scene), obj)
+        got = self._row_of.get(key)
+        if got is not None:
+            return got
+        name = ot.OTYPES[int(scene.otype[obj])]
+        nexpr = PATTERN_TYPES[name]
+        sargs = [str(s) for s in scene.sargs[obj]]
+        where = scene.where(obj)
+        if len(sargs) <= nexpr:
+            raise RadError(f"{scene.describe(obj)}: bad # arguments", where)
+        cc = self._calc()
+        fname = sargs[nexpr]
+        context = context_of(fname)
+        if fname != ".":
+            try:
+                self._defs.load(fname, self.searchpath, cwd=self.cwd, context=context)
+            except RadError as e:
+                raise RadError(f"{scene.describe(obj)}: {e.message}", where) from None
+        outs = [cc.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
+        noise = _uses(outs, NOISE)
+        if noise:
+            raise RadError(f"{scene.describe(obj)}: {', '.join(sorted(noise))}() not yet compiled for the GPU", where)
+        i = nexpr + 1
+        while i < len(sargs) and not isxfopt(sargs[i]):
+            i += 1
+        bxp, used = invxf(sargs[i:])
+        if used != len(sargs) - i:
+            raise RadError(f"{scene.describe(obj)}: bad transform", where)
+        src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
+        prog = self._program_of.get(src)
+        if prog is None:
+            prog = len(self.programs)
+            self.programs.append(src)
+            self._program_of[src] = prog
+        self.rows.append(dict(prog=prog, reals=np.asarray(scene.reals(obj), np.float64), xfm=bxp.xfm,
+                              sca=abs(bxp.sca), name=scene.describe(obj)))
+        self._row_of[key] = len(self.rows) - 1
+        return len(self.rows) - 1
+
+    def module_source(self) -> str:
+        parts = ["# generated by rpict_gpu.patterns.table from a scene's brightfunc / colorfunc patterns\n",
+                 "import warp as wp\n",
+                 "from rpict_gpu.patterns.builtins import PatRay, cal_arg, cal_pow, cal_rand, cal_source_corr, "
+                 "cal_source_phi, cal_source_theta  # noqa: F401\n\n"]
+        for k, src in enumerate(self.programs):
+            parts.append("\n" + src.replace("def PROGRAM(", f"def cal_program_{k}(") + "\n")
+        parts.append(f"\n@wp.func\ndef pattern_program(prog: int, {SIGNATURE}) -> wp.vec3:\n    c = wp.vec3(1.0)\n")
+        for k in range(len(self.programs)):
+            parts.append(f"    if prog == {k}:\n        c = cal_program_{k}(pr, args, a0, na)\n")
+        parts.append("    return c\n")
+        return "".join(parts)
+
+
+def _cache_dir() -> str:
+    import warp as wp
+    wp.init()
+    return os.path.join(os.path.dirname(wp.config.kernel_cache_dir.rstrip(os.sep)), "rpict_gpu_patterns")
+
+
+def load_generated(source: str, prefix: str):
+    """The module with this source, written once (named by its hash) to the cache folder and imported."""
+    key = hashlib.sha1(source.encode()).hexdigest()[:16]
+    name = f"{prefix}_{key}"
+    if name in sys.modules:
+        return key, sys.modules[name]
+    base = os.environ.get("RPICT_GPU_PATTERN_DIR") or _cache_dir()
+    try:
+        os.makedirs(base, exist_ok=True)
+    except OSError:
+        import tempfile
+        base = tempfile.mkdtemp(prefix="rpict_gpu_patterns_")
+    path = os.path.join(base, name + ".py")
+    if not os.path.exists(path) or open(path).read() != source:
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w") as f:
+            f.write(source)
+        os.replace(tmp, path)
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    spec.loader.exec_module(mod)
+    return key, mod
+
+
+def generated_program(source: str):
+    """(hash, ``pattern_program``) of the generated module with this source."""
+    key, mod = load_generated(source, "rpict_gpu_patterns")
+    return key, mod.pattern_program
