@@ -44,6 +44,8 @@ def main():
     ap.add_argument("--acs", default="1024,4096,16384")
     ap.add_argument("--rpict-size", default="16x11")
     ap.add_argument("--ref-size", default="64x43")
+    ap.add_argument("--bruteforce", action="store_true", help="also run -aa 0 (slow at -ad 3000)")
+    ap.add_argument("--rpict-timeout", type=float, default=400.0)
     ap.add_argument("--shared-ref", action="store_true",
                     help="no real Radiance runs: compare the real office (sky pattern and all) with "
                          "../shared/refs/office-256-ab5.hdr, whose header gives Radiance's time")
@@ -73,11 +75,13 @@ def main():
                f"$(vwrays -d -vf office.vf -x {fw} -y {fh}) {' '.join(radopts)} office.oct")
     if args.shared_ref:
         fw, fh = 256, 170
-        ref_job = rpict_job = None
+        ref_job = None
     else:
         ref_job = start_timed(["sh", "-c", ref_cmd], env, work, work / "ref.hdr")
-        rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
-                                 "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr")
+    # real rpict, single core, at a size that fits the command limit, beside our runs (16 cores: no contention)
+    rpict_job = start_timed(["timeout", str(args.rpict_timeout), "rpict", "-vf", "office.vf", "-x", str(rw), "-y",
+                             str(rh), *radopts, "-ps", "1", "-pj", "0", "office.oct"], env, work,
+                            work / "rpict_small.hdr")
     ref = None
     # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
     commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
@@ -105,10 +109,17 @@ def main():
              "stderr": pr.stderr[-4000:], "picture": p}
         rows.append(r)
         shutil.copy(p, out / f"{label}.hdr")
-        print(f"RUN {label} wall={dt:.2f}s render={stage.get('render', float('nan')):.2f}s", flush=True)
+        if ref is not None:
+            error(r)
+        (out / "partial.json").write_text(json.dumps(rows, indent=1, default=str))
+        print(f"RUN {label} wall={dt:.2f}s render={stage.get('render', float('nan')):.2f}s "
+              f"mean_ratio={r.get('mean_ratio', float('nan')):.4f} rel_rms={r.get('rel_rms', float('nan')):.4f}",
+              flush=True)
         return r
 
     def error(r):
+        if "picture" not in r:
+            return
         small = subprocess.run(["pfilt", "-1", "-x", str(fw), "-y", str(fh), str(r.pop("picture"))],
                                env=env, capture_output=True, check=True).stdout
         img = read_picture(small).pixels.astype(np.float64)
@@ -122,26 +133,27 @@ def main():
         r["rel_rms"] = float(np.sqrt(np.mean(rel ** 2)))
 
     acs = [int(a) for a in args.acs.split(",") if a]
+    if args.shared_ref:
+        ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
+        ref = read_picture(shared).pixels.astype(np.float64)
     ours(f"cache_ac{acs[0]}_cold", ["-aa", "0.1", "-ac", str(acs[0])], cold=True)
     for ac in acs:                  # the paper's method (-au 1) and refined to 0.5% uncovered (the default)
         ours(f"cache_ac{ac}_paper", ["-aa", "0.1", "-ac", str(ac), "-au", "1"])
         ours(f"cache_ac{ac}_refined", ["-aa", "0.1", "-ac", str(ac)])
-    ours("bruteforce_aa0", ["-aa", "0"])
-    if args.shared_ref:
-        ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
-        ref = read_picture(shared).pixels.astype(np.float64)
-        rpict_s, rw, rh = ref_s * ncpu, 256, 170        # single-core equivalent, assuming perfect scaling
-        rpict_scaled = rpict_s * (W * H) / (rw * rh)
-    else:
+    if args.bruteforce:
+        ours("bruteforce_aa0", ["-aa", "0"])
+    if not args.shared_ref:
         ref_s = ref_job.result()
         ref = read_picture(work / "ref.hdr").pixels.astype(np.float64)
         shutil.copy(work / "ref.hdr", out / "ref_nosky.hdr")
-        rpict_s = rpict_job.result()
-        rpict_scaled = rpict_s / (rw * rh) * W * H
+    rpict_s = rpict_job.result()
+    rpict_done = (work / "rpict_small.hdr").exists() and (work / "rpict_small.hdr").stat().st_size > 1000 \
+        and rpict_s < args.rpict_timeout - 1
+    rpict_scaled = rpict_s / (rw * rh) * W * H if rpict_done else float("nan")
     for r in rows:
         error(r)
     results = {"card": None, "commit": commit, "size": [W, H], "ref_size": [fw, fh], "ref_s": ref_s, "ref_cores": ncpu,
-               "rpict_small": [rw, rh], "rpict_small_s": rpict_s,
+               "rpict_small": [rw, rh], "rpict_small_s": rpict_s, "rpict_finished": rpict_done,
                "rpict_scaled_s": rpict_scaled, "runs": rows}
     try:
         import warp as wp
@@ -151,13 +163,13 @@ def main():
     except Exception:                       # noqa: BLE001 - the table is still useful
         pass
     (out / "results.json").write_text(json.dumps(results, indent=1))
-    print(f"\ncard: {results['card']}   commit: {commit}   size: {W}x{H}   reference: office_nosky {fw}x{fh}, "
+    refname = "../shared/refs/office-256-ab5.hdr (the real office)" if args.shared_ref else "office_nosky, this run"
+    print(f"\ncard: {results['card']}   commit: {commit}   size: {W}x{H}   reference: {refname} {fw}x{fh}, "
           f"rtrace -n {ncpu} in {ref_s:.0f} s")
     if args.shared_ref:
-        print(f"Radiance: the reference's rtrace -n 16, {ref_s:.0f} s at 256x170; single core taken as 16 x that "
-              f"(perfect scaling), per pixel to {W}x{H}: {rpict_scaled:.0f} s")
-    else:
-        print(f"real rpict single core: {rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: {rpict_scaled:.0f} s")
+        print(f"Radiance: the reference's rtrace -n 16, {ref_s:.0f} s at 256x170 (its header)")
+    print(f"real rpict single core, this run: {rpict_s:.1f} s at {rw}x{rh}"
+          + (f", scaled per pixel to {W}x{H}: {rpict_scaled:.0f} s" if rpict_done else " (did not finish)"))
     ref16 = ref_s * (W * H) / (fw * fh)
     print(f"{'run':24} {'wall s':>8} {'render s':>9} {'x 1 core':>9} {'x rtrace -n':>11} {'mean ratio':>11} "
           f"{'rel RMS':>8}")

@@ -56,8 +56,10 @@ class MaterialTable:
     named in ``unsupported``, until the calc-language issue lands).  Rows
     are (kind, reals, object index in its scene); index -1 is void."""
 
-    def __init__(self, unsupported: set[str]):
+    def __init__(self, unsupported: set[str], patterns=None):
         self.rows: list[tuple[int, np.ndarray, int]] = []
+        self.chains: list[list[int]] = []       # each row's pattern rows (rpict_gpu.patterns.table)
+        self.patterns = patterns
         self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
         self.alt: dict[int, int] = {}           # illum row -> its alternate material row
         self.unsupported = unsupported
@@ -72,6 +74,7 @@ class MaterialTable:
         start = m
         otype, omod = scene.otype, scene.omod
         idx = -1
+        pre: list[int] = []                      # patterns between the surface and its material (rayshade)
         for _ in range(10000):
             if m == ot.OVOID:
                 break
@@ -94,13 +97,14 @@ class MaterialTable:
                 t = int(otype[ref])
             name = ot.OTYPES[t]
             if ot.ismaterial(t):
-                self._note_modifiers(scene, int(omod[src_obj]))
+                chain = pre + self._note_modifiers(scene, int(omod[src_obj]))
                 if name in _KIND:
                     reals = scene.reals(src_obj)
                     if len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
+                    self.chains.append(chain)
                     self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
@@ -119,21 +123,38 @@ class MaterialTable:
                 else:
                     self.unsupported.add(name)
                 break
-            self.unsupported.add(name)           # a pattern, texture or mixture
+            row = self._pattern(scene, m)
+            if row is None:
+                self.unsupported.add(name)       # a texture, mixture or data pattern
+            else:
+                pre.append(row)
             m = int(omod[m])
         else:
             raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
         self._cache[key] = idx
         return idx
 
-    def _note_modifiers(self, scene: Scene, m: int) -> None:
-        """Name in ``unsupported`` the patterns and textures that modify a material
-        (its own modifier chain, as Radiance's raytexture applies it)."""
+    def _pattern(self, scene: Scene, m: int) -> int | None:
+        """The pattern row of modifier ``m`` if we compile its type, else None."""
+        from .patterns.table import PATTERN_TYPES
+        if self.patterns is None or ot.OTYPES[int(scene.otype[m])] not in PATTERN_TYPES:
+            return None
+        return self.patterns.row(scene, m)
+
+    def _note_modifiers(self, scene: Scene, m: int) -> list[int]:
+        """The pattern rows of a material's own modifier chain (as Radiance's
+        raytexture applies it); what we cannot compile is named in ``unsupported``."""
+        rows = []
         for _ in range(10000):
             if m == ot.OVOID:
-                return
-            self.unsupported.add(ot.OTYPES[int(scene.otype[m])])
+                return rows
+            row = self._pattern(scene, m)
+            if row is None:
+                self.unsupported.add(ot.OTYPES[int(scene.otype[m])])
+            else:
+                rows.append(row)
             m = int(scene.omod[m])
+        return rows
 
     def of_objects(self, scene: Scene, objs) -> np.ndarray:
         """The material row of each surface object in ``objs``."""
@@ -301,6 +322,16 @@ class SceneGPU:
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7)
     mat_tspec: wp.array(dtype=float)
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour
+    mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
+    mat_pat_count: wp.array(dtype=wp.int32)
+    pat_chain: wp.array(dtype=wp.int32)        # pattern rows, per material row in turn
+    pat_prog: wp.array(dtype=wp.int32)         # a pattern row's program (its generated function)
+    pat_arg0: wp.array(dtype=wp.int32)         # its real arguments in pat_args
+    pat_nargs: wp.array(dtype=wp.int32)
+    pat_args: wp.array(dtype=float)
+    pat_m: wp.array(dtype=wp.mat33)            # world to function space: v -> pat_m v (transposed xfm)
+    pat_t: wp.array(dtype=wp.vec3)             # and its translation
+    pat_sca: wp.array(dtype=float)             # its scale
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -331,6 +362,7 @@ class CompiledScene:
     material_kinds: list = field(default_factory=list)
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
+    pattern_program: object = None             # the generated pattern_program (None: no patterns)
 
 
 def _arr(a, dtype, device):
@@ -489,8 +521,10 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
 
 def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None) -> CompiledScene:
     """The scene on ``device``: triangles, primitives, materials, sources."""
+    from .patterns.table import PatternSet
     unsupported: set[str] = set()
-    table = MaterialTable(unsupported)
+    patterns = PatternSet(cwd=cwd)
+    table = MaterialTable(unsupported, patterns)
     tris = triangulate(scene)
     ana = analytic(scene)
     prims = _prims(ana)
@@ -536,6 +570,14 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     if dsrc is not None:
         features.add("distant")
     features |= {name for name, k in _KIND.items() if k in kinds}
+    program = None
+    if any(r["scene"] != id(scene) for r in patterns.rows):
+        notices.append("patterns inside instances and meshes are evaluated in world coordinates, not the "
+                       "instance's (rpict uses the instance's transform)")
+    if patterns.rows:
+        from .patterns.table import generated_program
+        key, program = generated_program(patterns.module_source())
+        features |= {"patterns", f"pattern_module:{key}"}
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -637,6 +679,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_trans = f1(ttrans)
     g.mat_tspec = f1(ttspec)
     g.mat_color2 = f3(color2)
+    _pattern_arrays(g, table, patterns, nm, f1, i1, device)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
         alt[r] = a
@@ -660,4 +703,26 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
-                         modifier_names=list(table.modnames))
+                         modifier_names=list(table.modnames), pattern_program=program)
+
+
+def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1, device) -> None:
+    """The pattern rows and each material row's chain of them, on the device."""
+    start = np.zeros(nm, np.int32)
+    count = np.zeros(nm, np.int32)
+    chain: list[int] = []
+    for i, c in enumerate(table.chains):
+        start[i], count[i] = len(chain), len(c)
+        chain += c
+    rows = patterns.rows
+    g.mat_pat_start, g.mat_pat_count, g.pat_chain = i1(start), i1(count), i1(np.array(chain, np.int32))
+    g.pat_prog = i1(np.array([r["prog"] for r in rows], np.int32))
+    nargs = np.array([len(r["reals"]) for r in rows], np.int32)
+    g.pat_nargs = i1(nargs)
+    g.pat_arg0 = i1(np.concatenate([[0], np.cumsum(nargs)[:-1]]).astype(np.int32) if len(rows) else nargs)
+    g.pat_args = f1(np.concatenate([r["reals"] for r in rows]) if len(rows) else np.zeros(0))
+    m = np.array([np.asarray(r["xfm"])[:3, :3].T for r in rows], np.float32).reshape(-1, 3, 3)
+    g.pat_m = _arr(m, wp.mat33, device)
+    g.pat_t = _arr(np.array([np.asarray(r["xfm"])[3, :3] for r in rows], np.float32).reshape(-1, 3), wp.vec3,
+                   device)
+    g.pat_sca = f1(np.array([r["sca"] for r in rows]))

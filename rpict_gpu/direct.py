@@ -83,9 +83,13 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_transmit(has_glass: bool):
+def make_transmit(has_glass: bool, material_pattern=None, has_patterns: bool = False):
+    if material_pattern is None:
+        from .patterns.apply import make_pattern_apply
+        material_pattern = make_pattern_apply(None)
+
     @wp.func
-    def transmit(scene: SceneGPU, h: Hit, d: wp.vec3, bv: int) -> wp.vec4:
+    def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
         """What a shadow ray keeps passing surface ``h`` that is not its
         source: (factor, 1) for void, another source's illum, or glass
         (m_glass's transmission, unrefracted); (0, 0) if it is opaque."""
@@ -108,15 +112,22 @@ def make_transmit(has_glass: bool):
                 rod = -wp.dot(d, h.normal)
                 if bv == 0 and rod <= 0.0:
                     return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
-                gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], wp.abs(rod))
+                gcol = scene.mat_color[m]
+                if wp.static(has_patterns):
+                    gcol = wp.cw_mul(gcol, material_pattern(scene, m, d, h.normal, o + d * h.t, h.t, rod))
+                gc = glass_coefs(gcol, scene.mat_spec[m], wp.abs(rod))
                 return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
 
     return transmit
 
 
-def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool = False):
-    transmit = make_transmit(has_glass)
+def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool = False,
+                material_pattern=None, has_patterns: bool = False):
+    transmit = make_transmit(has_glass, material_pattern, has_patterns)
+    if material_pattern is None:
+        from .patterns.apply import make_pattern_apply
+        material_pattern = make_pattern_apply(None)
 
     @wp.func
     def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
@@ -133,9 +144,9 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
                 if distant != 0 and wp.max(cext) <= 0.0:
-                    if bent == 0:
-                        return t
-                    if 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
+                    if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
+                        if wp.static(has_patterns):   # the source's own patterns (m_light's raytexture)
+                            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, -d, o, FHUGE, 1.0))
                         return t
                 return wp.vec3(0.0)
             if wp.static(has_dielectric):
@@ -143,6 +154,9 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     t = wp.cw_mul(t, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
                                              wp.exp(-cext[2] * h.t)))
             if h.obj == src_obj:
+                if wp.static(has_patterns):
+                    t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, h.normal, o + d * h.t, h.t,
+                                                      -wp.dot(d, h.normal)))
                 return t
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
@@ -157,7 +171,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     d = dsp.tdir
                     bent = 1
                     continue
-            f = transmit(scene, h, d, bv)
+            f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:
                 return wp.vec3(0.0)          # opaque
             t = wp.cw_mul(t, wp.vec3(f[0], f[1], f[2]))

@@ -44,6 +44,8 @@ from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
+from .patterns.apply import make_pattern_apply
+from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
 
 __all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
@@ -74,7 +76,9 @@ def make_source_ray_kernel(features: frozenset):
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
-                                           make_transmit("glass" in features))
+                                           make_transmit("glass" in features,
+                                                         make_pattern_apply(program_for(features)),
+                                                         "patterns" in features))
     return _kernels[key]
 
 
@@ -98,13 +102,15 @@ def make_kernel(features: frozenset) -> list:
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
     has_cache = "ambcache" in features
+    has_patterns = "patterns" in features
+    material_pattern = make_pattern_apply(program_for(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     extra = os.environ.get("RPICT_GPU_MODULE_OPTIONS")     # for compile-time experiments, e.g. '{"max_unroll": 1}'
     if extra:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
-    direct = make_direct(intersect, has_distant, has_glass, has_dielectric)
+    direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern, has_patterns)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -190,8 +196,10 @@ def make_kernel(features: frozenset) -> list:
                         if m >= 0:
                             km = scene.mat_kind[m]
                             if km == MAT_LIGHT or km == MAT_GLOW or km == MAT_SPOT:
-                                color = color + wp.cw_mul(coef, light_value(scene, m, 1.0, FHUGE,
-                                                                            black_src, opts.dv, d))
+                                lv = light_value(scene, m, 1.0, FHUGE, black_src, opts.dv, d)
+                                if wp.static(has_patterns):     # rayclear: P the origin, N = -D, T huge
+                                    lv = wp.cw_mul(lv, material_pattern(scene, m, d, -d, org, FHUGE, 1.0))
+                                color = color + wp.cw_mul(coef, lv)
                 if depth < 0.0:
                     depth = FHUGE
                 end_path = 1
@@ -235,7 +243,10 @@ def make_kernel(features: frozenset) -> list:
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if depth < 0.0:
                         depth = tacc + h.t
-                    color = color + wp.cw_mul(coef, light_value(scene, m, rod, h.t, black_src, opts.dv, d))
+                    lv = light_value(scene, m, rod, h.t, black_src, opts.dv, d)
+                    if wp.static(has_patterns):
+                        lv = wp.cw_mul(lv, material_pattern(scene, m, d, h.normal, p, tacc + h.t, rod))
+                    color = color + wp.cw_mul(coef, lv)
                     end_path = 1
                     continue
             if wp.static(has_mirror):
@@ -288,7 +299,10 @@ def make_kernel(features: frozenset) -> list:
                     if rod < 0.0:
                         gn = -gn
                         rod = -rod
-                    gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], rod)
+                    gcol = scene.mat_color[m]
+                    if wp.static(has_patterns):         # m_glass: patterns change the transmission
+                        gcol = wp.cw_mul(gcol, material_pattern(scene, m, d, h.normal, p, tacc + h.t, -rod))
+                    gc = glass_coefs(gcol, scene.mat_spec[m], rod)
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
@@ -310,6 +324,9 @@ def make_kernel(features: frozenset) -> list:
             # plastic, metal or trans (m_normal)
             if depth < 0.0:
                 depth = tacc + h.t
+            mcolor = scene.mat_color[m]
+            if wp.static(has_patterns):                 # raytexture, before flipsurface
+                mcolor = wp.cw_mul(mcolor, material_pattern(scene, m, d, h.normal, p, tacc + h.t, rod))
             pn = h.normal
             flipped = int(0)
             if rod < 0.0:
@@ -325,7 +342,6 @@ def make_kernel(features: frozenset) -> list:
             is_metal = int(0)
             if wp.static(has_metal):
                 is_metal = int(kind == MAT_METAL)
-            mcolor = scene.mat_color[m]
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:

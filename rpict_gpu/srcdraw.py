@@ -196,7 +196,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit):
                         if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), r.dir)):
                             out[k] = wp.vec3(0.0)
                 return
-            f = transmit(scene, h, r.dir, bv)
+            f = transmit(scene, h, o, r.dir, bv)
             if f[3] == 0.0:
                 return                                   # blocked
             tr = wp.cw_mul(tr, wp.vec3(f[0], f[1], f[2]))

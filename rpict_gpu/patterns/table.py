@@ -113,8 +113,15 @@ class PatternSet:
             try:
                 self._defs.load(fname, self.searchpath, cwd=self.cwd, context=context)
             except RadError as e:
+                if e.where:          # an error inside the file: its own file and line
+                    raise RadError(f"{e.message} (read for {scene.describe(obj)})", e.where) from None
                 raise RadError(f"{scene.describe(obj)}: {e.message}", where) from None
-        outs = [cc.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
+        try:
+            outs = [cc.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
+        except RadError as e:
+            if e.where and e.where != where:
+                raise RadError(f"{e.message} (for {scene.describe(obj)})", e.where) from None
+            raise RadError(f"{scene.describe(obj)}: {e.message}", where) from None
         noise = _uses(outs, NOISE)
         if noise:
             raise RadError(f"{scene.describe(obj)}: {', '.join(sorted(noise))}() not yet compiled for the GPU", where)
@@ -131,7 +138,7 @@ class PatternSet:
             self.programs.append(src)
             self._program_of[src] = prog
         self.rows.append(dict(prog=prog, reals=np.asarray(scene.reals(obj), np.float64), xfm=bxp.xfm,
-                              sca=abs(bxp.sca), name=scene.describe(obj)))
+                              sca=abs(bxp.sca), name=scene.describe(obj), scene=id(scene)))
         self._row_of[key] = len(self.rows) - 1
         return len(self.rows) - 1
 
@@ -184,3 +191,11 @@ def generated_program(source: str):
     """(hash, ``pattern_program``) of the generated module with this source."""
     key, mod = load_generated(source, "rpict_gpu_patterns")
     return key, mod.pattern_program
+
+
+def program_for(features) -> object:
+    """The generated ``pattern_program`` a feature set names (None without patterns)."""
+    for f in features:
+        if f.startswith("pattern_module:"):
+            return sys.modules[f"rpict_gpu_patterns_{f.split(':', 1)[1]}"].pattern_program
+    return None

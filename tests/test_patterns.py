@@ -1,0 +1,144 @@
+"""Patterns and skies against real rpict: gensky and gendaylit skies seen in every direction, brightfunc and
+colorfunc on materials (with transforms), on light sources (through their shadow rays) and on glass.
+
+Pictures are -ab 0 with every pixel traced (-ps 1 -pj 0), compared per pixel with radcompare's tolerances
+and by mean radiance within 1%, as the direct-light tests do (real rpict at -dt 0)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import radcompare
+from radiance_tools import run
+from rpict_gpu.cli import run as rpict_gpu
+from rpict_gpu.picture import read_picture
+
+SKY_SCENE = """
+skyfunc glow sky_glow 0 0 4 .986 .986 1.205 0
+sky_glow source sky 0 0 4 0 0 1 180
+skyfunc glow ground_glow 0 0 4 1.2 .8 .4 0
+ground_glow source ground 0 0 4 0 0 -1 180
+"""
+FISHEYE = ["-vta", "-vp", "0", "0", "0", "-vd", "0.3", "1", "0.2", "-vu", "0", "0", "1", "-vh", "200", "-vv", "200"]
+COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "48", "-y", "48", "-ab", "0"]
+
+SKIES = {
+    "gensky-sunny": "!gensky 6 21 14 +s -a 40 -o 100 -m 105",
+    "gensky-sunny-nosun": "!gensky 3 21 9.5 -s -a 52 -o -5 -m 0",
+    "gensky-overcast": "!gensky 12 21 12 -c -a 40 -o 100 -m 105",
+    "gensky-intermediate": "!gensky 9 1 16 +i -a 33.9 -o 118.4 -m 120",
+    "gensky-intermediate-nosun": "!gensky 4 10 11 -i -a -33.9 -o -151.2 -m -150",
+    "gensky-uniform": "!gensky 6 21 12 -u -B 20",
+    "gendaylit-perez": "!gendaylit 6 21 11.5 -a 40 -o 100 -m 105 -W 600 120",
+    "gendaylit-perez-low-sun": "!gendaylit 12 21 13.5 -a 52 -o -5 -m 0 -W 300 200",
+}
+
+
+def _pictures(rad_text, tmp_path, args):
+    rad = tmp_path / "scene.rad"
+    rad.write_text(rad_text)
+    oct_path = tmp_path / "scene.oct"
+    oct_path.write_bytes(run(["oconv", str(rad)], cwd=tmp_path))
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
+    out = tmp_path / "ours.hdr"
+    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
+    return read_picture(out).pixels, theirs
+
+
+def _compare(ours, theirs, mean_tol=0.01):
+    assert ours.shape == theirs.shape
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
+    ok, msg = radcompare.check(ours, theirs)
+    assert ok, msg
+
+
+@pytest.mark.parametrize("sky", sorted(SKIES))
+def test_sky_matches_rpict_in_every_direction(sky, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    ours, theirs = _pictures(SKIES[sky] + "\n" + SKY_SCENE, tmp_path, COMMON + FISHEYE)
+    assert theirs.max() > 0
+    _compare(ours, theirs)
+
+
+PATTERNED = """
+!gensky 6 21 10 +s -a 40 -o 100 -m 105
+skyfunc glow sky_glow 0 0 4 .986 .986 1.205 0
+sky_glow source sky 0 0 4 0 0 1 180
+void colorfunc checker
+12 cr cg cb check.cal -s .5 -rz 30 -t .2 .1 0
+0
+2 .9 .2
+checker plastic floor_mat 0 0 5 .6 .6 .6 0 0
+floor_mat polygon floor 0 0 12 -6 -6 0  6 -6 0  6 6 0  -6 6 0
+void brightfunc stripes 2 stripe check.cal 0 1 3
+stripes plastic wall_mat 0 0 5 .5 .4 .3 .02 .05
+wall_mat polygon wall 0 0 12 -6 4 0  6 4 0  6 4 4  -6 4 4
+void brightfunc lampdist 2 lampfall check.cal 0 0
+lampdist light lamp_mat 0 0 3 400 380 300
+lamp_mat sphere lamp 0 0 4 1 1 2.5 .15
+void brightfunc tint 2 tinted check.cal 0 0
+tint glass pane_mat 0 0 3 .8 .85 .9
+pane_mat polygon pane 0 0 12 -1 -1 .01  -1 -1 2  -1 2 2  -1 2 .01
+"""
+CHECK_CAL = """
+{ a checker board in function space, coloured by the pattern's two arguments }
+sq(x) : x*x;
+cell = mod(floor(Px) + floor(Py), 2);
+cr = if(cell - .5, A1, A2);
+cg = if(cell - .5, A2, A1) * .8;
+cb = .5 + .5*cos(PI*Px);
+stripe = 1 + .5*sin(A1*Pz) * Rdot;
+lampfall = 1 / (1 + sq(max(0, -Dz)) * 4);
+tinted = .6 + .4*abs(Dz);
+"""
+
+
+def test_brightfunc_and_colorfunc_on_materials_sources_and_glass(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "check.cal").write_text(CHECK_CAL)
+    view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
+    ours, theirs = _pictures(PATTERNED, tmp_path, COMMON + view)
+    _compare(ours, theirs)
+
+
+def test_patterns_are_compiled_only_where_a_scene_uses_them(tmp_path, monkeypatch):
+    from radparse.reader import read_scene
+    from rpict_gpu.compile import compile_scene
+    import warp as wp
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "check.cal").write_text(CHECK_CAL)
+    plain = tmp_path / "plain.rad"
+    plain.write_text("void plastic m 0 0 5 .5 .5 .5 0 0\nm sphere s 0 0 4 0 0 0 1\n")
+    pat = tmp_path / "pat.rad"
+    pat.write_text("void brightfunc b 2 stripe check.cal 0 1 3\nb plastic m 0 0 5 .5 .5 .5 0 0\n"
+                   "m sphere s 0 0 4 0 0 0 1\n")
+    c0 = compile_scene(read_scene([str(plain)]), wp.get_device("cpu"))
+    assert "patterns" not in c0.features and c0.pattern_program is None
+    c1 = compile_scene(read_scene([str(pat)]), wp.get_device("cpu"))
+    assert "patterns" in c1.features
+    import sys
+    key = next(f for f in c1.features if f.startswith("pattern_module:")).split(":")[1]
+    source = open(sys.modules[f"rpict_gpu_patterns_{key}"].__file__).read()
+    assert "wp.sin" in source and "wp.cos" not in source      # only what stripe reaches
+
+
+def test_pattern_errors_are_one_line_in_rpicts_style(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bad.cal").write_text("f = 1 +;\n")
+    cases = {"void brightfunc b 2 f nosuch.cal 0 0": "cannot find function file",
+             "void brightfunc b 2 f bad.cal 0 0": "bad.cal:1:",
+             "void brightfunc b 2 undefined_thing . 0 0": 'undefined variable "undefined_thing"'}
+    for line, want in cases.items():
+        rad = tmp_path / "s.rad"
+        rad.write_text(line + "\nb plastic m 0 0 5 .5 .5 .5 0 0\nm sphere s 0 0 4 0 2 0 1\n")
+        oct_path = tmp_path / "s.oct"
+        oct_path.write_bytes(run(["oconv", str(rad)], cwd=tmp_path))
+        out = tmp_path / "o.hdr"
+        rc = rpict_gpu(["-vp", "0", "-3", "0", "-vd", "0", "1", "0", "-x", "8", "-y", "8", "-o", str(out),
+                        str(oct_path)])
+        err = capsys.readouterr().err
+        assert rc != 0 and want in err and "Traceback" not in err, err
+        assert err.startswith("rpict-gpu: fatal - ") and err.count("\n") == 1, err
+        assert not out.exists()
