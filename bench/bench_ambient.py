@@ -79,9 +79,8 @@ def main():
     else:
         ref_job = start_timed(["sh", "-c", ref_cmd], env, work, work / "ref.hdr")
     # real rpict, single core, at a size that fits the command limit, beside our runs (16 cores: no contention)
-    rpict_job = start_timed(["timeout", str(args.rpict_timeout), "rpict", "-vf", "office.vf", "-x", str(rw), "-y",
-                             str(rh), *radopts, "-ps", "1", "-pj", "0", "office.oct"], env, work,
-                            work / "rpict_small.hdr")
+    rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
+                             "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
     ref = None
     # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
     commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
@@ -137,6 +136,7 @@ def main():
         ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
         ref = read_picture(shared).pixels.astype(np.float64)
     ours(f"cache_ac{acs[0]}_cold", ["-aa", "0.1", "-ac", str(acs[0])], cold=True)
+    print(f"RPICT so far: {'finished' if rpict_job.done() else 'running'}", flush=True)
     for ac in acs:                  # the paper's method (-au 1) and refined to 0.5% uncovered (the default)
         ours(f"cache_ac{ac}_paper", ["-aa", "0.1", "-ac", str(ac), "-au", "1"])
         ours(f"cache_ac{ac}_refined", ["-aa", "0.1", "-ac", str(ac)])
@@ -147,8 +147,7 @@ def main():
         ref = read_picture(work / "ref.hdr").pixels.astype(np.float64)
         shutil.copy(work / "ref.hdr", out / "ref_nosky.hdr")
     rpict_s = rpict_job.result()
-    rpict_done = (work / "rpict_small.hdr").exists() and (work / "rpict_small.hdr").stat().st_size > 1000 \
-        and rpict_s < args.rpict_timeout - 1
+    rpict_done = bool(np.isfinite(rpict_s))
     rpict_scaled = rpict_s / (rw * rh) * W * H if rpict_done else float("nan")
     for r in rows:
         error(r)
