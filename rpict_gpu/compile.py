@@ -27,6 +27,8 @@ from radparse.errors import RadError, warn
 from radparse.geometry import analytic, triangulate
 from radparse.scene import Scene
 
+from .patterns.builtins import PatData
+
 FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
@@ -332,6 +334,8 @@ class SceneGPU:
     pat_m: wp.array(dtype=wp.mat33)            # world to function space: v -> pat_m v (transposed xfm)
     pat_t: wp.array(dtype=wp.vec3)             # and its translation
     pat_sca: wp.array(dtype=float)             # its scale
+    pat_data: wp.array(dtype=wp.vec3i)         # its data arrays in pdat (brightdata, colordata)
+    pdat: PatData
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -726,3 +730,34 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
     g.pat_t = _arr(np.array([np.asarray(r["xfm"])[3, :3] for r in rows], np.float32).reshape(-1, 3), wp.vec3,
                    device)
     g.pat_sca = f1(np.array([r["sca"] for r in rows]))
+    g.pat_data = _arr(np.array([r["data"] for r in rows], np.int32).reshape(-1, 3), wp.vec3i, device)
+    g.pdat = _data_tables(patterns.data, f1, i1)
+
+
+def _data_tables(arrays, f1, i1) -> PatData:
+    """radparse.data arrays as one PatData."""
+    d = PatData()
+    nd, dim0, val0, org, siz, ne, p0, pts, vals = [], [], [], [], [], [], [], [], []
+    nval = npts = 0
+    for a in arrays:
+        nd.append(a.nd)
+        dim0.append(len(org))
+        val0.append(nval)
+        nval += len(a.values)
+        vals.append(a.values)
+        for dim in a.dims:
+            org.append(dim.org)
+            siz.append(dim.siz)
+            ne.append(dim.ne)
+            if dim.points is None:
+                p0.append(-1)
+            else:
+                p0.append(npts)
+                npts += len(dim.points)
+                pts.append(dim.points)
+    d.nd, d.dim0, d.val0 = i1(np.array(nd, np.int32)), i1(np.array(dim0, np.int32)), i1(np.array(val0, np.int32))
+    d.dim_org, d.dim_siz = f1(np.array(org)), f1(np.array(siz))
+    d.dim_ne, d.dim_p0 = i1(np.array(ne, np.int32)), i1(np.array(p0, np.int32))
+    d.pts = f1(np.concatenate(pts) if pts else np.zeros(0))
+    d.values = f1(np.concatenate(vals) if vals else np.zeros(0))
+    return d

@@ -142,3 +142,48 @@ def test_pattern_errors_are_one_line_in_rpicts_style(tmp_path, monkeypatch, caps
         assert rc != 0 and want in err and "Traceback" not in err, err
         assert err.startswith("rpict-gpu: fatal - ") and err.count("\n") == 1, err
         assert not out.exists()
+
+
+def test_brightdata_luminaire_distribution_matches_rpict(tmp_path, monkeypatch):
+    # radiance-test's rect_fixture: an IES distribution (brightdata, source.cal's flatcorr, src_phi4, src_theta)
+    import shutil
+    from radiance_tools import SCENES
+    monkeypatch.chdir(tmp_path)
+    for f in ("rect_fixture.rad", "rect_fixture.dat"):
+        shutil.copy(SCENES / "radiance-test" / f, tmp_path / f)
+    scene = "void plastic white 0 0 5 .6 .6 .6 0 0\n!genbox white room 8 5 3 -i | xform -t -8 0 0\n!cat rect_fixture.rad\n"
+    view = ["-vp", "-6", "1", "1.5", "-vd", "1", "0.6", "0.1", "-vu", "0", "0", "1", "-vh", "90", "-vv", "70"]
+    ours, theirs = _pictures(scene, tmp_path, COMMON + view)
+    _compare(ours, theirs)
+
+
+COLORDATA = """
+void colordata tintmap
+13 redf greenf bluef tint.dat tint.dat tint2.dat tint.cal Px Py -rz 20 -s 1.5
+0
+1 .8
+tintmap plastic floor_mat 0 0 5 .7 .7 .7 0 0
+floor_mat polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void light bright 0 0 3 30 30 30
+bright sphere lamp 0 0 4 0 0 3 .3
+"""
+TINT_CAL = "redf(r, g, b) = A1 * r;\ngreenf(v) = sqrt(abs(v));\nbluef(r, g, b) = (r + g + b) / 3;\n"
+TINT_DAT = """2
+-3 3 4
+0 0 5  -2.5 -1 0 .5 2.6   # given points
+.1 .5 .9 .3 .2
+.8 .6 .4 .2 .1
+.3 .3 .9 .9 .5
+1 .7 .2 .6 .4
+"""
+TINT2_DAT = "2\n-2 2 2\n2 -2 3\n.2 .9 .4\n.7 .1 .8\n"
+
+
+def test_colordata_with_given_points_and_extrapolation_matches_rpict(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "tint.cal").write_text(TINT_CAL)
+    (tmp_path / "tint.dat").write_text(TINT_DAT)
+    (tmp_path / "tint2.dat").write_text(TINT2_DAT)
+    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    ours, theirs = _pictures(COLORDATA, tmp_path, COMMON + view)
+    _compare(ours, theirs)

@@ -42,6 +42,7 @@ def make_pattern_apply(program):
         pr.j = wp.vec3(M[0, 1], M[1, 1], M[2, 1]) / s
         pr.k = wp.vec3(M[0, 2], M[1, 2], M[2, 2]) / s
         pr.uv = wp.vec2(0.0)
+        pr.data = scene.pat_data[r]
         return pr
 
     @wp.func
@@ -54,7 +55,7 @@ def make_pattern_apply(program):
         for k in range(first, first + scene.mat_pat_count[m]):
             r = scene.pat_chain[k]
             v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
-                        scene.pat_arg0[r], scene.pat_nargs[r])
+                        scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
             if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
                 c = wp.cw_mul(c, v)
         return c

@@ -27,6 +27,105 @@ class PatRay:
     j: wp.vec3
     k: wp.vec3
     uv: wp.vec2         # Lu Lv
+    data: wp.vec3i      # the pattern's data arrays (brightdata: 1, colordata: red, green, blue)
+
+
+@wp.struct
+class PatData:
+    """Every data array of a scene's data patterns (radparse.data), flattened."""
+
+    nd: wp.array(dtype=wp.int32)          # per array: its number of dimensions,
+    dim0: wp.array(dtype=wp.int32)        # its first dimension's row in dim_*,
+    val0: wp.array(dtype=wp.int32)        # its first value in values
+    dim_org: wp.array(dtype=float)
+    dim_siz: wp.array(dtype=float)
+    dim_ne: wp.array(dtype=wp.int32)
+    dim_p0: wp.array(dtype=wp.int32)      # its first given point in pts, -1 for even spacing
+    pts: wp.array(dtype=float)
+    values: wp.array(dtype=float)
+
+
+vec5 = wp.types.vector(length=5, dtype=float)
+vec5i = wp.types.vector(length=5, dtype=wp.int32)
+
+
+@wp.func
+def data_axis(dat: PatData, k: int, x0: float) -> wp.vec3:
+    """data_interp for one dimension: (i, c0, c1), extrapolating one division, then tapering harmonically."""
+    ne = dat.dim_ne[k]
+    i = int(0)
+    x = float(0.0)
+    p0 = dat.dim_p0[k]
+    if p0 < 0:                                   # evenly spaced points
+        x = (x0 - dat.dim_org[k]) / dat.dim_siz[k] * float(ne - 1)
+        i = int(x)                               # C truncation
+        if i < 0:
+            i = 0
+        elif i > ne - 2:
+            i = ne - 2
+    else:                                        # given points: data.c's bisection
+        lower = int(0)
+        upper = ne
+        if dat.dim_siz[k] <= 0.0:
+            lower = ne
+            upper = 0
+        for _ in range(64):
+            i = (lower + upper) >> 1
+            if x0 >= dat.pts[p0 + i]:
+                lower = i
+            else:
+                upper = i
+            if i == ((lower + upper) >> 1):
+                break
+        if i > ne - 2:
+            i = ne - 2
+        x = float(i) + (x0 - dat.pts[p0 + i]) / (dat.pts[p0 + i + 1] - dat.pts[p0 + i])
+    fi = float(i)
+    c0 = fi + 1.0 - x
+    c1 = x - fi
+    if x > fi + 2.0:
+        c0 = 1.0 / (fi - 1.0 - x)
+        c1 = -2.0 * c0
+    elif x < fi - 1.0:
+        c1 = 1.0 / (x - fi)
+        c0 = -2.0 * c1
+    return wp.vec3(fi, c0, c1)
+
+
+@wp.func
+def cal_data(dat: PatData, a: int, x0: float, x1: float, x2: float, x3: float, x4: float) -> float:
+    """common/data.c datavalue: multilinear interpolation of data array ``a`` (the recursion of
+    data_interp as a sum over the corners of the cell)."""
+    nd = dat.nd[a]
+    d0 = dat.dim0[a]
+    xs = vec5(x0, x1, x2, x3, x4)
+    ii = vec5i()
+    c0 = vec5()
+    c1 = vec5()
+    stride = vec5i()
+    for k in range(nd):
+        ax = data_axis(dat, d0 + k, xs[k])
+        ii[k] = int(ax[0])
+        c0[k] = ax[1]
+        c1[k] = ax[2]
+    s = int(1)
+    for kk in range(nd):
+        k = nd - 1 - kk
+        stride[k] = s
+        s = s * dat.dim_ne[d0 + k]
+    total = float(0.0)
+    for corner in range(1 << nd):
+        w = float(1.0)
+        idx = dat.val0[a]
+        for k in range(nd):
+            if (corner >> k) & 1 != 0:
+                w = w * c1[k]
+                idx = idx + (ii[k] + 1) * stride[k]
+            else:
+                w = w * c0[k]
+                idx = idx + ii[k] * stride[k]
+        total = total + w * dat.values[idx]
+    return total
 
 
 @wp.func

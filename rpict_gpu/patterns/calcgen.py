@@ -111,7 +111,8 @@ class CalcCompiler:
 
     # nodes, hash-consed and folded
     def node(self, op: str, *args: Node, val=None) -> Node:
-        if op not in ("if", "select", "const", "chan", "in", "arg", "nargs") and args and all(a.const for a in args):
+        if op not in ("if", "select", "const", "chan", "in", "arg", "nargs", "data") and args and \
+                all(a.const for a in args):
             v = _fold(op, [a.val for a in args])
             if v is not None:
                 return self.const(v)
@@ -208,6 +209,17 @@ class CalcCompiler:
             self._busy.discard(d.name)
         self._vars[d.name] = v
         return v
+
+    def call(self, name: str, args: list[Node], context: str = "", where: str = "") -> Node:
+        """funvalue: the function ``name`` (seen from ``context``) of argument nodes."""
+        return self._call(name, [("node", a) for a in args], _Scope(context), where)
+
+    def nparams(self, name: str, context: str = "") -> int:
+        """fundefined: how many parameters the function ``name`` takes."""
+        d = self.defs.lookup(name, context)
+        if d is not None and d.params is not None:
+            return len(d.params)
+        return {"atan2": 2, "if": 3}.get(name, 1)
 
     def _function(self, name: str, sc: _Scope, where: str):
         """What ``name(...)`` calls from scope ``sc``: a Definition, a library name (str)."""
@@ -424,6 +436,8 @@ class Emitter:
             self._line(f"{v} = cal_source_phi(pr, {a[0]})")
         elif op == "source_corr":
             self._line(f"{v} = cal_source_corr(pr, args, a0, na, {a[0]}, {a[1]})")
+        elif op == "data":
+            self._line(f"{v} = cal_data(dat, pr.data[{n.val}], {', '.join(a)})")
         elif op in NOISE:
             self._line(f"{v} = cal_{op}({a[0]}, {a[1]}, {a[2]})")
         else:

@@ -29,14 +29,17 @@ from radparse.xform import invxf
 
 from .calcgen import NOISE, CalcCompiler, emit_function
 
-PATTERN_TYPES = {"brightfunc": 1, "colorfunc": 3}     # the number of expression arguments
+# getfunc's layout of each type's string arguments: expressions first (nexpr) or function names then data
+# files (ndata); ff the function file; min the fewest string arguments (p_func.c, p_data.c)
+PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nexpr=3, ff=3, min=4),
+                 "brightdata": dict(ndata=1, ff=2, min=4), "colordata": dict(ndata=3, ff=6, min=8)}
 
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
                  13: "pr.org[0]", 14: "pr.org[1]", 15: "pr.org[2]", 16: "pr.i[0]", 17: "pr.i[1]", 18: "pr.i[2]",
                  19: "pr.j[0]", 20: "pr.j[1]", 21: "pr.j[2]", 22: "pr.k[0]", 23: "pr.k[1]", 24: "pr.k[2]",
                  25: "pr.ts", 26: "pr.uv[0]", 27: "pr.uv[1]"}
-SIGNATURE = "pr: PatRay, args: wp.array(dtype=float), a0: int, na: int"
+SIGNATURE = "pr: PatRay, args: wp.array(dtype=float), a0: int, na: int, dat: PatData"
 
 
 def isxfopt(a: str) -> bool:
@@ -87,6 +90,8 @@ class PatternSet:
         self._program_of: dict[str, int] = {}
         self.rows: list[dict] = []
         self._row_of: dict = {}
+        self.data: list = []                     # radparse.data.DataArray, by id
+        self._data_of: dict[str, int] = {}
 
     def _calc(self) -> CalcCompiler:
         if self._compiler is None:
@@ -95,42 +100,44 @@ class PatternSet:
         return self._compiler
 
     def row(self, scene, obj: int) -> int:
-        """The pattern row of object ``obj`` (a brightfunc or colorfunc) of ``scene``."""
+        """The pattern row of object ``obj`` (a PATTERN_TYPES modifier) of ``scene``."""
         key = (id(scene), obj)
         got = self._row_of.get(key)
         if got is not None:
             return got
         name = ot.OTYPES[int(scene.otype[obj])]
-        nexpr = PATTERN_TYPES[name]
+        kind = PATTERN_TYPES[name]
         sargs = [str(s) for s in scene.sargs[obj]]
         where = scene.where(obj)
-        if len(sargs) <= nexpr:
-            raise RadError(f"{scene.describe(obj)}: bad # arguments", where)
-        cc = self._calc()
-        fname = sargs[nexpr]
+        what = scene.describe(obj)
+        if len(sargs) < kind["min"]:
+            raise RadError(f"{what}: bad # arguments", where)
+        ff = kind["ff"]                          # getfunc's file argument
+        fname = sargs[ff]
         context = context_of(fname)
-        if fname != ".":
-            try:
-                self._defs.load(fname, self.searchpath, cwd=self.cwd, context=context)
-            except RadError as e:
-                if e.where:          # an error inside the file: its own file and line
-                    raise RadError(f"{e.message} (read for {scene.describe(obj)})", e.where) from None
-                raise RadError(f"{scene.describe(obj)}: {e.message}", where) from None
+        self._calc()
         try:
-            outs = [cc.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
+            if fname != ".":
+                self._defs.load(fname, self.searchpath, cwd=self.cwd, context=context)
+            data = [-1, -1, -1]
+            if "ndata" in kind:
+                outs, data, nexpr = self._data_outputs(sargs, kind, context, where)
+            else:
+                nexpr = kind["nexpr"]
+                outs = [self._compiler.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
         except RadError as e:
-            if e.where and e.where != where:
-                raise RadError(f"{e.message} (for {scene.describe(obj)})", e.where) from None
-            raise RadError(f"{scene.describe(obj)}: {e.message}", where) from None
+            if e.where and e.where != where:     # an error inside a file: its own file and line
+                raise RadError(f"{e.message} (for {what})", e.where) from None
+            raise RadError(f"{what}: {e.message}", where) from None
         noise = _uses(outs, NOISE)
         if noise:
-            raise RadError(f"{scene.describe(obj)}: {', '.join(sorted(noise))}() not yet compiled for the GPU", where)
-        i = nexpr + 1
+            raise RadError(f"{what}: {', '.join(sorted(noise))}() not yet compiled for the GPU", where)
+        i = max(nexpr, ff + 1)                   # getfunc: the transform starts at the first xf option after
         while i < len(sargs) and not isxfopt(sargs[i]):
             i += 1
         bxp, used = invxf(sargs[i:])
         if used != len(sargs) - i:
-            raise RadError(f"{scene.describe(obj)}: bad transform", where)
+            raise RadError(f"{what}: bad transform", where)
         src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
         prog = self._program_of.get(src)
         if prog is None:
@@ -138,20 +145,56 @@ class PatternSet:
             self.programs.append(src)
             self._program_of[src] = prog
         self.rows.append(dict(prog=prog, reals=np.asarray(scene.reals(obj), np.float64), xfm=bxp.xfm,
-                              sca=abs(bxp.sca), name=scene.describe(obj), scene=id(scene)))
+                              sca=abs(bxp.sca), name=what, scene=id(scene), data=data))
         self._row_of[key] = len(self.rows) - 1
         return len(self.rows) - 1
+
+    def _data_outputs(self, sargs, kind, context, where):
+        """p_data.c p_bdata / p_cdata: the data arrays' values at the coordinate expressions, each through its
+        function (sargs[0], or sargs[0..2]).  Returns (outputs, data array ids, index after the expressions)."""
+        cc = self._compiler
+        ndata, ff = kind["ndata"], kind["ff"]
+        files = sargs[ndata:2 * ndata]
+        ids = []
+        for f in files:
+            if f not in self._data_of:
+                from radparse.data import read_data
+                self.data.append(read_data(f, self.searchpath, cwd=self.cwd))
+                self._data_of[f] = len(self.data) - 1
+            ids.append(self._data_of[f])
+        nd = self.data[ids[0]].nd
+        if any(self.data[k].nd != nd for k in ids):
+            raise RadError("dimension error")
+        first = ff + 1
+        if len(sargs) < first + nd:
+            raise RadError("too few string arguments")
+        coords = [cc.compile(parse_expression(s, where), context, where) for s in sargs[first:first + nd]]
+        coords += [cc.const(0.0)] * (5 - nd)
+        chan = []
+        for c, f in enumerate(files):                     # "same data": the red channel's value
+            chan.append(chan[0] if c and f == files[0] else cc.node("data", *coords, val=c))
+        if ndata == 1:
+            outs = [cc.call(sargs[0], [chan[0]], context, where)]
+        else:
+            outs = []
+            for c in range(3):
+                if c and cc.nparams(sargs[c], context) < 3:
+                    outs.append(cc.call(sargs[c], [chan[c]], context, where))
+                else:
+                    outs.append(cc.call(sargs[c], chan, context, where))
+        ids += [ids[0]] * (3 - len(ids))
+        return outs, ids, first + nd
 
     def module_source(self) -> str:
         parts = ["# generated by rpict_gpu.patterns.table from a scene's brightfunc / colorfunc patterns\n",
                  "import warp as wp\n",
-                 "from rpict_gpu.patterns.builtins import PatRay, cal_arg, cal_pow, cal_rand, cal_source_corr, "
-                 "cal_source_phi, cal_source_theta  # noqa: F401\n\n"]
+                 "from rpict_gpu.patterns.builtins import PatData, PatRay, cal_arg, cal_data, cal_pow, cal_rand, "
+                 "cal_source_corr, cal_source_phi, cal_source_theta  # noqa: F401\n\n"]
         for k, src in enumerate(self.programs):
             parts.append("\n" + src.replace("def PROGRAM(", f"def cal_program_{k}(") + "\n")
         parts.append(f"\n@wp.func\ndef pattern_program(prog: int, {SIGNATURE}) -> wp.vec3:\n    c = wp.vec3(1.0)\n")
         for k in range(len(self.programs)):
-            parts.append(f"    if prog == {k}:\n        c = cal_program_{k}(pr, args, a0, na)\n")
+            parts.append(f"    if prog == {k}:\n        c = cal_program_{k}(pr, args, a0, na, dat)\n")
         parts.append("    return c\n")
         return "".join(parts)
 
