@@ -187,3 +187,28 @@ def test_colordata_with_given_points_and_extrapolation_matches_rpict(tmp_path, m
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(COLORDATA, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+def test_daylit_tutorial_room_with_gendaylit_matches_rpict(tmp_path):
+    # the tutorial room (its materials, walls and glazing) under a gendaylit sky and sun, two ambient bounces
+    # through the cache: mean radiance within the cache's 5% of real rpict at -ab 2.  rpict itself at -ad 256
+    # varies by +-4% from one random seed to another here (-u+), so its picture is made at settings where it
+    # has converged (-ad 2048 -as 512 -aa .05: 9.63 against 9.45 at -aa 0 -ad 1024)
+    from radiance_tools import SCENES
+    room = SCENES / "tutorial-rooms" / "room"
+    (tmp_path / "sky.rad").write_text(
+        "!gendaylit 3 21 10 -a 40.78 -o 73.97 -m 75 -W 700 80\n"
+        "skyfunc glow sky_glow 0 0 4 1 1 1 0\nsky_glow source sky 0 0 4 0 0 1 180\n"
+        "skyfunc glow ground_glow 0 0 4 1 1 1 0\nground_glow source ground 0 0 4 0 0 -1 180\n")
+    oct_path = tmp_path / "room.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "materials.rad", "room.rad", "objects/Glazing.rad",
+                              str(tmp_path / "sky.rad")], cwd=room))
+    args = ["-vf", str(room / "views" / "south.vf"), "-x", "40", "-y", "26", "-ps", "1", "-pj", "0", "-ab", "2",
+            "-ar", "64"]
+    theirs = read_picture(run(["rpict", *args, "-aa", ".05", "-ad", "2048", "-as", "512", "-dt", "0", str(oct_path)],
+                              cwd=tmp_path)).pixels
+    out = tmp_path / "ours.hdr"
+    assert rpict_gpu([*args, "-aa", "0.1", "-ad", "256", "-as", "64", "-o", str(out), str(oct_path)]) == 0
+    ours = read_picture(out).pixels
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= 0.05 * m2), f"mean {m1} vs rpict {m2}"
