@@ -89,7 +89,7 @@ cell = mod(floor(Px) + floor(Py), 2);
 cr = if(cell - .5, A1, A2);
 cg = if(cell - .5, A2, A1) * .8;
 cb = .5 + .5*cos(PI*Px);
-stripe = 1 + .5*sin(A1*Pz) * Rdot;
+stripe = 1 + .5*sin(A1*Pz) * Rdot + .3*noise3(2*Px, 2*Py, 2*Pz);
 lampfall = 1 / (1 + sq(max(0, -Dz)) * 4);
 tinted = .6 + .4*abs(Dz);
 """

@@ -13,8 +13,8 @@ import numpy as np
 from radparse.calc import Definitions, parse_expression
 from radparse.errors import RadError
 
-from .calcgen import NOISE, CalcCompiler, emit_function
-from .table import _uses, load_generated
+from .calcgen import CalcCompiler, emit_function
+from .table import load_generated
 
 SIGNATURE = "xin: wp.array2d(dtype=float), row: int, args: wp.array(dtype=float), a0: int, na: int"
 
@@ -41,12 +41,12 @@ def evaluate(exprs: list[str], inputs, files=(), text: str = "", searchpath: str
     funcs = []
     for k, e in enumerate(exprs):
         node = cc.compile(parse_expression(e), "")
-        if _uses([node], NOISE):
-            raise RadError("noise functions are not yet compiled")
         funcs.append(emit_function(f"expr_{k}", [node], _inputs, SIGNATURE))
     body = "".join(f"    v = expr_{k}(xin, row, args, 0, args.shape[0])\n    out[row, {k}] = v[0]\n"
                    for k in range(len(exprs)))
-    source = ("import warp as wp\nfrom rpict_gpu.patterns.builtins import cal_arg, cal_pow, cal_rand  # noqa: F401\n\n"
+    source = ("import warp as wp\nfrom rpict_gpu.patterns.builtins import cal_arg, cal_pow, cal_rand  # noqa: F401\n"
+              "from rpict_gpu.patterns.noise import cal_fnoise3, cal_noise3, cal_noise3x, cal_noise3y, cal_noise3z"
+              "  # noqa: F401\n\n"
               + "\n".join(funcs)
               + "\n\n@wp.kernel\ndef calc_kernel(xin: wp.array2d(dtype=float), out: wp.array2d(dtype=float), "
                 "args: wp.array(dtype=float)):\n    row = wp.tid()\n" + body)
