@@ -335,6 +335,8 @@ class SceneGPU:
     pat_t: wp.array(dtype=wp.vec3)             # and its translation
     pat_sca: wp.array(dtype=float)             # its scale
     pat_data: wp.array(dtype=wp.vec3i)         # its data arrays in pdat (brightdata, colordata)
+    pat_texture: wp.array(dtype=wp.int32)      # 1: a texture (its value perturbs the normal)
+    pat_fm: wp.array(dtype=wp.mat33)           # a texture's forward transform over its scale (t_func.c)
     pdat: PatData
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
@@ -582,6 +584,13 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         from .patterns.table import generated_program
         key, program = generated_program(patterns.module_source())
         features |= {"patterns", f"pattern_module:{key}"}
+        textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
+                                                                         for r in table.chains[i])}
+        if textured:
+            features.add("textures")
+        for k in textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}:
+            notices.append(f"texfunc on {next(n for n, v in _KIND.items() if v == k)} is ignored (textures "
+                           "perturb plastic, metal and trans here)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -731,6 +740,9 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
                    device)
     g.pat_sca = f1(np.array([r["sca"] for r in rows]))
     g.pat_data = _arr(np.array([r["data"] for r in rows], np.int32).reshape(-1, 3), wp.vec3i, device)
+    g.pat_texture = i1(np.array([int(r["texture"]) for r in rows], np.int32))
+    fm = np.array([np.asarray(r["fxfm"])[:3, :3].T / r["fsca"] for r in rows], np.float32).reshape(-1, 3, 3)
+    g.pat_fm = _arr(fm, wp.mat33, device)
     g.pdat = _data_tables(patterns.data, f1, i1)
 
 

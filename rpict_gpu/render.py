@@ -44,7 +44,7 @@ from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
-from .patterns.apply import make_pattern_apply
+from .patterns.apply import make_pattern_apply, make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
 
@@ -103,7 +103,8 @@ def make_kernel(features: frozenset) -> list:
     has_mirror = "mirror" in features
     has_cache = "ambcache" in features
     has_patterns = "patterns" in features
-    material_pattern = make_pattern_apply(program_for(features))
+    has_textures = "textures" in features
+    material_pattern, material_texture = make_pattern_funcs(program_for(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     extra = os.environ.get("RPICT_GPU_MODULE_OPTIONS")     # for compile-time experiments, e.g. '{"max_unroll": 1}'
@@ -325,8 +326,11 @@ def make_kernel(features: frozenset) -> list:
             if depth < 0.0:
                 depth = tacc + h.t
             mcolor = scene.mat_color[m]
+            pert = wp.vec3(0.0)                         # the normal's perturbation (r->pert)
             if wp.static(has_patterns):                 # raytexture, before flipsurface
                 mcolor = wp.cw_mul(mcolor, material_pattern(scene, m, d, h.normal, p, tacc + h.t, rod))
+            if wp.static(has_textures):
+                pert = material_texture(scene, m, d, h.normal, p, tacc + h.t, rod)
             pn = h.normal
             flipped = int(0)
             if rod < 0.0:
@@ -360,21 +364,24 @@ def make_kernel(features: frozenset) -> list:
                     # o_mesh: the corner normals interpolated, as a perturbation
                     ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
                                       + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
-                    pert = ni - h.normal
-                    if flipped != 0:
-                        pert = -pert                    # flipsurface
-                    if wp.length_sq(pert) > FTINY * FTINY:
-                        rn = raynormal(pn, pert, d, rod)
-                        snorm = wp.vec3(rn[0], rn[1], rn[2])
-                        sdot = rn[3]
-                        hastexture = 1
+                    pert = pert + ni - h.normal
+            if wp.static(has_smooth or has_textures):
+                if flipped != 0:
+                    pert = -pert                        # flipsurface
+                if wp.length_sq(pert) > FTINY * FTINY:
+                    rn = raynormal(pn, pert, d, rod)
+                    snorm = wp.vec3(rn[0], rn[1], rn[2])
+                    sdot = rn[3]
+                    hastexture = 1
             a6 = float(0.0)
             a7 = float(0.0)
             if wp.static(has_trans):
                 if kind == MAT_TRANS:
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
-            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat, opts.st, a6, a7, pn)
+            # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
+            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st, a6,
+                              a7, pn)
             if hastexture != 0 and nd.refl != 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))

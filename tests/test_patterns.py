@@ -212,3 +212,35 @@ def test_daylit_tutorial_room_with_gendaylit_matches_rpict(tmp_path):
     ours = read_picture(out).pixels
     m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
     assert np.all(np.abs(m1 - m2) <= 0.05 * m2), f"mean {m1} vs rpict {m2}"
+
+
+TEXTURED = """
+void light bright 0 0 3 40 40 40
+bright sphere lamp 0 0 4 0 -1 3 .25
+void texfunc waves 8 wx wy wz wave.cal -rz 30 -s .7
+0
+1 .25
+waves plastic bumpy 0 0 5 .6 .5 .4 .04 .02
+bumpy polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void texfunc ripple 4 rx ry rz wave.cal 0 0
+ripple metal brushed 0 0 5 .8 .8 .85 .9 0
+brushed polygon wall 0 0 12 -4 3 0  4 3 0  4 3 3  -4 3 3
+"""
+WAVE_CAL = """
+wx = A1 * cos(4*Px) * sin(3*Py);
+wy = A1 * .5 * sin(5*Py + noise3(Px, Py, 0));
+wz = 0;
+rx = .05 * sin(9*Px);
+ry = 0;
+rz = .05 * cos(7*Pz);
+"""
+
+
+def test_texfunc_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
+    # a diffuse-and-specular floor and a pure metal wall, each bumped by a texfunc (one with a transform);
+    # a rough metal would be sampled (gaussamp) and differ per pixel by noise, so the wall is pure
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "wave.cal").write_text(WAVE_CAL)
+    view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
+    ours, theirs = _pictures(TEXTURED, tmp_path, COMMON + view)
+    _compare(ours, theirs)

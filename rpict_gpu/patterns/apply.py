@@ -17,13 +17,24 @@ from .builtins import PatRay
 
 def make_pattern_apply(program):
     """``material_pattern(scene, m, d, n, p, t, rod)`` for the generated ``program`` (None: no patterns)."""
+    return make_pattern_funcs(program)[0]
+
+
+def make_pattern_funcs(program):
+    """(material_pattern, material_texture) for the generated ``program``: a material's colour factor, and its
+    normal perturbation in world space (t_func.c: the texfuncs' values through their forward transforms)."""
     if program is None:
         @wp.func
         def material_pattern(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
                              rod: float) -> wp.vec3:
             return wp.vec3(1.0)
 
-        return material_pattern
+        @wp.func
+        def material_texture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                             rod: float) -> wp.vec3:
+            return wp.vec3(0.0)
+
+        return material_pattern, material_texture
 
     @wp.func
     def pattern_ray(scene: SceneGPU, r: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float, rod: float) -> PatRay:
@@ -54,10 +65,27 @@ def make_pattern_apply(program):
         first = scene.mat_pat_start[m]
         for k in range(first, first + scene.mat_pat_count[m]):
             r = scene.pat_chain[k]
-            v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
-                        scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
-            if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
-                c = wp.cw_mul(c, v)
+            if scene.pat_texture[r] == 0:
+                v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+                            scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+                if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
+                    c = wp.cw_mul(c, v)
         return c
 
-    return material_pattern
+    @wp.func
+    def material_texture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                         rod: float) -> wp.vec3:
+        pert = wp.vec3(0.0)
+        if m < 0:
+            return pert
+        first = scene.mat_pat_start[m]
+        for k in range(first, first + scene.mat_pat_count[m]):
+            r = scene.pat_chain[k]
+            if scene.pat_texture[r] != 0:
+                v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+                            scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+                if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
+                    pert = pert + scene.pat_fm[r] * v      # disp . fxp.xfm / fxp.sca
+        return pert
+
+    return material_pattern, material_texture

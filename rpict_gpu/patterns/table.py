@@ -25,14 +25,16 @@ import numpy as np
 from radparse import otypes as ot
 from radparse.calc import Definitions, context_of, parse_expression, ray_definitions
 from radparse.errors import RadError
-from radparse.xform import invxf
+from radparse.xform import invxf, xf
 
 from .calcgen import CalcCompiler, emit_function
 
 # getfunc's layout of each type's string arguments: expressions first (nexpr) or function names then data
 # files (ndata); ff the function file; min the fewest string arguments (p_func.c, p_data.c)
+# texture: a texfunc, whose value perturbs the normal (t_func.c) rather than multiplying the colour
 PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nexpr=3, ff=3, min=4),
-                 "brightdata": dict(ndata=1, ff=2, min=4), "colordata": dict(ndata=3, ff=6, min=8)}
+                 "brightdata": dict(ndata=1, ff=2, min=4), "colordata": dict(ndata=3, ff=6, min=8),
+                 "texfunc": dict(nexpr=3, ff=3, min=4, texture=True)}
 
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
@@ -122,6 +124,7 @@ class PatternSet:
         bxp, used = invxf(sargs[i:])
         if used != len(sargs) - i:
             raise RadError(f"{what}: bad transform", where)
+        fxp, _ = xf(sargs[i:])                   # getfunc's forward transform (dofwd, for textures)
         src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
         prog = self._program_of.get(src)
         if prog is None:
@@ -129,7 +132,8 @@ class PatternSet:
             self.programs.append(src)
             self._program_of[src] = prog
         self.rows.append(dict(prog=prog, reals=np.asarray(scene.reals(obj), np.float64), xfm=bxp.xfm,
-                              sca=abs(bxp.sca), name=what, scene=id(scene), data=data))
+                              sca=abs(bxp.sca), name=what, scene=id(scene), data=data,
+                              texture=bool(kind.get("texture")), fxfm=fxp.xfm, fsca=abs(fxp.sca)))
         self._row_of[key] = len(self.rows) - 1
         return len(self.rows) - 1
 
