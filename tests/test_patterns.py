@@ -244,3 +244,26 @@ def test_texfunc_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
     view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
     ours, theirs = _pictures(TEXTURED, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+PICTURE = """
+void colorpict flower_pat
+9 red green blue flower.hdr . .3+Px/3 .2+Py/2.5 -rz 10
+0
+0
+flower_pat plastic canvas 0 0 5 .9 .9 .9 0 0
+canvas polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void light bright 0 0 3 30 30 30
+bright sphere lamp 0 0 4 0 0 3 .3
+"""
+
+
+def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
+    # radiance-test's flower.hdr mapped onto a floor (interpolated, and extrapolated past its edges)
+    import shutil
+    from radiance_tools import SCENES
+    monkeypatch.chdir(tmp_path)
+    shutil.copy(SCENES / "radiance-test" / "flower.hdr", tmp_path / "flower.hdr")
+    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
+    _compare(ours, theirs)
