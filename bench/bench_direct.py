@@ -168,7 +168,7 @@ def main():
             g.ds, g.dj, g.dv, g.bv, g.st, g.ss, g.lr, g.lw = .25, 0., 1, 1, .15, 1., 7, 1e-4
             g.av = wp.vec3(0.0, 0.0, 0.0)
             g.pj, g.seed, g.irrad, g.pd = 0.0, 0, 0, 0.0
-            vg = view_to_gpu(view)
+            vg = view_to_gpu(view, compiled.origin)
             render(compiled, vg, g, xr, yr, device)            # warm-up launch
             res = render(compiled, vg, g, xr, yr, device)
             t4 = time.perf_counter()

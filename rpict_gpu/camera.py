@@ -35,11 +35,13 @@ class ViewGPU:
     vdist: float
 
 
-def view_to_gpu(view: View) -> ViewGPU:
+def view_to_gpu(view: View, origin=None) -> ViewGPU:
+    """The view on the device, its point in the scene's device frame (``origin``: CompiledScene.origin)."""
     setview(view)
     g = ViewGPU()
     g.vtype = VIEW_TYPES[view.type]
-    g.vp = wp.vec3(*np.asarray(view.vp, dtype=np.float64))
+    vp = np.asarray(view.vp, dtype=np.float64)
+    g.vp = wp.vec3(*(vp if origin is None else vp - np.asarray(origin, np.float64)))
     g.vdir = wp.vec3(*np.asarray(view.vdir, dtype=np.float64))
     g.hvec = wp.vec3(*np.asarray(view.hvec, dtype=np.float64))
     g.vvec = wp.vec3(*np.asarray(view.vvec, dtype=np.float64))

@@ -166,6 +166,8 @@ def run(argv: list[str]) -> int:
         if opts.af and opts.ab > 0 and opts.aa > 0 and opts.ad > 0:
             from .ambient.ambfile import read_records
             recs = read_records(opts.af) if os.path.exists(opts.af) else None
+            if recs is not None:                 # positions in the device frame
+                recs["pos"] = (recs["pos"] - compiled.origin).astype(np.float32)
             line = (f"{PROGNAME} -av {opts.av[0]:g} {opts.av[1]:g} {opts.av[2]:g} -aw {opts.aw} -ab {opts.ab} "
                     f"-aa {opts.aa:g} -ad {opts.ad} -as {opts.as_} -ar {opts.ar} -dr {opts.dr} -ds {opts.ds:g} "
                     f"-dt {opts.dt:g} -dc {opts.dc:g} -ss {opts.ss:g} -st {opts.st:g} -lr {opts.lr} -lw {opts.lw:g} "
@@ -214,7 +216,7 @@ def run(argv: list[str]) -> int:
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     report = _progress_printer(opts, t0)
-    view_gpu = view_to_gpu(view)
+    view_gpu = view_to_gpu(view, compiled.origin)
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
                     ambfile=ambfile)

@@ -369,6 +369,7 @@ class CompiledScene:
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
     pattern_program: object = None             # the generated pattern_program (None: no patterns)
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
 
 
 def _arr(a, dtype, device):
@@ -564,6 +565,12 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     has_smooth = bool(np.any(tri_normals))
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
+    # the device works about the scene's centre: float32 coordinates 1e5 m from the world's origin would
+    # leave millimetres of resolution (Radiance computes in double); positions are moved in double first
+    origin = _centre(vertices, prims)
+    vertices = vertices - origin
+    if prims is not None:
+        prims = dict(prims, p0=prims["p0"] - origin, lo=prims["lo"] - origin, hi=prims["hi"] - origin)
 
     kinds = {k for k, _, _ in table_rows}
     features = set()
@@ -692,7 +699,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_trans = f1(ttrans)
     g.mat_tspec = f1(ttspec)
     g.mat_color2 = f3(color2)
-    _pattern_arrays(g, table, patterns, nm, f1, i1, device)
+    _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
         alt[r] = a
@@ -701,7 +708,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.nsrc = ns
     g.src_kind = i1(srcs.kind)
     g.src_obj = i1(srcs.obj)
-    g.src_loc = f3(srcs.sloc)
+    g.src_loc = f3(np.where((srcs.kind == SRC_DISTANT)[:, None], srcs.sloc, srcs.sloc - origin) if ns else srcs.sloc)
     g.src_norm = f3(srcs.snorm)
     g.src_su = f3(srcs.ss[:, 0] if ns else np.zeros((0, 3)))
     g.src_sv = f3(srcs.ss[:, 1] if ns else np.zeros((0, 3)))
@@ -716,11 +723,24 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
-                         modifier_names=list(table.modnames), pattern_program=program)
+                         modifier_names=list(table.modnames), pattern_program=program, origin=origin)
 
 
-def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1, device) -> None:
-    """The pattern rows and each material row's chain of them, on the device."""
+def _centre(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
+    """The centre of the geometry's bounds (float64), the device frame's origin."""
+    los = [vertices.min(axis=0)] if len(vertices) else []
+    his = [vertices.max(axis=0)] if len(vertices) else []
+    if prims is not None and len(prims["lo"]):
+        los.append(prims["lo"].min(axis=0))
+        his.append(prims["hi"].max(axis=0))
+    if not los:
+        return np.zeros(3)
+    return 0.5 * (np.min(los, axis=0) + np.max(his, axis=0))
+
+
+def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1, device, origin) -> None:
+    """The pattern rows and each material row's chain of them, on the device (a point of the device frame
+    p maps to function space as M p + t, t including the frame's origin)."""
     start = np.zeros(nm, np.int32)
     count = np.zeros(nm, np.int32)
     chain: list[int] = []
@@ -736,8 +756,8 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
     g.pat_args = f1(np.concatenate([r["reals"] for r in rows]) if len(rows) else np.zeros(0))
     m = np.array([np.asarray(r["xfm"])[:3, :3].T for r in rows], np.float32).reshape(-1, 3, 3)
     g.pat_m = _arr(m, wp.mat33, device)
-    g.pat_t = _arr(np.array([np.asarray(r["xfm"])[3, :3] for r in rows], np.float32).reshape(-1, 3), wp.vec3,
-                   device)
+    g.pat_t = _arr(np.array([np.asarray(r["xfm"])[3, :3] + origin @ np.asarray(r["xfm"])[:3, :3] for r in rows],
+                            np.float32).reshape(-1, 3), wp.vec3, device)
     g.pat_sca = f1(np.array([r["sca"] for r in rows]))
     g.pat_data = _arr(np.array([r["data"] for r in rows], np.int32).reshape(-1, 3), wp.vec3i, device)
     g.pat_texture = i1(np.array([int(r["texture"]) for r in rows], np.int32))

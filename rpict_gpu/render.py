@@ -592,6 +592,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
         if ambfile is not None:                 # -af: the records made here go to the file
             from .ambient.ambfile import append_records
             rec = store.numpy()
+            rec["pos"] = rec["pos"] + compiled.origin       # world positions in the file
             append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()})
         cache = store.cache
     else:

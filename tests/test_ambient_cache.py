@@ -6,6 +6,7 @@ hand-built records, k-means, and cached pictures against real rpict."""
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 from types import SimpleNamespace
@@ -316,8 +317,9 @@ def test_az_seeds_from_a_sphere_of_directions(tmp_path):
 
 def test_refinement_covers_an_integrating_sphere(tmp_path):
     """Records of maximum radius inside a closed sphere: 512 per level cover about a fifth of the deeper
-    bounces' lookups, which then take -av (0) and lose light (the paper's method, -au 1); refining the
-    cache where lookups find no record (-au, the default) brings the illuminance to the analytic value."""
+    bounces' lookups.  The paper's method (-au 1) left those at -av (0) and lost light; a lookup that misses
+    now takes its nearest record's value, so both it and the refined cache (-au, the default) give the
+    analytic illuminance, and refinement still adds records where lookups miss."""
     R, r0, L, rho, ab = 1.0, 0.05, 100.0, 0.5, 6
     (tmp_path / "s.rad").write_text(f"void plastic wall 0 0 5 {rho} {rho} {rho} 0 0\n"
                                     f"void light lamp 0 0 3 {L} {L} {L}\n"
@@ -336,8 +338,10 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
         return 179.0 * (read_picture(out).pixels.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065])).mean()
 
     plain, refined = illuminance(["-au", "1"]), illuminance([])
-    assert plain < 0.9 * expected                       # the gaps lose light
+    assert abs(plain - expected) <= 0.03 * expected, (plain, expected)
     assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, str(oct_path)], capture_output=True)
+    assert re.search(rb"level 3 uncovered: [0-9.]+% -> ", p.stderr), p.stderr.decode()[-1500:]
 
 
 def test_ambient_file_round_trips_with_radiance(tmp_path):

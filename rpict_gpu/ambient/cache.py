@@ -40,6 +40,7 @@ class AmbCache:
     gdir: wp.array(dtype=wp.vec2)
     ambacc: float
     minarad: float
+    reach: float                        # how far nearest_record looks (64 minarad, setambres's maxarad ratio)
 
 
 def ambient_radii(cusize: float, ar: int) -> tuple[float, float]:
@@ -127,6 +128,46 @@ def sumambient(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight: fl
     return wp.vec4(acol[0], acol[1], acol[2], wsum)
 
 
+@wp.func
+def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight: float, al: int) -> wp.vec4:
+    """Where no record covers a point: the value of the nearest record within ``c.reach`` that passes
+    sumambient's level, direction and behind tests, (val, 1); (0, 0) if there is none.  Radiance would
+    make a record there (makeambient); a level's records are all made beforehand here, so a lookup that
+    misses them takes its nearest neighbour's value rather than losing the light (-av)."""
+    if c.n == 0:
+        return wp.vec4(0.0)
+    sgn = float(1.0)
+    if wp.dot(ron, rn) < 0.0:
+        sgn = -1.0
+    maxangle = MINANGLE + c.ambacc
+    if rweight < 0.6:
+        maxangle = (maxangle - PI / 2.0) * wp.pow(rweight, 0.13) + PI / 2.0
+    r = wp.vec3(c.reach)
+    query = wp.bvh_query_aabb(c.bvh, rop - r, rop + r)
+    i = int(0)
+    best = int(-1)
+    bestd = c.reach * c.reach
+    while wp.bvh_query_next(query, i):
+        lv = c.lvl[i]
+        if lv > al or (lv == al and c.weight[i] < 0.9 * rweight):
+            continue
+        w = c.ndir[i]
+        d = sgn * wp.dot(w, ron)
+        if d <= 0.0 or wp.max(2.0 - 2.0 * d, 0.0) >= maxangle * maxangle:
+            continue
+        ck0 = rop - c.pos[i]
+        if wp.dot(ck0, w) < -c.minarad * c.ambacc:
+            continue
+        d2 = wp.length_sq(ck0)
+        if d2 < bestd:
+            bestd = d2
+            best = i
+    if best < 0:
+        return wp.vec4(0.0)
+    v = c.val[best]
+    return wp.vec4(v[0], v[1], v[2], 1.0)
+
+
 class RecordStore:
     """The records of every level built so far, on the device, with the
     Bvh of their disc boxes rebuilt after each level."""
@@ -141,6 +182,7 @@ class RecordStore:
             setattr(c, name, wp.zeros(self.capacity, dtype=dt, device=device))
         c.ambacc = float(ambacc)
         c.minarad = float(minarad)
+        c.reach = 64.0 * float(minarad)
         c.n = 0
         c.bvh = wp.uint64(0)
         self.cache = c

@@ -172,16 +172,23 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     """-au: test the level's lookup points ``query`` against the records, cluster the uncovered ones into
     new locations and make records there, until at most -au of them is uncovered (or REFINE_PASSES).
     Returns the hemisphere sampler and the uncovered fraction before each pass."""
+    # the coverage is measured on half the points and records are placed among the other half: measured
+    # where they were placed, tiny records (a small -aa) would cover the sample and nothing else
     qpos, qnrm = query
+    ppos, pnrm = qpos[1::2], qnrm[1::2]
+    qpos, qnrm = qpos[0::2], qnrm[0::2]
     uncovered = []
     for refine in range(REFINE_PASSES + 1):
-        if len(qpos) == 0:
+        if len(qpos) == 0 or len(ppos) == 0:
             break
         cov = _covered(store, qpos, qnrm, 1.0 if lv == 0 else wt, lv, device)
         uncovered.append(float(1.0 - cov.mean()))
         if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
             break
-        upos, unrm = qpos[cov == 0], qnrm[cov == 0]
+        pcov = _covered(store, ppos, pnrm, 1.0 if lv == 0 else wt, lv, device)
+        upos, unrm = ppos[pcov == 0], pnrm[pcov == 0]
+        if len(upos) == 0:
+            break
         # as many new records as the level's records so far covered per point, times the uncovered
         # points (at least 64, at most 8 x -ac a pass)
         f = uncovered[-1]
@@ -315,7 +322,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                                                        kernels, counter, device)
             if lv == 1:
                 stats.escape_fraction = max(0.0, 1.0 - len(pos) / max(1, nrays))
-                stats.in_view = _fraction_in_view(view, pos)
+                stats.in_view = _fraction_in_view(view, pos + compiled.origin)
                 if stats.in_view < IN_VIEW:
                     stats.placement = "open"
         if len(queries) == lv:                          # the lookups' points: the candidates
@@ -388,7 +395,9 @@ def records_at(compiled, opts, ropts, pos, nrm, level: int, device, kernels) -> 
     mode = opts.ambmode
     opts.ambmode = AMB_LOOKUP
     counter = wp.zeros(1, dtype=wp.int64, device=device)
-    _add_records(compiled, opts, store, hemis, np.asarray(pos, np.float32), np.asarray(nrm, np.float32), ns, wt,
-                 level, minarad, maxarad, counter, device)
+    _add_records(compiled, opts, store, hemis, np.asarray(np.asarray(pos) - compiled.origin, np.float32),
+                 np.asarray(nrm, np.float32), ns, wt, level, minarad, maxarad, counter, device)
     opts.ambmode = mode
-    return store.numpy()
+    out = store.numpy()
+    out["pos"] = out["pos"] + compiled.origin        # world positions, as given
+    return out

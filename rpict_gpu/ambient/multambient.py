@@ -1,7 +1,8 @@
 """ambient.c ``multambient`` with the irradiance cache, for a diffuse hit
 of the render kernel: the records' value where they cover the point, else a
-final-gather hemisphere at the first bounce (Accelerad's infill, -ag), else
-the constant -av.  In the seed pass (before the cache exists) the first
+final-gather hemisphere at the first bounce (Accelerad's infill, -ag), or
+inside a record's hemisphere the nearest record's value, else the constant
+-av.  In the seed pass (before the cache exists) the first
 diffuse hits are only recorded, as the candidate record locations."""
 
 from __future__ import annotations
@@ -9,7 +10,7 @@ from __future__ import annotations
 import warp as wp
 
 from ..raytree import AMB_SEEDS, OptsGPU
-from .cache import AmbCache, sumambient
+from .cache import AmbCache, nearest_record, sumambient
 from .hemisphere import AmbQueue, hemi_divisions, request_hemisphere
 
 FTINY = 1.0e-6
@@ -30,6 +31,10 @@ def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, 
     s4 = sumambient(cache, p_hit, ron, rn, rweight, adepth)
     if s4[3] > FTINY:
         return wp.vec4(s4[0] / s4[3], s4[1] / s4[3], s4[2] / s4[3], 1.0)
+    if adepth > 0:                              # inside a record's hemisphere: the nearest record
+        n4 = nearest_record(cache, p_hit, ron, rn, rweight, adepth)
+        if n4[3] > 0.0:
+            return wp.vec4(n4[0], n4[1], n4[2], 1.0)
     if adepth == 0 and opts.ambdiv_final > 0:   # the final gather's infill (makeambient, not stored)
         wt = float(1.0)
         if rweight < 0.1:

@@ -1,0 +1,189 @@
+"""Stiff and extreme cases: what must not break, each against real rpict or the analytic value.
+
+Every picture must be finite and non-negative; beyond that each case states its own comparison:
+per pixel with radcompare's tolerances where both programs are deterministic (-ab 0, every pixel
+traced), mean radiance where they sample, the analytic value where there is one."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import radcompare
+from radiance_tools import run
+from rpict_gpu.cli import run as rpict_gpu
+from rpict_gpu.picture import read_picture
+
+COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "40", "-y", "40"]
+ROOM = """
+void plastic white 0 0 5 .7 .7 .7 0 0
+void plastic grey 0 0 5 .4 .45 .5 .03 .1
+void light bright 0 0 3 20 20 20
+!genbox white room 6 6 3 -i
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+!genbox grey block 1 1 1 | xform -t 1.5 3.5 0
+grey sphere ball 0 0 4 4 2 .5 .5
+"""
+VIEW = ["-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
+
+
+def _octree(tmp_path, text, name="s"):
+    rad = tmp_path / f"{name}.rad"
+    rad.write_text(text)
+    oct_path = tmp_path / f"{name}.oct"
+    oct_path.write_bytes(run(["oconv", "-f", str(rad)], cwd=tmp_path))
+    return oct_path
+
+
+def _ours(args, oct_path, tmp_path):
+    out = tmp_path / f"ours{len(list(tmp_path.glob('ours*')))}.hdr"
+    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
+    pix = read_picture(out).pixels
+    assert np.all(np.isfinite(pix)) and pix.min() >= 0.0
+    return pix
+
+
+def _rpict(args, oct_path):
+    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
+
+
+def _agree(ours, theirs, mean_tol=0.01, per_pixel=True):
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
+    if per_pixel:
+        ok, msg = radcompare.check(ours, theirs)
+        assert ok, msg
+
+
+def test_scene_far_from_the_origin_renders_like_the_original(tmp_path):
+    # xform -t 1e5 1e5 0: float32 has ~8 mm of resolution there; the device frame is the scene's centre
+    near = _octree(tmp_path, ROOM, "near")
+    far = _octree(tmp_path, run(["xform", "-t", "100000", "100000", "0", "near.rad"], cwd=tmp_path).decode(), "far")
+    args = COMMON + VIEW + ["-ab", "0"]
+    a = _ours(args + ["-vp", "3", ".3", "1.6"], near, tmp_path)
+    b = _ours(args + ["-vp", "100003", "100000.3", "1.6"], far, tmp_path)
+    _agree(b, _rpict(args + ["-vp", "100003", "100000.3", "1.6"], far))
+    _agree(b, a)
+    # the cache: records and the ambient file in world coordinates
+    amb = tmp_path / "far.amb"
+    cached = ["-ab", "1", "-aa", ".15", "-ad", "256", "-as", "64", "-ar", "32", "-af", str(amb)]
+    c = _ours(COMMON + VIEW + cached + ["-vp", "100003", "100000.3", "1.6"], far, tmp_path)
+    d = _ours(COMMON + VIEW + cached[:-2] + ["-vp", "3", ".3", "1.6"], near, tmp_path)
+    _agree(c, d, mean_tol=0.05, per_pixel=False)
+    from rpict_gpu.ambient.ambfile import read_records
+    pos = read_records(str(amb))["pos"]
+    assert len(pos) > 10 and np.all(np.abs(pos[:, :2] - 100003) < 5)
+
+
+SUN_AND_GLASS = """
+!gensky 6 21 12 +s -a 40 -o 100 -m 105
+skyfunc glow sky_glow 0 0 4 .986 .986 1.205 0
+sky_glow source sky 0 0 4 0 0 1 180
+void plastic ground 0 0 5 .3 .3 .3 0 0
+ground polygon floor 0 0 12 -10 -10 0  10 -10 0  10 10 0  -10 10 0
+void glass pane 0 0 3 .86 .86 .86
+pane polygon window 0 0 12 -1 2 0.01  1 2 0.01  1 2 2  -1 2 2
+"""
+
+
+def test_sun_of_millions_seen_directly_and_through_glass(tmp_path):
+    # gensky's sun is about 6e6 W/sr/m2 in a 0.5 degree disc: a narrow view centred on it, half the
+    # frame seen through a pane
+    text = run(["gensky", "6", "21", "12", "+s", "-a", "40", "-o", "100", "-m", "105"]).decode()
+    sun = [line for line in text.splitlines() if line.strip() and "source sun" in text and line.split()[:1]]
+    d = None
+    for k, line in enumerate(text.splitlines()):
+        if line.startswith("solar source sun"):
+            d = [float(v) for v in text.splitlines()[k + 3].split()[1:4]]
+    assert d is not None and sun
+    oct_path = _octree(tmp_path, SUN_AND_GLASS)
+    eye = np.array([0.0, -1.0, 1.0])
+    at = eye + 5 * np.array(d)
+    args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "48", "-y", "48", "-ab", "0", "-vp", *map(str, eye),
+            "-vd", *map(str, at - eye), "-vu", "0", "0", "1", "-vh", "2", "-vv", "2", "-vs", "0"]
+    ours = _ours(args, oct_path, tmp_path)
+    theirs = _rpict(args, oct_path)
+    assert theirs.max() > 1e6                      # the sun is in the frame
+    _agree(ours, theirs)
+
+
+TINY = """
+void plastic white 0 0 5 .6 .6 .6 0 0
+!genbox white room 4 4 3 -i
+void light ringlight 0 0 3 7500 7500 7500
+ringlight ring halo 0 0 8 2 2 2.9  0 0 -1  0 .02
+void light bulb 0 0 3 2e4 1.8e4 1.5e4
+bulb sphere b1 0 0 4 1 1 2.5 .005
+bulb sphere b2 0 0 4 1.02 1 2.5 .005
+bulb sphere b3 0 0 4 1 1.02 2.5 .005
+bulb sphere b4 0 0 4 3 3 1.2 .003
+"""
+
+
+def test_tiny_intense_sources(tmp_path):
+    # a ring light of radius 0.02 and radiance 7500, and a cluster of 5 mm bulbs of radiance 2e4
+    oct_path = _octree(tmp_path, TINY)
+    args = COMMON + ["-ab", "0", "-vp", "2", ".2", "1.5", "-vd", "0", "1", ".2", "-vu", "0", "0", "1", "-vh", "90",
+                     "-vv", "70"]
+    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+THIN = """
+void plastic white 0 0 5 .7 .7 .7 0 0
+void plastic slat_mat 0 0 5 .8 .8 .8 .02 .05
+void glow sky 0 0 4 2 2 2.5 0
+sky source skysrc 0 0 4 0 0 1 180
+void light sunlight 0 0 3 1e5 1e5 1e5
+sunlight source sun 0 0 4 .3 -.5 .8 .5
+white polygon floor 0 0 12 -3 -3 0  3 -3 0  3 3 0  -3 3 0
+white polygon almost_floor 0 0 12 -1 -1 1e-5  1 -1 1e-5  1 1 1e-5  -1 1 1e-5
+white polygon zero_area 0 0 12 0 0 1  1 0 1  2 0 1  3 0 1
+white polygon collinear 0 0 9 0 0 .5  1 1 .5  2 2 .5
+!genbox slat_mat slat .02 4 .2 | xform -t -.5 -2 1 -a 20 -t .1 0 0
+"""
+
+
+def test_thin_coplanar_and_degenerate_geometry(tmp_path):
+    # 2 cm slats lit by a sun, a polygon 10 microns above another, zero-area and collinear polygons
+    oct_path = _octree(tmp_path, THIN)
+    args = COMMON + ["-ab", "0", "-vp", "1.5", "-4", "3", "-vd", "-.3", "1", "-.6", "-vu", "0", "0", "1",
+                     "-vh", "60", "-vv", "60"]
+    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+def test_grazing_view_along_a_floor(tmp_path):
+    oct_path = _octree(tmp_path, ROOM)
+    args = COMMON + ["-ab", "0", "-vp", "0.2", "3", "0.002", "-vd", "1", "0", "0.0005", "-vu", "0", "0", "1",
+                     "-vh", "60", "-vv", "10"]
+    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+def test_closed_sphere_of_reflectance_095_at_twenty_bounces(tmp_path):
+    # the integrating sphere (tests/test_ambient.py) at rho .95, -ab 20 without the cache: the analytic
+    # 179 Phi / S (1 - rho^21) / (1 - rho) within 3% (the bulb's shadow and sampling noise)
+    rho, R, r0, L, ab = 0.95, 1.0, 0.05, 100.0, 20
+    oct_path = _octree(tmp_path, f"void plastic wall 0 0 5 {rho} {rho} {rho} 0 0\nvoid light lamp 0 0 3 {L} {L} {L}\n"
+                                 f"wall bubble shell 0 0 4 0 0 0 {R}\nlamp sphere bulb 0 0 4 0 0 0 {r0}\n")
+    phi = 4 * math.pi * r0 ** 2 * math.pi * L
+    expected = 179.0 * phi / (4 * math.pi * R ** 2) * (1 - rho ** (ab + 1)) / (1 - rho)
+    args = ["-i", "-ab", str(ab), "-aa", "0", "-ad", "128", "-lw", "1e-6", "-lr", "40", "-ps", "1", "-pj", "0",
+            "-x", "12", "-y", "12", "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120", "-vv", "120"]
+    ours = _ours(args, oct_path, tmp_path)
+    lum = 179.0 * (ours.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065]))
+    assert abs(lum.mean() - expected) <= 0.03 * expected, (lum.mean(), expected)
+
+
+@pytest.mark.parametrize("extra", [["-ad", "1", "-aa", "0"], ["-aa", "1e-3", "-ad", "64"], ["-aa", "1", "-ad", "64"],
+                                   ["-lw", "0", "-aa", "0", "-ad", "16"], ["-lr", "0", "-aa", "0", "-ad", "16"],
+                                   ["-ab", "20", "-aa", "0", "-ad", "4", "-lr", "-30"]],
+                         ids=["ad1", "aa1e-3", "aa1", "lw0", "lr0", "ab20"])
+def test_extreme_options_stay_finite_and_agree_with_rpict(extra, tmp_path):
+    # each must finish, give finite non-negative pixels and a mean within 15% of rpict's (both sample:
+    # with -ad 1 or 4 a picture this small is noisy); -aa 1e-3 and 1 are the cache at its extremes
+    oct_path = _octree(tmp_path, ROOM)
+    args = ["-ps", "1", "-pj", "0", "-x", "24", "-y", "24", "-ab", "2", "-vp", "3", ".3", "1.6", *VIEW, *extra]
+    ours = _ours(args, oct_path, tmp_path)
+    theirs = _rpict(args, oct_path)
+    _agree(ours, theirs, mean_tol=0.15, per_pixel=False)
