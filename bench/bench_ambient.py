@@ -45,6 +45,8 @@ def main():
     ap.add_argument("--rpict-size", default="16x11")
     ap.add_argument("--ref-size", default="64x43")
     ap.add_argument("--bruteforce", action="store_true", help="also run -aa 0 (slow at -ad 3000)")
+    ap.add_argument("--ref-file", default=str(ROOT.parent / "shared" / "refs" / "office-256-ab5.hdr"),
+                    help="the shared reference (../shared does not travel to the GPU machine: copy it)")
     ap.add_argument("--rpict-timeout", type=float, default=400.0)
     ap.add_argument("--shared-ref", action="store_true",
                     help="no real Radiance runs: compare the real office (sky pattern and all) with "
@@ -57,7 +59,9 @@ def main():
     work = Path(tempfile.mkdtemp(prefix="bench_amb_"))
     subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,
                    stdout=subprocess.DEVNULL)
-    shared = ROOT.parent / "shared" / "refs" / "office-256-ab5.hdr"
+    shared = Path(args.ref_file)
+    if args.shared_ref and not shared.exists():
+        sys.exit(f"no reference picture {shared}")
     text = (work / "office.rad").read_text()
     assert "skyfunc glow sky_glow" in text and "skyfunc glow ground_glow" in text
     text = text.replace("skyfunc glow sky_glow", "void glow sky_glow").replace("skyfunc glow ground_glow",

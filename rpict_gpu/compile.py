@@ -567,7 +567,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     table_rows = table.rows
     # the device works about the scene's centre: float32 coordinates 1e5 m from the world's origin would
     # leave millimetres of resolution (Radiance computes in double); positions are moved in double first
-    origin = _centre(vertices, prims)
+    origin = _device_origin(vertices, prims)
     vertices = vertices - origin
     if prims is not None:
         prims = dict(prims, p0=prims["p0"] - origin, lo=prims["lo"] - origin, hi=prims["hi"] - origin)
@@ -591,6 +591,20 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         from .patterns.table import generated_program
         key, program = generated_program(patterns.module_source())
         features |= {"patterns", f"pattern_module:{key}"}
+        # where the patterns are needed, so that only those call sites are compiled
+        chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
+
+        def uses(rows) -> bool:
+            rows = np.asarray(rows, np.int64).reshape(-1)
+            return bool(len(rows) and chained[rows].any())
+        if uses(tri_mat) or (prims is not None and uses(prims["mat"])):
+            features.add("pattern_surfaces")
+        if dsrc is not None and uses(obj_mat[dsrc["obj"]]):
+            features.add("pattern_distant")
+        if uses(srcs.mat):
+            features.add("pattern_sources")
+        if any(c and k == MAT_GLASS for (k, _, _), c in zip(table_rows, table.chains)):
+            features.add("pattern_glass")
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
                                                                          for r in table.chains[i])}
         if textured:
@@ -726,8 +740,11 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                          modifier_names=list(table.modnames), pattern_program=program, origin=origin)
 
 
-def _centre(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
-    """The centre of the geometry's bounds (float64), the device frame's origin."""
+def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
+    """The device frame's origin (float64): the world's, unless the geometry lies farther from it than four
+    times its size, where float32's steps would come near the ray offsets (the size times 1e-5); then the
+    centre of its bounds.  (Near the origin the world frame is kept: its exact zeros decide rays that start
+    on a surface, such as an eye in a room's corner, as Radiance's double precision does.)"""
     los = [vertices.min(axis=0)] if len(vertices) else []
     his = [vertices.max(axis=0)] if len(vertices) else []
     if prims is not None and len(prims["lo"]):
@@ -735,7 +752,11 @@ def _centre(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
         his.append(prims["hi"].max(axis=0))
     if not los:
         return np.zeros(3)
-    return 0.5 * (np.min(los, axis=0) + np.max(his, axis=0))
+    lo, hi = np.min(los, axis=0), np.max(his, axis=0)
+    size = float(np.max(hi - lo))
+    if float(np.max(np.abs(np.r_[lo, hi]))) <= 4.0 * max(size, 1e-30):
+        return np.zeros(3)
+    return 0.5 * (lo + hi)
 
 
 def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1, device, origin) -> None:

@@ -123,8 +123,10 @@ def make_transmit(has_glass: bool, material_pattern=None, has_patterns: bool = F
 
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool = False,
-                material_pattern=None, has_patterns: bool = False):
-    transmit = make_transmit(has_glass, material_pattern, has_patterns)
+                material_pattern=None, has_patterns: bool = False, has_glass_patterns: bool = False):
+    """``has_patterns``: some light source has patterns (its shadow rays evaluate them);
+    ``has_glass_patterns``: some glass has (they change what shadow rays keep through it)."""
+    transmit = make_transmit(has_glass, material_pattern, has_glass_patterns)
     if material_pattern is None:
         from .patterns.apply import make_pattern_apply
         material_pattern = make_pattern_apply(None)
@@ -140,24 +142,29 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         t = wp.vec3(1.0)
         cext = wp.vec3(0.0)
         bent = int(0)
+        reached = int(0)                     # the source, and where (for its patterns)
+        hn = -d_in
+        hp = org
+        ht = FHUGE
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
                 if distant != 0 and wp.max(cext) <= 0.0:
                     if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
-                        if wp.static(has_patterns):   # the source's own patterns (m_light's raytexture)
-                            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, -d, o, FHUGE, 1.0))
-                        return t
-                return wp.vec3(0.0)
+                        reached = 1
+                        hn = -d
+                        hp = o
+                break
             if wp.static(has_dielectric):
                 if wp.max(cext) > 0.0:
                     t = wp.cw_mul(t, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
                                              wp.exp(-cext[2] * h.t)))
             if h.obj == src_obj:
-                if wp.static(has_patterns):
-                    t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, h.normal, o + d * h.t, h.t,
-                                                      -wp.dot(d, h.normal)))
-                return t
+                reached = 1
+                hn = h.normal
+                hp = o + d * h.t
+                ht = h.t
+                break
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
@@ -178,7 +185,14 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if wp.max(t) <= 0.0:
                 return t
             o = o + d * h.t
-        return wp.vec3(0.0)
+        if reached == 0:
+            return wp.vec3(0.0)
+        if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
+            rod = float(1.0)
+            if ht < FHUGE:
+                rod = -wp.dot(d, hn)
+            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, hn, hp, ht, rod))
+        return t
 
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,

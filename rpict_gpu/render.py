@@ -78,7 +78,7 @@ def make_source_ray_kernel(features: frozenset):
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
                                            make_transmit("glass" in features,
                                                          make_pattern_apply(program_for(features)),
-                                                         "patterns" in features))
+                                                         "pattern_glass" in features))
     return _kernels[key]
 
 
@@ -102,16 +102,20 @@ def make_kernel(features: frozenset) -> list:
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
     has_cache = "ambcache" in features
-    has_patterns = "patterns" in features
+    has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
+    has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
     has_textures = "textures" in features
-    material_pattern, material_texture = make_pattern_funcs(program_for(features))
+    material_pattern, raytexture = make_pattern_funcs(program_for(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
+    # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
+    wp.set_module_options({"enable_backward": False}, module=wp.get_module(module))
     extra = os.environ.get("RPICT_GPU_MODULE_OPTIONS")     # for compile-time experiments, e.g. '{"max_unroll": 1}'
     if extra:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
-    direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern, has_patterns)
+    direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
+                         "pattern_sources" in features, "pattern_glass" in features)   # on sources, on glass
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -198,7 +202,7 @@ def make_kernel(features: frozenset) -> list:
                             km = scene.mat_kind[m]
                             if km == MAT_LIGHT or km == MAT_GLOW or km == MAT_SPOT:
                                 lv = light_value(scene, m, 1.0, FHUGE, black_src, opts.dv, d)
-                                if wp.static(has_patterns):     # rayclear: P the origin, N = -D, T huge
+                                if wp.static(has_sky_patterns):     # rayclear: P the origin, N = -D, T huge
                                     lv = wp.cw_mul(lv, material_pattern(scene, m, d, -d, org, FHUGE, 1.0))
                                 color = color + wp.cw_mul(coef, lv)
                 if depth < 0.0:
@@ -240,13 +244,17 @@ def make_kernel(features: frozenset) -> list:
                 tmax = tmax - h.t
                 tacc = tacc + h.t
                 continue
+            pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
+            ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
+            if wp.static(has_patterns):
+                tx = raytexture(scene, m, d, h.normal, p, tacc + h.t, rod)
+                pcol = tx.col
+                ptex = tx.pert
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if depth < 0.0:
                         depth = tacc + h.t
-                    lv = light_value(scene, m, rod, h.t, black_src, opts.dv, d)
-                    if wp.static(has_patterns):
-                        lv = wp.cw_mul(lv, material_pattern(scene, m, d, h.normal, p, tacc + h.t, rod))
+                    lv = wp.cw_mul(light_value(scene, m, rod, h.t, black_src, opts.dv, d), pcol)
                     color = color + wp.cw_mul(coef, lv)
                     end_path = 1
                     continue
@@ -300,10 +308,7 @@ def make_kernel(features: frozenset) -> list:
                     if rod < 0.0:
                         gn = -gn
                         rod = -rod
-                    gcol = scene.mat_color[m]
-                    if wp.static(has_patterns):         # m_glass: patterns change the transmission
-                        gcol = wp.cw_mul(gcol, material_pattern(scene, m, d, h.normal, p, tacc + h.t, -rod))
-                    gc = glass_coefs(gcol, scene.mat_spec[m], rod)
+                    gc = glass_coefs(wp.cw_mul(scene.mat_color[m], pcol), scene.mat_spec[m], rod)  # patterns: transmission
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
@@ -325,12 +330,8 @@ def make_kernel(features: frozenset) -> list:
             # plastic, metal or trans (m_normal)
             if depth < 0.0:
                 depth = tacc + h.t
-            mcolor = scene.mat_color[m]
-            pert = wp.vec3(0.0)                         # the normal's perturbation (r->pert)
-            if wp.static(has_patterns):                 # raytexture, before flipsurface
-                mcolor = wp.cw_mul(mcolor, material_pattern(scene, m, d, h.normal, p, tacc + h.t, rod))
-            if wp.static(has_textures):
-                pert = material_texture(scene, m, d, h.normal, p, tacc + h.t, rod)
+            mcolor = wp.cw_mul(scene.mat_color[m], pcol)
+            pert = ptex                                 # the normal's perturbation (r->pert)
             pn = h.normal
             flipped = int(0)
             if rod < 0.0:
@@ -505,8 +506,21 @@ def make_kernel(features: frozenset) -> list:
 
     @wp.kernel(enable_backward=False, module=module)
     def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, width: int, height: int,
-                      y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64)):
+                      y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64), az: int):
+        """One pixel's path per thread; or, with az > 0, Accelerad's -az seeds: one path per direction of
+        az/2 x az of equal solid angle around the eye (one kernel, so trace_path is compiled once)."""
         tid = wp.tid()
+        one = wp.vec3(1.0)
+        if az > 0:
+            i = tid // az
+            j = tid % az
+            cost = 1.0 - 2.0 * (float(i) + 0.5) / float(az // 2)
+            sint = wp.sqrt(wp.max(0.0, 1.0 - cost * cost))
+            phi = 2.0 * PI * (float(j) + 0.5) / float(az)
+            d = wp.vec3(sint * wp.cos(phi), sint * wp.sin(phi), cost)
+            res_ = trace_path(scene, opts, cache, q, view.vp, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1)
+            wp.atomic_add(nrays, 0, wp.int64(res_.nrays))
+            return
         px = tid % width
         row = tid // width + y0              # 0 = top scanline
         rng = wp.rand_init(opts.seed, tid + y0 * width)
@@ -520,7 +534,6 @@ def make_kernel(features: frozenset) -> list:
             return
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
-        one = wp.vec3(1.0)
         res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1)
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))
@@ -528,23 +541,6 @@ def make_kernel(features: frozenset) -> list:
     kernels = [render_kernel]
     if has_ambient:
         kernels.extend(make_hemisphere_kernels(key, trace_path, module))
-    if has_cache:
-        @wp.kernel(enable_backward=False, module=module)
-        def sphere_seed_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org: wp.vec3,
-                               res: int, nrays: wp.array(dtype=wp.int64)):
-            """Accelerad's -az: seeds from res/2 x res directions of equal solid angle around the eye."""
-            tid = wp.tid()
-            i = tid // res
-            j = tid % res
-            cost = 1.0 - 2.0 * (float(i) + 0.5) / float(res // 2)
-            sint = wp.sqrt(wp.max(0.0, 1.0 - cost * cost))
-            phi = 2.0 * PI * (float(j) + 0.5) / float(res)
-            d = wp.vec3(sint * wp.cos(phi), sint * wp.sin(phi), cost)
-            one = wp.vec3(1.0)
-            res_ = trace_path(scene, opts, cache, q, org, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1)
-            wp.atomic_add(nrays, 0, wp.int64(res_.nrays))
-
-        kernels.append(sphere_seed_kernel)
     _kernels[key] = kernels
     return kernels
 
@@ -622,7 +618,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             q.count.zero_()
             rays_before = int(counter.numpy()[0]) if ambient else 0
             wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, cache, q, width, height, y0,
-                                                       out, counter], device=device)
+                                                       out, counter, 0], device=device)
             if not ambient:
                 break
             accum.zero_()

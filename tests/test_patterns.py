@@ -32,6 +32,7 @@ SKIES = {
     "gensky-uniform": "!gensky 6 21 12 -u -B 20",
     "gendaylit-perez": "!gendaylit 6 21 11.5 -a 40 -o 100 -m 105 -W 600 120",
     "gendaylit-perez-low-sun": "!gendaylit 12 21 13.5 -a 52 -o -5 -m 0 -W 300 200",
+    "gendaylit-perez-colour": "!gendaylit 6 21 11.5 -a 40 -o 100 -m 105 -W 600 120 -C",
 }
 
 

@@ -238,16 +238,30 @@ def make_hemisphere_kernels(key, trace_path, module):
 
     @wp.kernel(enable_backward=False, module=module)
     def sample_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
-                      offs: wp.array(dtype=int), frame_seed: int, val: wp.array(dtype=wp.vec3),
-                      dinv: wp.array(dtype=float), hitp: wp.array(dtype=wp.vec3), okf: wp.array(dtype=int),
-                      nrays: wp.array(dtype=wp.int64)):
-        k = wp.tid()
+                      offs: wp.array(dtype=int), nslots: int, xoffs: wp.array(dtype=int), frame_seed: int,
+                      val: wp.array(dtype=wp.vec3), dinv: wp.array(dtype=float), hitp: wp.array(dtype=wp.vec3),
+                      okf: wp.array(dtype=int), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
+                      nrays: wp.array(dtype=wp.int64), extra: int):
+        """One stratum sample per thread: the strata themselves (extra 0), or ambsupersamp's super-samples
+        (extra 1, thread t of the slots xoffs gives), added to their stratum.  One kernel for both, so that
+        trace_path is compiled once for the hemispheres."""
+        t = wp.tid()
+        k = t
+        if extra != 0:
+            k = find_interval(xoffs, nslots, t)         # the stratum's slot
         lr = find_interval(offs, nreq, k)
         r = r0 + lr
         n = q.ns[r]
         local = k - offs[lr]
-        rng = wp.rand_init(opts.seed, k)
-        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), k, k, rng)
+        rng = wp.rand_init(opts.seed, t)
+        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), t, k, rng)
+        if extra != 0:
+            if s.ok != 0:
+                wp.atomic_add(xval, k, s.color)
+                wp.atomic_add(xok, k, 1)
+                wp.atomic_max(dinv, k, 1.0 / s.zd)
+                wp.atomic_add(nrays, 0, wp.int64(s.nrays))
+            return
         okf[k] = s.ok
         val[k] = s.color
         dinv[k] = 0.0
@@ -335,25 +349,6 @@ def make_hemisphere_kernels(key, trace_path, module):
             e2rem = e2rem - e1[b + k]
 
     @wp.kernel(enable_backward=False, module=module)
-    def supersample_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
-                           offs: wp.array(dtype=int), nslots: int, xoffs: wp.array(dtype=int), frame_seed: int,
-                           xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int), dinv: wp.array(dtype=float),
-                           nrays: wp.array(dtype=wp.int64)):
-        t = wp.tid()
-        k = find_interval(xoffs, nslots, t)             # the stratum's slot
-        lr = find_interval(offs, nreq, k)
-        r = r0 + lr
-        n = q.ns[r]
-        local = k - offs[lr]
-        rng = wp.rand_init(opts.seed, t)
-        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), t, k, rng)
-        if s.ok != 0:
-            wp.atomic_add(xval, k, s.color)
-            wp.atomic_add(xok, k, 1)
-            wp.atomic_max(dinv, k, 1.0 / s.zd)
-            wp.atomic_add(nrays, 0, wp.int64(s.nrays))
-
-    @wp.kernel(enable_backward=False, module=module)
     def finish_kernel(opts: OptsGPU, q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: int,
                       val: wp.array(dtype=wp.vec3), okf: wp.array(dtype=int), xval: wp.array(dtype=wp.vec3),
                       xok: wp.array(dtype=int), hitp: wp.array(dtype=wp.vec3), accum: wp.array(dtype=wp.vec3)):
@@ -395,7 +390,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         if k >= 0:
             qn.coef[i] = qn.coef[i] / float(1 + xok[k])
 
-    _kernels[key] = (sample_kernel, supersample_alloc, supersample_kernel, finish_kernel, share_nested)
+    _kernels[key] = (sample_kernel, supersample_alloc, sample_kernel, finish_kernel, share_nested)
     return _kernels[key]
 
 
@@ -466,8 +461,9 @@ class Hemispheres:
         self.launches += 1
         frame_seed = base_seed * 7919 + 17 * self.launches + 3
         opts.seed = base_seed + 1000003 * self.launches
-        wp.launch(self.sample, dim=total, inputs=[scene, opts, cache, q, qn, a, nreq, offs, frame_seed, self.val,
-                                                  self.dinv, self.hitp, self.okf, nrays], device=dev)
+        wp.launch(self.sample, dim=total, inputs=[scene, opts, cache, q, qn, a, nreq, offs, 0, offs, frame_seed,
+                                                  self.val, self.dinv, self.hitp, self.okf, self.xval, self.xok,
+                                                  nrays, 0], device=dev)
         self.xval.zero_()
         self.xok.zero_()
         wp.launch(self.alloc, dim=nreq, inputs=[opts, q, a, offs, self.val, self.okf, self.e1, self.e2,
@@ -480,8 +476,9 @@ class Hemispheres:
             xoffs = wp.array(xoffs_np, dtype=int, device=dev)
             self.launches += 1
             opts.seed = base_seed + 1000003 * self.launches
-            wp.launch(self.super, dim=nextra, inputs=[scene, opts, cache, q, qn, a, nreq, offs, total, xoffs, frame_seed,
-                                                      self.xval, self.xok, self.dinv, nrays], device=dev)
+            wp.launch(self.super, dim=nextra, inputs=[scene, opts, cache, q, qn, a, nreq, offs, total, xoffs,
+                                                      frame_seed, self.val, self.dinv, self.hitp, self.okf, self.xval,
+                                                      self.xok, nrays, 1], device=dev)
         nested1 = min(int(qn.count.numpy()[0]), qn.capacity)
         if nextra and nested1 > nested0:
             wp.launch(self.share, dim=nested1 - nested0, inputs=[qn, nested0, self.xok], device=dev)

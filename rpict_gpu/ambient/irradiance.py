@@ -276,11 +276,11 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     for _ in range(6):
         q = new_queue(cap, device)
         if az > 1:
-            wp.launch(kernels[-1], dim=nprim, inputs=[compiled.gpu, opts, store.cache, q, view_gpu.vp, az, counter],
-                      device=device)
+            wp.launch(kernels[0], dim=nprim, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
+                                                     counter, az], device=device)
         else:
             wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
-                                                       counter], device=device)
+                                                       counter, 0], device=device)
         nseeds = int(q.count.numpy()[0])
         if nseeds <= cap:
             break
