@@ -390,6 +390,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         if k >= 0:
             qn.coef[i] = qn.coef[i] / float(1 + xok[k])
 
+    # (strata, allocation, super-samples, finish, share): one kernel samples both strata and super-samples
     _kernels[key] = (sample_kernel, supersample_alloc, sample_kernel, finish_kernel, share_nested)
     return _kernels[key]
 
