@@ -1,0 +1,40 @@
+"""The CUDA code the render module compiles to stays small: cold start on a GPU is its NVRTC compile.
+
+Compiled here for sm_90 with the NVRTC that Warp carries (no GPU needed); skipped where this Warp cannot.
+The budgets are about twice today's PTX (438 kB at -ab 0, 876 kB with the ambient kernels, on this scene);
+before trace_path was compiled into fewer kernels and shadow_trans lost its early returns they were
+1319 kB and 5391 kB, with compile times of 41 s and 156 s against 4.7 s and 8.6 s (docs/benchmarks.md).
+"""
+
+from __future__ import annotations
+
+import pytest
+import warp as wp
+
+from radiance_tools import run
+from radparse.octree import read_octree
+from rpict_gpu.compile import compile_scene
+from rpict_gpu.render import make_kernel
+
+SCENE = """
+void plastic white 0 0 5 .7 .7 .7 0 0
+void light bright 0 0 3 20 20 20
+!genbox white room 6 6 3 -i
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+white sphere ball 0 0 4 4 2 .5 .5
+"""
+
+
+@pytest.mark.parametrize("extra, budget_kb", [((), 900), (("ambient", "ambcache"), 1800)], ids=["ab0", "ambient"])
+def test_render_module_ptx_stays_small(extra, budget_kb, tmp_path):
+    (tmp_path / "s.rad").write_text(SCENE)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    oc = read_octree(str(tmp_path / "s.oct"), load_tree=False)
+    comp = compile_scene(oc.scene, "cpu", float(oc.cusize))
+    module = make_kernel(frozenset(comp.features | set(extra)))[0].module
+    try:
+        files = wp.compile_aot_module(module, arch=90, module_dir=str(tmp_path / "aot"), use_ptx=True)
+    except Exception as e:  # noqa: BLE001 - no NVRTC in this Warp
+        pytest.skip(f"cannot compile for CUDA here: {e}")
+    size = sum(f.stat().st_size for f in files) / 1e3
+    assert 50 < size <= budget_kb, f"PTX {size:.0f} kB (budget {budget_kb} kB)"
