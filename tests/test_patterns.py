@@ -268,3 +268,29 @@ def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+TEXDATA = """
+void light bright 0 0 3 40 40 40
+bright sphere lamp 0 0 4 0 -1 3 .25
+void texdata bumps 9 bx by bz bump.dat bump.dat bump2.dat bump.cal Px Py
+0
+0
+bumps plastic bumpy 0 0 5 .6 .5 .4 .03 .02
+bumpy polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+"""
+BUMP_CAL = "bx(a, b, c) = 2 * a;\nby(a, b, c) = 1.5 * (c - b);\nbz(a, b, c) = 0;\n"
+BUMP_DAT = "2\n-4 4 5\n-4 4 4\n0 .2 -.3 .1\n.4 -.2 0 .3\n-.1 .3 .2 -.4\n.2 0 -.2 .1\n.3 -.3 .1 0\n"
+BUMP2_DAT = "2\n-4 4 3\n-4 4 3\n.1 -.2 .3\n0 .2 -.1\n-.3 .1 .2\n"
+
+
+def test_texdata_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
+    # three data arrays (two the same file, one coarser), each value through a 3-argument function (t_data);
+    # strong enough that the untextured floor fails this comparison (rms 0.14 against rpict's textured one)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "bump.cal").write_text(BUMP_CAL)
+    (tmp_path / "bump.dat").write_text(BUMP_DAT)
+    (tmp_path / "bump2.dat").write_text(BUMP2_DAT)
+    view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
+    ours, theirs = _pictures(TEXDATA, tmp_path, COMMON + view)
+    _compare(ours, theirs)

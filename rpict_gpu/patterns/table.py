@@ -34,7 +34,8 @@ from .calcgen import CalcCompiler, emit_function
 # texture: a texfunc, whose value perturbs the normal (t_func.c) rather than multiplying the colour
 PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nexpr=3, ff=3, min=4),
                  "brightdata": dict(ndata=1, ff=2, min=4), "colordata": dict(ndata=3, ff=6, min=8),
-                 "texfunc": dict(nexpr=3, ff=3, min=4, texture=True), "colorpict": dict(ndata=3, ff=4, min=7, pict=True)}
+                 "texfunc": dict(nexpr=3, ff=3, min=4, texture=True), "colorpict": dict(ndata=3, ff=4, min=7, pict=True),
+                 "texdata": dict(ndata=3, ff=6, min=8, texture=True, three_args=True)}
 
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
@@ -172,8 +173,8 @@ class PatternSet:
             outs = [cc.call(sargs[0], [chan[0]], context, where)]
         else:
             outs = []
-            for c in range(3):
-                if c and cc.nparams(sargs[c], context) < 3:
+            for c in range(3):                    # t_data passes all three values to each function
+                if c and cc.nparams(sargs[c], context) < 3 and not kind.get("three_args"):
                     outs.append(cc.call(sargs[c], [chan[c]], context, where))
                 else:
                     outs.append(cc.call(sargs[c], chan, context, where))
