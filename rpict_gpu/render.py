@@ -75,10 +75,10 @@ def make_source_ray_kernel(features: frozenset):
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
+        pattern = make_pattern_apply(program_for(features))
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
-                                           make_transmit("glass" in features,
-                                                         make_pattern_apply(program_for(features)),
-                                                         "pattern_glass" in features))
+                                           make_transmit("glass" in features, pattern, "pattern_glass" in features),
+                                           pattern, "pattern_sources" in features)
     return _kernels[key]
 
 

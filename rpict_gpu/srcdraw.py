@@ -162,7 +162,13 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
     return out
 
 
-def make_shadow_kernel(intersect, has_distant: bool, transmit):
+def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern=None, has_patterns: bool = False):
+    """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
+    (some light source has patterns: rayvalue's shadow ray shades the source with them)."""
+    if material_pattern is None:
+        from .patterns.apply import make_pattern_apply
+        material_pattern = make_pattern_apply(None)
+
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):
@@ -185,11 +191,19 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit):
                     if scene.src_kind[s] == SRC_DISTANT and r.rmax <= 0.0:
                         i = distant_hit(scene, r.dir)
                         if i >= 0 and scene.dsrc_obj[i] == scene.src_obj[s]:
-                            out[k] = wp.cw_mul(tr, scene.src_color[s])
+                            c = scene.src_color[s]
+                            if wp.static(has_patterns):
+                                c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], r.dir, -r.dir, o,
+                                                                  FHUGE, 1.0))
+                            out[k] = wp.cw_mul(tr, c)
                 return
             if h.obj == scene.src_obj[s]:
                 if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
-                    out[k] = wp.cw_mul(tr, scene.src_color[s])
+                    c = scene.src_color[s]
+                    if wp.static(has_patterns):
+                        c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], r.dir, h.normal, o + r.dir * h.t,
+                                                          h.t, -wp.dot(r.dir, h.normal)))
+                    out[k] = wp.cw_mul(tr, c)
                     sm = scene.src_mat[s]
                     if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
                         sp = scene.mat_spot[sm]

@@ -294,3 +294,23 @@ def test_texdata_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
     view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
     ours, theirs = _pictures(TEXDATA, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+SMALL_PATTERNED_SOURCES = """
+void plastic white 0 0 5 .6 .6 .6 0 0
+!genbox white room 4 4 3 -i
+void brightfunc dim 2 .4+.6*abs(Dx) . 0 0
+dim light bulb 0 0 3 2e3 1.8e3 1.5e3
+bulb sphere b1 0 0 4 1 3.8 1.5 .01
+bulb sphere b2 0 0 4 3 3.8 1.2 .008
+"""
+
+
+def test_small_patterned_sources_are_drawn_with_their_patterns(tmp_path, monkeypatch):
+    # sources narrower than a pixel are drawn by srcdraw's shadow rays, which see the source's patterns
+    monkeypatch.chdir(tmp_path)
+    view = ["-vp", "2", ".2", "1.5", "-vd", "0", "1", "0", "-vu", "0", "0", "1", "-vh", "90", "-vv", "70"]
+    ours, theirs = _pictures(SMALL_PATTERNED_SOURCES, tmp_path, COMMON[:6] + ["-x", "40", "-y", "40", "-ab", "0"]
+                             + view)
+    assert theirs.max() > 100 * np.median(theirs)    # the bulbs are drawn
+    _compare(ours, theirs)
