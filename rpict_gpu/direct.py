@@ -83,10 +83,9 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_transmit(has_glass: bool, material_pattern=None, has_patterns: bool = False):
-    if material_pattern is None:
-        from .patterns.apply import make_pattern_apply
-        material_pattern = make_pattern_apply(None)
+def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
+    """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's transmission where
+    ``has_patterns`` (some glass has them)."""
 
     @wp.func
     def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
@@ -122,14 +121,12 @@ def make_transmit(has_glass: bool, material_pattern=None, has_patterns: bool = F
     return transmit
 
 
-def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool = False,
-                material_pattern=None, has_patterns: bool = False, has_glass_patterns: bool = False):
-    """``has_patterns``: some light source has patterns (its shadow rays evaluate them);
-    ``has_glass_patterns``: some glass has (they change what shadow rays keep through it)."""
+def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
+                has_patterns: bool, has_glass_patterns: bool):
+    """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
+    them (its shadow rays evaluate them); ``has_glass_patterns``: some glass has (they change what shadow
+    rays keep through it)."""
     transmit = make_transmit(has_glass, material_pattern, has_glass_patterns)
-    if material_pattern is None:
-        from .patterns.apply import make_pattern_apply
-        material_pattern = make_pattern_apply(None)
 
     @wp.func
     def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

@@ -44,7 +44,7 @@ from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
-from .patterns.apply import make_pattern_apply, make_pattern_funcs
+from .patterns.apply import make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
 
@@ -75,7 +75,7 @@ def make_source_ray_kernel(features: frozenset):
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
-        pattern = make_pattern_apply(program_for(features))
+        pattern = make_pattern_funcs(program_for(features))[0]
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
                                            make_transmit("glass" in features, pattern, "pattern_glass" in features),
                                            pattern, "pattern_sources" in features)

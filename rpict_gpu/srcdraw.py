@@ -162,13 +162,9 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
     return out
 
 
-def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern=None, has_patterns: bool = False):
+def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool):
     """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
     (some light source has patterns: rayvalue's shadow ray shades the source with them)."""
-    if material_pattern is None:
-        from .patterns.apply import make_pattern_apply
-        material_pattern = make_pattern_apply(None)
-
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):

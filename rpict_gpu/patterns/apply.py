@@ -24,23 +24,31 @@ class Texture:
     pert: wp.vec3
 
 
-def make_pattern_apply(program):
-    """``material_pattern(scene, m, d, n, p, t, rod)`` for the generated ``program`` (None: no patterns)."""
-    return make_pattern_funcs(program)[0]
+@wp.func
+def no_texture() -> Texture:
+    """Nothing changed: colour factor 1, no perturbation."""
+    out = Texture()
+    out.col = wp.vec3(1.0)
+    out.pert = wp.vec3(0.0)
+    return out
+
+
+_funcs: dict = {}
 
 
 def make_pattern_funcs(program):
-    """(material_pattern, raytexture) for the generated ``program``: a material's colour factor, and both its
-    colour factor and its normal's perturbation in world space (t_func.c: the texfuncs' values through their
+    """(material_pattern, raytexture) for the generated ``program`` (None: no patterns), made once per program:
+    ``material_pattern(scene, m, d, n, p, t, rod)`` is a material's colour factor, ``raytexture`` both its
+    colour factor and its normal's perturbation in world space (t_func.c: the textures' values through their
     forward transforms), from one pass over its chain."""
+    got = _funcs.get(id(program))
+    if got is not None and got[0] is program:
+        return got[1]
     if program is None:
         @wp.func
         def raytexture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
                        rod: float) -> Texture:
-            out = Texture()
-            out.col = wp.vec3(1.0)
-            out.pert = wp.vec3(0.0)
-            return out
+            return no_texture()
     else:
         @wp.func
         def pattern_ray(scene: SceneGPU, r: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
@@ -66,9 +74,7 @@ def make_pattern_funcs(program):
         @wp.func
         def raytexture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
                        rod: float) -> Texture:
-            out = Texture()
-            out.col = wp.vec3(1.0)
-            out.pert = wp.vec3(0.0)
+            out = no_texture()
             if m < 0:
                 return out
             first = scene.mat_pat_start[m]
@@ -88,4 +94,5 @@ def make_pattern_funcs(program):
                          rod: float) -> wp.vec3:
         return raytexture(scene, m, d, n, p, t, rod).col
 
+    _funcs[id(program)] = (program, (material_pattern, raytexture))
     return material_pattern, raytexture

@@ -99,11 +99,11 @@ class _Thunk:
 
 
 class CalcCompiler:
-    """Expressions of ``defs`` as graphs of ``Node``; ``channel(n)`` gives the node of input channel $n."""
+    """Expressions of ``defs`` as graphs of ``Node`` (input channel $n is a "chan" node; what it reads is
+    the emitter's ``inputs``)."""
 
-    def __init__(self, defs: Definitions, channel=None):
+    def __init__(self, defs: Definitions):
         self.defs = defs
-        self.channel = channel or (lambda n: Node("chan", (), n))
         self._nodes: dict = {}
         self._vars: dict[str, Node] = {}
         self._busy: set[str] = set()
@@ -111,7 +111,7 @@ class CalcCompiler:
 
     # nodes, hash-consed and folded
     def node(self, op: str, *args: Node, val=None) -> Node:
-        if op not in ("if", "select", "const", "chan", "in", "arg", "nargs", "data") and args and \
+        if op not in ("if", "select", "const", "chan", "arg", "nargs", "data") and args and \
                 all(a.const for a in args):
             v = _fold(op, [a.val for a in args])
             if v is not None:
@@ -143,8 +143,7 @@ class CalcCompiler:
         n = self._nodes.get(key)
         if n is None:
             n = Node(op, args, val)
-            self._nodes[key] = n
-            self._nodes[("keep", id(n))] = args      # keep the children alive (ids stay unique)
+            self._nodes[key] = n                     # (kept, so its children and their ids stay alive)
         return n
 
     def const(self, v: float) -> Node:
@@ -165,9 +164,6 @@ class CalcCompiler:
         finally:
             sys.setrecursionlimit(old)
 
-    def variable(self, name: str, context: str = "") -> Node:
-        return self._value(("var", name), _Scope(context), "")
-
     def _value(self, e: tuple, sc: _Scope, where: str) -> Node:
         op = e[0]
         if op == "num":
@@ -177,7 +173,7 @@ class CalcCompiler:
         if op == "missing":
             raise RadError(f'too few arguments to "{e[2]}" (no "{e[1]}")', where or None)
         if op == "chan":
-            return self.channel(e[1])
+            return self.node("chan", val=e[1])
         if op == "var":
             return self._var(e[1], sc, where)
         if op == "neg":
@@ -264,7 +260,7 @@ class CalcCompiler:
         key = (d.name, tuple(id(b) if isinstance(b, Node) else b for b in bound))
         got = self._calls.get(key)
         if got is not None:
-            return got[0]
+            return got
         params = {}
         for k, p in enumerate(d.params):
             if k < len(bound):
@@ -276,7 +272,7 @@ class CalcCompiler:
             else:
                 params[p] = _Thunk(("missing", p, d.name), sc, where)
         v = self._value(d.expr, _Scope(d.context, params, sc.depth + 1), d.where)
-        self._calls[key] = (v, bound)
+        self._calls[key] = v
         return v
 
     def _library_call(self, name: str, args: list, sc: _Scope, where: str) -> Node:
@@ -319,6 +315,15 @@ class CalcCompiler:
 
 
 # ---- code generation -------------------------------------------------------------------------
+
+
+def argument_text(n: Node) -> str | None:
+    """Source text of a pattern's real-argument node (arg(0), arg(k)), or None for another node."""
+    if n.op == "nargs":
+        return "float(na)"
+    if n.op == "arg":
+        return f"cal_arg(args, a0, na, {float(n.val)!r})"
+    return None
 
 _BINARY = {"+": "+", "-": "-", "*": "*", "/": "/"}
 _WARP_UNARY = {"sin": "wp.sin", "cos": "wp.cos", "tan": "wp.tan", "asin": "wp.asin", "acos": "wp.acos",
@@ -389,7 +394,7 @@ class Emitter:
 
     def _emit(self, n: Node) -> str:
         op = n.op
-        if op in ("chan", "in", "arg", "nargs"):
+        if op in ("chan", "arg", "nargs"):
             return self.inputs(n)
         v = self._new()
         if op == "if":

@@ -13,7 +13,7 @@ import numpy as np
 from radparse.calc import Definitions, parse_expression
 from radparse.errors import RadError
 
-from .calcgen import CalcCompiler, emit_function
+from .calcgen import CalcCompiler, argument_text, emit_function
 from .table import load_generated
 
 SIGNATURE = "xin: wp.array2d(dtype=float), row: int, args: wp.array(dtype=float), a0: int, na: int"
@@ -22,11 +22,10 @@ SIGNATURE = "xin: wp.array2d(dtype=float), row: int, args: wp.array(dtype=float)
 def _inputs(n) -> str:
     if n.op == "chan":
         return f"xin[row, {n.val - 1}]"
-    if n.op == "nargs":
-        return "float(na)"
-    if n.op == "arg":
-        return f"cal_arg(args, a0, na, {float(n.val)!r})"
-    raise RadError(f"cannot compile {n.op}")
+    t = argument_text(n)
+    if t is None:
+        raise RadError(f"cannot compile {n.op}")
+    return t
 
 
 def evaluate(exprs: list[str], inputs, files=(), text: str = "", searchpath: str | None = None,

@@ -27,7 +27,7 @@ from radparse.calc import Definitions, context_of, parse_expression, ray_definit
 from radparse.errors import RadError
 from radparse.xform import invxf, xf
 
-from .calcgen import CalcCompiler, emit_function
+from .calcgen import CalcCompiler, argument_text, emit_function
 
 # getfunc's layout of each type's string arguments: expressions first (nexpr) or function names then data
 # files (ndata); ff the function file; min the fewest string arguments (p_func.c, p_data.c)
@@ -61,11 +61,10 @@ def _inputs(n) -> str:
         if t is None:
             raise RadError(f"illegal channel number ${n.val}")
         return t
-    if n.op == "nargs":
-        return "float(na)"
-    if n.op == "arg":
-        return f"cal_arg(args, a0, na, {float(n.val)!r})"
-    raise RadError(f"cannot compile {n.op}")
+    t = argument_text(n)
+    if t is None:
+        raise RadError(f"cannot compile {n.op}")
+    return t
 
 
 class PatternSet:
