@@ -3,8 +3,8 @@
 What is here, in the order the renderer needs it:
 
 - ``MaterialTable``: each surface's material, following the modifier chain
-  as Radiance's ``findmaterial``/``m_alias`` do (patterns are skipped with a
-  warning until the calc-language issue lands);
+  as Radiance's ``findmaterial``/``m_alias`` do, with the pattern rows
+  (rpict_gpu.patterns) that modify each material;
 - ``_add_instances``: instances and meshes flattened into world triangles
   and primitives;
 - ``light_sources``: the direct light sources, set up as ``rt/srcsupp.c``
@@ -54,9 +54,10 @@ PRIM_KINDS = {"sphere": PRIM_SPHERE, "bubble": PRIM_BUBBLE, "cone": PRIM_CONE, "
 
 class MaterialTable:
     """The materials surfaces use, found by following modifier chains as
-    Radiance's ``findmaterial``/``m_alias`` do (patterns are skipped, and
-    named in ``unsupported``, until the calc-language issue lands).  Rows
-    are (kind, reals, object index in its scene); index -1 is void."""
+    Radiance's ``findmaterial``/``m_alias`` do; the patterns and textures on
+    the way (and on the material's own modifier chain) become its chain of
+    pattern rows, and those we cannot compile are named in ``unsupported``.
+    Rows are (kind, reals, object index in its scene); index -1 is void."""
 
     def __init__(self, unsupported: set[str], patterns=None):
         self.rows: list[tuple[int, np.ndarray, int]] = []
@@ -368,7 +369,6 @@ class CompiledScene:
     material_kinds: list = field(default_factory=list)
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
-    pattern_program: object = None             # the generated pattern_program (None: no patterns)
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
 
 
@@ -565,8 +565,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     has_smooth = bool(np.any(tri_normals))
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
-    # the device works about the scene's centre: float32 coordinates 1e5 m from the world's origin would
-    # leave millimetres of resolution (Radiance computes in double); positions are moved in double first
+    # a scene far from the world's origin is moved (in double) to a frame about its centre: float32
+    # coordinates 1e5 m out would leave millimetres of resolution (Radiance computes in double)
     origin = _device_origin(vertices, prims)
     vertices = vertices - origin
     if prims is not None:
@@ -583,13 +583,12 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     if dsrc is not None:
         features.add("distant")
     features |= {name for name, k in _KIND.items() if k in kinds}
-    program = None
     if any(r["scene"] != id(scene) for r in patterns.rows):
         notices.append("patterns inside instances and meshes are evaluated in world coordinates, not the "
                        "instance's (rpict uses the instance's transform)")
     if patterns.rows:
         from .patterns.table import generated_program
-        key, program = generated_program(patterns.module_source())
+        key = generated_program(patterns.module_source())
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
@@ -737,7 +736,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
-                         modifier_names=list(table.modnames), pattern_program=program, origin=origin)
+                         modifier_names=list(table.modnames), origin=origin)
 
 
 def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:

@@ -116,7 +116,8 @@ def test_patterns_are_compiled_only_where_a_scene_uses_them(tmp_path, monkeypatc
     pat.write_text("void brightfunc b 2 stripe check.cal 0 1 3\nb plastic m 0 0 5 .5 .5 .5 0 0\n"
                    "m sphere s 0 0 4 0 0 0 1\n")
     c0 = compile_scene(read_scene([str(plain)]), wp.get_device("cpu"))
-    assert "patterns" not in c0.features and c0.pattern_program is None
+    from rpict_gpu.patterns.table import program_for
+    assert "patterns" not in c0.features and program_for(c0.features) is None
     c1 = compile_scene(read_scene([str(pat)]), wp.get_device("cpu"))
     assert "patterns" in c1.features
     import sys
