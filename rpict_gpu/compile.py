@@ -608,9 +608,15 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                                                                          for r in table.chains[i])}
         if textured:
             features.add("textures")
-        for k in textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}:
-            notices.append(f"texfunc on {next(n for n, v in _KIND.items() if v == k)} is ignored (textures "
-                           "perturb plastic, metal and trans here)")
+        kind_name = {v: n for n, v in _KIND.items()}
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}):
+            notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal and trans here)")
+        patterned = {k for (k, _, _), c in zip(table_rows, table.chains)
+                     if any(not patterns.rows[r]["texture"] for r in c)}
+        for k in sorted(patterned & {MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE}):
+            notices.append(f"patterns on {kind_name[k]} are ignored (rpict applies them to its colour)")
+        if MAT_TRANS in patterned and len(srcs.kind):
+            notices.append("patterns on trans do not change what its shadow rays keep (rpict's do)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
