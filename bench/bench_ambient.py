@@ -1,16 +1,22 @@
-"""Ambient bounces on the GPU machine: error against run time on the office benchmark scene.
+"""Ambient bounces on the GPU machine: error against run time on a benchmark scene, real Radiance beside.
 
-    python bench/bench_ambient.py OUT [--size 256x170] [--acs 1024,4096,16384] [--rpict-size 16x11]
-                                      [--ref-size 64x43]
+    python bench/bench_ambient.py OUT --scene office|hall [--size 1024x768] [--plan PLAN] [--budget S]
+                                  [--ref-file PICTURE | --ref-size 96x64] [--rpict-size 16x11] [--quick]
 
-The office's sky is gensky's skyfunc pattern, which rpict-gpu does not yet apply (the calc-language issue), so
-this bench renders a variant, office_nosky, whose sky and ground glows are plain (their modifier void instead of
-skyfunc): a scene both programs render alike.  Its reference is computed here by real Radiance 6.0a on all the
-host's cores (vwrays | rtrace -n, every rpict option set explicitly) at --ref-size with the paper's rpict settings
-(-ab 5 -ad 3000 -aa 0.05 -lw 0.002); real rpict runs them single-core at --rpict-size, its time scaled per pixel
-to --size (said so in the table).  rpict-gpu runs -ab 5 -ad 3000 -lw 0.002 -aa 0.1 with -ac clusters per level,
-cold (empty kernel cache) once and warm for each -ac, and brute force (-aa 0) once.  Error: mean radiance ratio
-and per-pixel relative RMS against the reference, rpict-gpu's picture filtered down to the reference's size.
+One call of the device machine (10 minutes at most) runs, in this order and in parallel where they can:
+  - the reference: --ref-file, a real Radiance picture whose header carries its command and TIMING= (the office's
+    is ../shared/refs/office-256-ab5.hdr: copy it into bench/, ../shared does not travel), else real Radiance on
+    all but two of the host's cores now (vwrays | rtrace -n, every rpict option set explicitly, since rtrace's
+    defaults differ) at --ref-size with the paper's rpict settings (-ab 5 -ad 3000 -aa 0.05 -lw 0.002);
+  - real rpict, single core, at --rpict-size (its time scaled per pixel to --size, said so), stopped at
+    --rpict-timeout;
+  - rpict-gpu's runs of --plan, in its order, each a command line as a user runs it, until --budget seconds have
+    passed: entries AB:AC[:MODE] with MODE cold (refined, empty kernel cache), refined (the default, coverage
+    refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level) or bf (-aa 0, brute force: the
+    converged reference, whose 16 pixels per reference pixel average its noise down).
+Error of each run: mean radiance ratio and per-pixel relative RMS against the reference (rpict-gpu's picture
+filtered down to its size with pfilt -1), and against the brute-force picture where the plan has one.
+Full results: OUT/results.json (rewritten after every run), OUT/*.hdr; a short table is printed last.
 """
 
 from __future__ import annotations
@@ -30,156 +36,208 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-PAPER = ["-ab", "5", "-ad", "3000", "-lw", "0.002", "-as", "128", "-ar", "64", "-dj", "0", "-ps", "1", "-pj", "0"]
+sys.path.insert(0, str(ROOT / "bench"))
+# the paper's rpict settings (Jones & Reinhart, section 4) and every pixel traced (-ps 1 -pj 0), as rtrace does
+PAPER = ["-ad", "3000", "-lw", "0.002", "-as", "128", "-ar", "64", "-dj", "0", "-ps", "1", "-pj", "0"]
+# rpict's defaults set explicitly (rtrace's differ), for the real Radiance reference and single-core rpict
+RADOPTS = ["-dt", ".05", "-dc", ".5", "-dr", "1", "-ds", ".25", "-dj", "0", "-dp", "512", "-lr", "7", "-ss", "1",
+           "-st", ".15", "-as", "128", "-ar", "64", "-av", "0", "0", "0", "-aw", "0", "-ab", "5", "-ad", "3000",
+           "-aa", "0.05", "-lw", "0.002"]
+DEFAULT_PLAN = ("5:4096:cold,5:256,5:1024,5:4096,5:16384,5:4096:paper,1:4096,2:4096,3:4096,4:4096,"
+                "5:0:bf,5:1024:paper,5:16384:paper")
+CEILING = {"coherent": 1.35e9, "incoherent": 0.51e9}     # Warp's mesh_query_ray on the H100 (the guide)
+
+
+def parse_plan(text):
+    runs = []
+    for entry in filter(None, text.split(",")):
+        ab, ac, *mode = entry.split(":")
+        runs.append((int(ab), int(ac), mode[0] if mode else "refined"))
+    return runs
+
+
+def header_timing(path):
+    """Wall seconds and cores from a Radiance picture's TIMING= line (as ../shared/refs writes it)."""
+    head = Path(path).read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
+    m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(\d+)\s+cores", head)
+    return (float(m.group(1)), int(m.group(2))) if m else (float("nan"), 0)
+
+
+def errors(picture, ref):
+    """Mean radiance ratio and per-pixel relative RMS of picture against ref (same shape), as the paper reports."""
+    if picture.shape != ref.shape:
+        return float("nan"), float("nan")
+    a, b = picture.mean(-1), ref.mean(-1)
+    rel = np.abs(a - b) / np.maximum(0.5 * (a + b), 1e-3 * b.mean())
+    return float(picture.mean() / ref.mean()), float(np.sqrt(np.mean(rel ** 2)))
 
 
 def main():
-    sys.path.insert(0, str(ROOT / "bench"))
     from bench_direct import radiance_env, start_timed, timed
     from rpict_gpu.picture import read_picture
 
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out")
-    ap.add_argument("--size", default="256x170")
-    ap.add_argument("--acs", default="1024,4096,16384")
+    ap.add_argument("--scene", default="office", choices=["office", "hall"])
+    ap.add_argument("--size", default="1024x768")
+    ap.add_argument("--plan", default=DEFAULT_PLAN)
+    ap.add_argument("--budget", type=float, default=480.0, help="start no rpict-gpu run after this many seconds")
+    ap.add_argument("--ref-file", help="a real Radiance reference picture with TIMING= in its header")
+    ap.add_argument("--ref-size", default="96x64")
     ap.add_argument("--rpict-size", default="16x11")
-    ap.add_argument("--ref-size", default="64x43")
-    ap.add_argument("--bruteforce", action="store_true", help="also run -aa 0 (slow at -ad 3000)")
-    ap.add_argument("--ref-file", default=str(ROOT.parent / "shared" / "refs" / "office-256-ab5.hdr"),
-                    help="the shared reference (../shared does not travel to the GPU machine: copy it)")
-    ap.add_argument("--rpict-timeout", type=float, default=400.0)
-    ap.add_argument("--shared-ref", action="store_true",
-                    help="no real Radiance runs: compare the real office (sky pattern and all) with "
-                         "../shared/refs/office-256-ab5.hdr, whose header gives Radiance's time")
+    ap.add_argument("--rpict-timeout", type=float, default=300.0)
+    ap.add_argument("--ref-timeout", type=float, default=520.0, help="stop computing the reference after this")
+    ap.add_argument("--quick", action="store_true", help="-ad 32 -as 8 everywhere: a check of this script on a CPU")
     args = ap.parse_args()
+    t0 = time.perf_counter()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     W, H = map(int, args.size.split("x"))
+    paper, radopts = list(PAPER), list(RADOPTS)
+    if args.quick:
+        for opts in (paper, radopts):
+            opts[opts.index("-ad") + 1], opts[opts.index("-as") + 1] = "32", "8"
     env = radiance_env()
     work = Path(tempfile.mkdtemp(prefix="bench_amb_"))
     subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,
                    stdout=subprocess.DEVNULL)
-    shared = Path(args.ref_file)
-    if args.shared_ref and not shared.exists():
-        sys.exit(f"no reference picture {shared}")
-    text = (work / "office.rad").read_text()
-    assert "skyfunc glow sky_glow" in text and "skyfunc glow ground_glow" in text
-    text = text.replace("skyfunc glow sky_glow", "void glow sky_glow").replace("skyfunc glow ground_glow",
-                                                                               "void glow ground_glow")
-    (work / "office_nosky.rad").write_text(text)
-    _, proc = timed(["oconv", "office.rad" if args.shared_ref else "office_nosky.rad"], env, work)
-    (work / "office.oct").write_bytes(proc.stdout)
-    rw, rh = map(int, args.rpict_size.split("x"))
-    fw, fh = map(int, args.ref_size.split("x"))
-    radopts = ["-dt", ".05", "-dc", ".5", "-dr", "1", "-ds", ".25", "-dj", "0", "-dp", "512", "-lr", "7", "-ss", "1",
-               "-st", ".15", "-as", "128", "-ar", "64", "-av", "0", "0", "0", "-aw", "0", "-ab", "5", "-ad", "3000",
-               "-aa", "0.05", "-lw", "0.002"]
+    scene = args.scene
+    _, proc = timed(["oconv", f"{scene}.rad"], env, work)
+    (work / f"{scene}.oct").write_bytes(proc.stdout)
+    vf = f"{scene}.vf"
+
     ncpu = os.cpu_count() or 1
-    ref_cmd = (f"vwrays -ff -vf office.vf -x {fw} -y {fh} | rtrace -n {ncpu} -ffc "
-               f"$(vwrays -d -vf office.vf -x {fw} -y {fh}) {' '.join(radopts)} office.oct")
-    if args.shared_ref:
-        fw, fh = 256, 170
+    if args.ref_file:
+        ref_path = Path(args.ref_file)
+        ref_s, ref_cores = header_timing(ref_path)
         ref_job = None
     else:
-        ref_job = start_timed(["sh", "-c", ref_cmd], env, work, work / "ref.hdr")
-    # real rpict, single core, at a size that fits the command limit, beside our runs (16 cores: no contention)
-    rpict_job = start_timed(["rpict", "-vf", "office.vf", "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1",
-                             "-pj", "0", "office.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
-    ref = None
+        fw, fh = map(int, args.ref_size.split("x"))
+        ref_cores = max(1, ncpu - 2)        # two cores left for rpict and rpict-gpu's host side
+        ref_cmd = (f"vwrays -ff -vf {vf} -x {fw} -y {fh} | rtrace -n {ref_cores} -ffc "
+                   f"$(vwrays -d -vf {vf} -x {fw} -y {fh}) {' '.join(radopts)} {scene}.oct")
+        ref_path = work / "ref.hdr"
+        ref_job = start_timed(["sh", "-c", ref_cmd], env, work, ref_path, timeout=args.ref_timeout)
+    rw, rh = map(int, args.rpict_size.split("x"))
+    rpict_job = start_timed(["rpict", "-vf", vf, "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1", "-pj", "0",
+                             f"{scene}.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
+
     # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
-    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                                                              capture_output=True,
-                            text=True).stdout.strip()
+    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    card = "cpu"
+    try:
+        import warp as wp
+        wp.config.quiet = True
+        wp.init()
+        card = wp.get_cuda_device().name if wp.is_cuda_available() else "cpu"
+    except Exception:                       # noqa: BLE001 - the table is still useful without it
+        pass
     cache = work / "warpcache"
     genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
-    rows = []
+    results = {"card": card, "commit": commit, "scene": scene, "size": [W, H], "quick": args.quick,
+               "ref": str(args.ref_file or ref_cmd), "ref_s": ref_s if args.ref_file else None,
+               "ref_cores": ref_cores, "rpict_small": [rw, rh], "runs": []}
+    rows = results["runs"]
 
-    def ours(label, extra, cold=False):
-        p = work / f"{label}.hdr"
-        p.unlink(missing_ok=True)
-        if cold:
+    def save():
+        (out / "results.json").write_text(json.dumps(results, indent=1))
+
+    def small(picture_path, like):
+        """picture_path filtered down to the reference's size, as floats."""
+        h, w = like.shape[:2]
+        data = subprocess.run(["pfilt", "-1", "-x", str(w), "-y", str(h), str(picture_path)], env=env,
+                              capture_output=True, check=True).stdout
+        return read_picture(data).pixels.astype(np.float64)
+
+    def ours(ab, ac, mode):
+        label = f"ab{ab}_ac{ac}_{mode}" if mode != "bf" else f"ab{ab}_bruteforce"
+        extra = ["-ab", str(ab)] + (["-aa", "0"] if mode == "bf" else ["-aa", "0.1", "-ac", str(ac)])
+        if mode == "paper":
+            extra += ["-au", "1"]
+        if mode == "cold":
             shutil.rmtree(cache, ignore_errors=True)
+        p = work / f"{label}.hdr"
         t = time.perf_counter()
-        pr = subprocess.run([sys.executable, "-m", "rpict_gpu", "-vf", "office.vf", "-x", str(W), "-y", str(H),
-                             *PAPER, *extra, "-t", "1000", "-o", str(p), "office.oct"], cwd=work, env=genv,
+        pr = subprocess.run([sys.executable, "-m", "rpict_gpu", "-vf", vf, "-x", str(W), "-y", str(H), *paper,
+                             *extra, "-t", "1000", "-o", str(p), f"{scene}.oct"], cwd=work, env=genv,
                             capture_output=True, text=True)
         dt = time.perf_counter() - t
-        if pr.returncode != 0:
-            raise RuntimeError(pr.stderr[-3000:])
-        stage = {k: float(v) for k, v in re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", pr.stderr)}
-        rays = re.search(r"; (\d+) rays in", pr.stderr)
-        r = {"label": label, "args": extra, "wall_s": dt, "stages_s": stage, "rays": int(rays.group(1)) if rays else 0,
-             "stderr": pr.stderr[-4000:], "picture": p}
+        r = {"label": label, "ab": ab, "ac": ac, "mode": mode, "args": extra, "wall_s": dt,
+             "rc": pr.returncode, "stderr": pr.stderr[-4000:]}
+        if pr.returncode == 0:
+            r["stages_s"] = {k: float(v) for k, v in
+                             re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", pr.stderr)}
+            m = re.search(r"; (\d+) rays in", pr.stderr)
+            r["rays"] = int(m.group(1)) if m else 0
+            shutil.copy(p, out / f"{label}.hdr")
         rows.append(r)
-        shutil.copy(p, out / f"{label}.hdr")
-        if ref is not None:
-            error(r)
-        (out / "partial.json").write_text(json.dumps(rows, indent=1, default=str))
-        print(f"RUN {label} wall={dt:.2f}s render={stage.get('render', float('nan')):.2f}s "
-              f"mean_ratio={r.get('mean_ratio', float('nan')):.4f} rel_rms={r.get('rel_rms', float('nan')):.4f}",
-              flush=True)
-        return r
+        save()
+        print(f"RUN {label} rc={pr.returncode} wall={dt:.2f}s "
+              f"render={r.get('stages_s', {}).get('render', float('nan')):.2f}s", flush=True)
 
-    def error(r):
-        if "picture" not in r:
-            return
-        small = subprocess.run(["pfilt", "-1", "-x", str(fw), "-y", str(fh), str(r.pop("picture"))],
-                               env=env, capture_output=True, check=True).stdout
-        img = read_picture(small).pixels.astype(np.float64)
-        if img.shape != ref.shape:
-            r["mean_ratio"] = r["rel_rms"] = float("nan")
-            return
-        m1, m2 = img.mean(axis=(0, 1)), ref.mean(axis=(0, 1))
-        a, b = img.mean(-1), ref.mean(-1)
-        rel = np.abs(a - b) / np.maximum(0.5 * (a + b), 1e-3 * b.mean())
-        r["mean_ratio"] = float((m1 / m2).mean())
-        r["rel_rms"] = float(np.sqrt(np.mean(rel ** 2)))
+    for ab, ac, mode in parse_plan(args.plan):
+        if time.perf_counter() - t0 > args.budget:
+            print(f"budget of {args.budget:.0f} s spent: skipping the rest of the plan", flush=True)
+            break
+        ours(ab, ac, mode)
 
-    acs = [int(a) for a in args.acs.split(",") if a]
-    if args.shared_ref:
-        ref_s, ncpu = 1074.0, 16                        # its TIMING= line: rtrace -n 16 on the H100 host
-        ref = read_picture(shared).pixels.astype(np.float64)
-    ours(f"cache_ac{acs[0]}_cold", ["-aa", "0.1", "-ac", str(acs[0])], cold=True)
-    print(f"RPICT so far: {'finished' if rpict_job.done() else 'running'}", flush=True)
-    for ac in acs:                  # the paper's method (-au 1) and refined to 0.5% uncovered (the default)
-        ours(f"cache_ac{ac}_paper", ["-aa", "0.1", "-ac", str(ac), "-au", "1"])
-        ours(f"cache_ac{ac}_refined", ["-aa", "0.1", "-ac", str(ac)])
-    if args.bruteforce:
-        ours("bruteforce_aa0", ["-aa", "0"])
-    if not args.shared_ref:
-        ref_s = ref_job.result()
-        ref = read_picture(work / "ref.hdr").pixels.astype(np.float64)
-        shutil.copy(work / "ref.hdr", out / "ref_nosky.hdr")
+    # the reference and real rpict (both started at the beginning)
+    if ref_job is not None:
+        if not ref_job.done():
+            print("waiting for the real Radiance reference ...", flush=True)
+        results["ref_s"] = ref_job.result()
+        if np.isfinite(results["ref_s"]):
+            shutil.copy(ref_path, out / "ref.hdr")
+        else:
+            print(f"the reference did not finish in {args.ref_timeout:.0f} s", flush=True)
+    bf = next((r for r in rows if r["mode"] == "bf" and r["rc"] == 0), None)
+    if np.isfinite(results["ref_s"]):
+        ref = read_picture(ref_path.read_bytes()).pixels.astype(np.float64)
+    else:                                   # no real reference: compare with the brute-force picture only
+        fw, fh = map(int, args.ref_size.split("x"))
+        ref = np.zeros((fh, fw, 3)) if bf is None else small(out / f"{bf['label']}.hdr", np.zeros((fh, fw, 3)))
+    rh_, rw_ = ref.shape[:2]
     rpict_s = rpict_job.result()
     rpict_done = bool(np.isfinite(rpict_s))
     rpict_scaled = rpict_s / (rw * rh) * W * H if rpict_done else float("nan")
+    ref_scaled = results["ref_s"] / (rw_ * rh_) * W * H      # the reference's time scaled to --size
+    results.update(rpict_small_s=rpict_s, rpict_finished=rpict_done, rpict_scaled_s=rpict_scaled,
+                   ref_size=[rw_, rh_], ref_scaled_s=ref_scaled, elapsed_s=time.perf_counter() - t0)
+    bf_small = small(out / f"{bf['label']}.hdr", ref) if bf else None
     for r in rows:
-        error(r)
-    results = {"card": None, "commit": commit, "size": [W, H], "ref_size": [fw, fh], "ref_s": ref_s, "ref_cores": ncpu,
-               "rpict_small": [rw, rh], "rpict_small_s": rpict_s, "rpict_finished": rpict_done,
-               "rpict_scaled_s": rpict_scaled, "runs": rows}
-    try:
-        import warp as wp
-        wp.config.log_level = wp.LOG_WARNING
-        wp.init()
-        results["card"] = wp.get_cuda_device().name if wp.is_cuda_available() else "cpu"
-    except Exception:                       # noqa: BLE001 - the table is still useful
-        pass
-    (out / "results.json").write_text(json.dumps(results, indent=1))
-    refname = "../shared/refs/office-256-ab5.hdr (the real office)" if args.shared_ref else "office_nosky, this run"
-    print(f"\ncard: {results['card']}   commit: {commit}   size: {W}x{H}   reference: {refname} {fw}x{fh}, "
-          f"rtrace -n {ncpu} in {ref_s:.0f} s")
-    if args.shared_ref:
-        print(f"Radiance: the reference's rtrace -n 16, {ref_s:.0f} s at 256x170 (its header)")
-    print(f"real rpict single core, this run: {rpict_s:.1f} s at {rw}x{rh}"
-          + (f", scaled per pixel to {W}x{H}: {rpict_scaled:.0f} s" if rpict_done else " (did not finish)"))
-    ref16 = ref_s * (W * H) / (fw * fh)
-    print(f"{'run':24} {'wall s':>8} {'render s':>9} {'x 1 core':>9} {'x rtrace -n':>11} {'mean ratio':>11} "
-          f"{'rel RMS':>8}")
+        if r["rc"] != 0:
+            continue
+        img = small(out / f"{r['label']}.hdr", ref)
+        r["mean_ratio"], r["rel_rms"] = errors(img, ref) if np.isfinite(results["ref_s"]) else (np.nan, np.nan)
+        if bf_small is not None:
+            r["mean_ratio_bf"], r["rel_rms_bf"] = errors(img, bf_small)
+        render = r["stages_s"].get("render", float("nan"))
+        r["rays_per_s"] = r["rays"] / render if render > 0 else float("nan")
+    save()
+
+    print(f"\ncard: {card}   commit: {commit}   scene: {scene}   size: {W}x{H}" + ("   QUICK (-ad 32)" if args.quick
+                                                                                  else ""))
+    print(f"reference: {'the file ' + str(args.ref_file) if args.ref_file else 'computed in this run'}, "
+          f"{rw_}x{rh_}, real Radiance on {ref_cores} cores in {results['ref_s']:.0f} s "
+          f"(scaled per pixel to {W}x{H}: {ref_scaled:.0f} s)")
+    print(f"real rpict, single core, this run: " + (f"{rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: "
+                                                     f"{rpict_scaled:.0f} s" if rpict_done else
+                                                     f"did not finish {rw}x{rh} in {args.rpict_timeout:.0f} s"))
+    print(f"{'run':22} {'wall s':>7} {'kern s':>6} {'rend s':>7} {'x rpict':>8} {'x ref':>6} {'mean/ref':>8} "
+          f"{'rms/ref':>7} {'mean/bf':>7} {'rms/bf':>6} {'Grays/s':>7}")
     for r in rows:
-        print(f"{r['label']:24} {r['wall_s']:8.2f} {r['stages_s'].get('render', float('nan')):9.2f} "
-              f"{rpict_scaled / r['wall_s']:9.1f} {ref16 / r['wall_s']:11.1f} {r['mean_ratio']:11.4f} "
-              f"{r['rel_rms']:8.4f}")
+        if r["rc"] != 0:
+            print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
+            continue
+        st = r["stages_s"]
+        print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
+              f"{st.get('render', float('nan')):7.2f} {rpict_scaled / r['wall_s']:8.1f} "
+              f"{ref_scaled / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
+              f"{r.get('mean_ratio_bf', float('nan')):7.4f} {r.get('rel_rms_bf', float('nan')):6.4f} "
+              f"{r['rays_per_s'] / 1e9:7.3f}")
+    print(f"(ceiling, Warp's mesh_query_ray on a 276k-triangle room, H100: {CEILING['coherent'] / 1e9:.2f} G rays/s "
+          f"coherent, {CEILING['incoherent'] / 1e9:.2f} incoherent)")
 
 
 if __name__ == "__main__":
