@@ -65,6 +65,7 @@ class MaterialTable:
         self.patterns = patterns
         self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
         self.alt: dict[int, int] = {}           # illum row -> its alternate material row
+        self.notes: set[str] = set()            # differences from rpict to warn about
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
 
@@ -126,9 +127,17 @@ class MaterialTable:
                 else:
                     self.unsupported.add(name)
                 break
+            if self._is_mix(scene, m):
+                rows, material = self._mix(scene, m)
+                if material is not None:         # raymixture would shade a material: we take one side's
+                    m = material
+                    continue
+                pre += rows
+                m = int(omod[m])
+                continue
             row = self._pattern(scene, m)
             if row is None:
-                self.unsupported.add(name)       # a texture, mixture or data pattern
+                self.unsupported.add(name)       # a pattern or texture type we do not compile
             else:
                 pre.append(row)
             m = int(omod[m])
@@ -144,6 +153,61 @@ class MaterialTable:
             return None
         return self.patterns.row(scene, m)
 
+    def _is_mix(self, scene: Scene, m: int) -> bool:
+        from .patterns.table import PATTERN_TYPES
+        return self.patterns is not None and PATTERN_TYPES.get(ot.OTYPES[int(scene.otype[m])], {}).get("mix", False)
+
+    def _mix(self, scene: Scene, m: int) -> tuple[list[int], int | None]:
+        """A mixture (mx_func.c, mx_data.c) as pattern rows: its own row (the coefficient), then its foreground's
+        and its background's chains (raymixture mixes their colour factors and perturbations by it; the row's
+        ``mixlen`` says how long each is).  Where a side reaches a material, raymixture shades both sides; we
+        cannot yet, so the result is ([], the modifier to follow instead: the foreground's if it reaches a
+        material, else the background's), said in ``notes``."""
+        what, where = scene.describe(m), scene.where(m)
+        sides, material = [], None
+        for name in [str(a) for a in scene.sargs[m][:2]]:
+            if name == "void":
+                sides.append([])
+                continue
+            mm = scene.lastmod(m, name)
+            if mm == ot.OVOID:
+                raise RadError(f'{what}: undefined modifier "{name}"', where)
+            rows = self._pattern_only_chain(scene, mm)
+            if rows is None:
+                material = mm if material is None else material
+                rows = []
+            sides.append(rows)
+        if len(sides) < 2:
+            raise RadError(f"{what}: bad # arguments", where)
+        if material is not None:
+            self.notes.add(f"{what} mixes materials, which rpict-gpu cannot yet: it uses "
+                           f"{scene.describe(material)} alone")
+            return [], material
+        row = self.patterns.row(scene, m)
+        self.patterns.rows[row]["mixlen"] = (len(sides[0]), len(sides[1]))
+        return [row] + sides[0] + sides[1], None
+
+    def _pattern_only_chain(self, scene: Scene, m: int) -> list[int] | None:
+        """rayshade's walk from modifier ``m`` when it meets only patterns and textures: their rows (a nested
+        mixture is not supported: named in ``unsupported``, and skipped); None where it reaches a material."""
+        rows = []
+        for _ in range(10000):
+            if m == ot.OVOID:
+                return rows
+            t = int(scene.otype[m])
+            if t == ot.MOD_ALIAS or ot.ismaterial(t):
+                return None
+            if self._is_mix(scene, m):
+                self.unsupported.add("a mixture inside a mixture")
+            else:
+                row = self._pattern(scene, m)
+                if row is None:
+                    self.unsupported.add(ot.OTYPES[t])
+                else:
+                    rows.append(row)
+            m = int(scene.omod[m])
+        raise RadError(f"modifier loop at {scene.describe(m)}", scene.where(m))
+
     def _note_modifiers(self, scene: Scene, m: int) -> list[int]:
         """The pattern rows of a material's own modifier chain (as Radiance's
         raytexture applies it); what we cannot compile is named in ``unsupported``."""
@@ -151,6 +215,13 @@ class MaterialTable:
         for _ in range(10000):
             if m == ot.OVOID:
                 return rows
+            if self._is_mix(scene, m):
+                got, material = self._mix(scene, m)
+                rows += got
+                if material is not None:
+                    self.unsupported.add("a mixture of materials modifying a material")
+                m = int(scene.omod[m])
+                continue
             row = self._pattern(scene, m)
             if row is None:
                 self.unsupported.add(ot.OTYPES[int(scene.otype[m])])
@@ -336,8 +407,10 @@ class SceneGPU:
     pat_t: wp.array(dtype=wp.vec3)             # and its translation
     pat_sca: wp.array(dtype=float)             # its scale
     pat_data: wp.array(dtype=wp.vec3i)         # its data arrays in pdat (brightdata, colordata)
-    pat_texture: wp.array(dtype=wp.int32)      # 1: a texture (its value perturbs the normal)
+    pat_texture: wp.array(dtype=wp.int32)      # 1: a texture (its value perturbs the normal), 2: a mixture
     pat_fm: wp.array(dtype=wp.mat33)           # a texture's forward transform over its scale (t_func.c)
+    pat_nfore: wp.array(dtype=wp.int32)        # a mixture: how many rows of its foreground, then of its
+    pat_nback: wp.array(dtype=wp.int32)        # background, follow it in pat_chain (0 for other rows)
     pdat: PatData
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
@@ -608,6 +681,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                                                                          for r in table.chains[i])}
         if textured:
             features.add("textures")
+        if any(r["mix"] for r in patterns.rows):
+            features.add("pattern_mix")
         kind_name = {v: n for n, v in _KIND.items()}
         for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal and trans here)")
@@ -739,6 +814,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.src_circ = i1(srcs.circ)
     g.src_mat = i1(srcs.mat)
     g.eps = float(cube_size) * 1e-6
+    notices += sorted(table.notes)
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
@@ -786,7 +862,9 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
                             np.float32).reshape(-1, 3), wp.vec3, device)
     g.pat_sca = f1(np.array([r["sca"] for r in rows]))
     g.pat_data = _arr(np.array([r["data"] for r in rows], np.int32).reshape(-1, 3), wp.vec3i, device)
-    g.pat_texture = i1(np.array([int(r["texture"]) for r in rows], np.int32))
+    g.pat_texture = i1(np.array([2 if r["mix"] else int(r["texture"]) for r in rows], np.int32))
+    g.pat_nfore = i1(np.array([r["mixlen"][0] for r in rows], np.int32))
+    g.pat_nback = i1(np.array([r["mixlen"][1] for r in rows], np.int32))
     fm = np.array([np.asarray(r["fxfm"])[:3, :3].T / r["fsca"] for r in rows], np.float32).reshape(-1, 3, 3)
     g.pat_fm = _arr(fm, wp.mat33, device)
     g.pdat = _data_tables(patterns.data, f1, i1)

@@ -75,7 +75,7 @@ def make_source_ray_kernel(features: frozenset):
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
-        pattern = make_pattern_funcs(program_for(features))[0]
+        pattern = make_pattern_funcs(program_for(features), "pattern_mix" in features)[0]
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
                                            make_transmit("glass" in features, pattern, "pattern_glass" in features),
                                            pattern, "pattern_sources" in features)
@@ -105,7 +105,7 @@ def make_kernel(features: frozenset) -> list:
     has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
     has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
     has_textures = "textures" in features
-    material_pattern, raytexture = make_pattern_funcs(program_for(features))
+    material_pattern, raytexture = make_pattern_funcs(program_for(features), "pattern_mix" in features)
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)

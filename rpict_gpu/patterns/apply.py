@@ -36,12 +36,13 @@ def no_texture() -> Texture:
 _funcs: dict = {}
 
 
-def make_pattern_funcs(program):
-    """(material_pattern, raytexture) for the generated ``program`` (None: no patterns), made once per program:
+def make_pattern_funcs(program, mix: bool = False):
+    """(material_pattern, raytexture) for the generated ``program`` (None: no patterns), made once per program
+    (``mix``: the scene has mixtures, whose rows are followed by their foreground's and background's):
     ``material_pattern(scene, m, d, n, p, t, rod)`` is a material's colour factor, ``raytexture`` both its
     colour factor and its normal's perturbation in world space (t_func.c: the textures' values through their
     forward transforms), from one pass over its chain."""
-    got = _funcs.get(id(program))
+    got = _funcs.get((id(program), mix))
     if got is not None and got[0] is program:
         return got[1]
     if program is None:
@@ -72,21 +73,57 @@ def make_pattern_funcs(program):
             return pr
 
         @wp.func
+        def apply_row(scene: SceneGPU, r: int, out: Texture, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                      rod: float) -> Texture:
+            """One pattern or texture row applied to ``out`` (skipped where its value is not finite)."""
+            v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+                        scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+            res = Texture()
+            res.col = out.col
+            res.pert = out.pert
+            if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
+                if scene.pat_texture[r] == 1:
+                    res.pert = out.pert + scene.pat_fm[r] * v     # disp . fxp.xfm / fxp.sca
+                else:
+                    res.col = wp.cw_mul(out.col, v)
+            return res
+
+        @wp.func
+        def apply_rows(scene: SceneGPU, k0: int, k1: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                       rod: float) -> Texture:
+            out = no_texture()
+            for k in range(k0, k1):
+                out = apply_row(scene, scene.pat_chain[k], out, d, n, p, t, rod)
+            return out
+
+        @wp.func
         def raytexture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
                        rod: float) -> Texture:
             out = no_texture()
             if m < 0:
                 return out
-            first = scene.mat_pat_start[m]
-            for k in range(first, first + scene.mat_pat_count[m]):
+            k = int(scene.mat_pat_start[m])
+            end = k + scene.mat_pat_count[m]
+            while k < end:
                 r = scene.pat_chain[k]
-                v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
-                            scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
-                if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
-                    if scene.pat_texture[r] != 0:
-                        out.pert = out.pert + scene.pat_fm[r] * v     # disp . fxp.xfm / fxp.sca
-                    else:
-                        out.col = wp.cw_mul(out.col, v)
+                k += 1
+                if wp.static(mix):
+                    if scene.pat_texture[r] == 2:
+                        nf = scene.pat_nfore[r]
+                        nb = scene.pat_nback[r]
+                        # raymixture: the foreground's and background's colour factors and perturbations mixed
+                        # by the coefficient, bounded to [0, 1] (mx_func: skipped on a compute error)
+                        v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+                                    scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+                        if wp.isfinite(v[0]):
+                            c = wp.clamp(v[0], 0.0, 1.0)
+                            fore = apply_rows(scene, k, k + nf, d, n, p, t, rod)
+                            back = apply_rows(scene, k + nf, k + nf + nb, d, n, p, t, rod)
+                            out.col = wp.cw_mul(out.col, c * fore.col + (1.0 - c) * back.col)
+                            out.pert = out.pert + c * fore.pert + (1.0 - c) * back.pert
+                        k += nf + nb
+                        continue
+                out = apply_row(scene, r, out, d, n, p, t, rod)
             return out
 
     @wp.func
@@ -94,5 +131,5 @@ def make_pattern_funcs(program):
                          rod: float) -> wp.vec3:
         return raytexture(scene, m, d, n, p, t, rod).col
 
-    _funcs[id(program)] = (program, (material_pattern, raytexture))
+    _funcs[(id(program), mix)] = (program, (material_pattern, raytexture))
     return material_pattern, raytexture

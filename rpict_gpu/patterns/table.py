@@ -32,11 +32,15 @@ from .calcgen import CalcCompiler, argument_text, emit_function
 
 # getfunc's layout of each type's string arguments: expressions first (nexpr) or function names then data
 # files (ndata); ff the function file; min the fewest string arguments (p_func.c, p_data.c)
-# texture: a texfunc, whose value perturbs the normal (t_func.c) rather than multiplying the colour
+# texture: a texfunc, whose value perturbs the normal (t_func.c) rather than multiplying the colour;
+# mix: a mixture (mx_func.c, mx_data.c), whose first two string arguments name its foreground and background
+# modifiers and whose value (the first of the three) is the coefficient; the layout is of the arguments after those
 PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nexpr=3, ff=3, min=4),
                  "brightdata": dict(ndata=1, ff=2, min=4), "colordata": dict(ndata=3, ff=6, min=8),
                  "texfunc": dict(nexpr=3, ff=3, min=4, texture=True), "colorpict": dict(ndata=3, ff=4, min=7, pict=True),
-                 "texdata": dict(ndata=3, ff=6, min=8, texture=True, three_args=True)}
+                 "texdata": dict(ndata=3, ff=6, min=8, texture=True, three_args=True),
+                 "mixfunc": dict(nexpr=1, ff=1, min=2, mix=True), "mixdata": dict(ndata=1, ff=2, min=4, mix=True),
+                 "mixpict": dict(ndata=1, ff=2, min=5, pict=True, mix=True)}
 
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
@@ -97,7 +101,7 @@ class PatternSet:
             return got
         name = ot.OTYPES[int(scene.otype[obj])]
         kind = PATTERN_TYPES[name]
-        sargs = [str(s) for s in scene.sargs[obj]]
+        sargs = [str(s) for s in scene.sargs[obj]][2 if kind.get("mix") else 0:]
         where = scene.where(obj)
         what = scene.describe(obj)
         if len(sargs) < kind["min"]:
@@ -134,7 +138,8 @@ class PatternSet:
             self._program_of[src] = prog
         self.rows.append(dict(prog=prog, reals=np.asarray(scene.reals(obj), np.float64), xfm=bxp.xfm,
                               sca=abs(bxp.sca), name=what, scene=id(scene), data=data,
-                              texture=bool(kind.get("texture")), fxfm=fxp.xfm, fsca=abs(fxp.sca)))
+                              texture=bool(kind.get("texture")), fxfm=fxp.xfm, fsca=abs(fxp.sca),
+                              mix=bool(kind.get("mix")), mixlen=(0, 0)))
         self._row_of[key] = len(self.rows) - 1
         return len(self.rows) - 1
 
@@ -143,9 +148,9 @@ class PatternSet:
         function (sargs[0], or sargs[0..2]).  Returns (outputs, data array ids, index after the expressions)."""
         cc = self._compiler
         ndata, ff = kind["ndata"], kind["ff"]
-        if kind.get("pict"):                      # colorpict: one picture, its red, green and blue
-            files = [sargs[3]] * 3
-            ids = self._picture(sargs[3])
+        if kind.get("pict"):                      # colorpict, mixpict: one picture, its red, green and blue
+            files = [sargs[ndata]] * 3
+            ids = self._picture(sargs[ndata])
         else:
             files = sargs[ndata:2 * ndata]
             ids = []
@@ -169,8 +174,8 @@ class PatternSet:
         for c, f in enumerate(files):                     # "same data": the red channel's value
             same = c and f == files[0] and not kind.get("pict")
             chan.append(chan[0] if same else cc.node("data", *coords, val=c))
-        if ndata == 1:
-            outs = [cc.call(sargs[0], [chan[0]], context, where)]
+        if ndata == 1:                            # mixpict's function takes the picture's three values
+            outs = [cc.call(sargs[0], chan if kind.get("pict") else [chan[0]], context, where)]
         else:
             outs = []
             for c in range(3):                    # t_data passes all three values to each function

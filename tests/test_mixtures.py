@@ -1,0 +1,132 @@
+"""Mixtures (mixfunc, mixdata, mixpict) against real rpict.
+
+rt/mx_func.c and mx_data.c compute a coefficient and call raymixture, which mixes the foreground's and the
+background's pattern colours and normal perturbations by it (bounded to [0, 1]).  Pictures are -ab 0 with every
+pixel traced, compared per pixel with radcompare's tolerances and by mean radiance within 1%, as the other
+pattern tests do.  A mixture of materials (raymixture shading both) is not built yet: it must say so."""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+
+from radiance_tools import SCENES
+from test_patterns import COMMON, _compare, _pictures
+
+MIXED = """
+void light bright 0 0 3 40 40 40
+bright sphere lamp 0 0 4 0 -1 3 .25
+void colorfunc warm 4 1 .55 .3 .
+0
+0
+void colorfunc cool 6 .3 .6 1 . -rz 20
+0
+0
+void mixfunc blend 6 warm cool smooth mix.cal -s 1.5
+0
+1 .8
+blend plastic floorpaint 0 0 5 .7 .7 .7 .02 .05
+floorpaint polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void plastic wallpaint 0 0 5 .6 .6 .6 0 0
+wallpaint mixfunc checks 4 void warm checker mix.cal
+0
+0
+checks polygon wall 0 0 12 -4 3 0  4 3 0  4 3 3  -4 3 3
+void texfunc ripple 4 rx ry rz mix.cal
+0
+0
+void mixfunc bumpmix 4 ripple void smooth mix.cal
+0
+1 1
+bumpmix metal mirrorish 0 0 5 .8 .8 .85 .9 0
+mirrorish polygon side 0 0 12 3.5 -4 0  3.5 3 0  3.5 3 3  3.5 -4 3
+"""
+MIX_CAL = """
+smooth = A1 * (.5 + .5 * sin(2 * Px) * cos(3 * Py)) + .3;
+checker = if(sin(PI * Px) * sin(PI * Pz), 1, 0);
+rx = .08 * sin(9 * Pz);
+ry = .06 * cos(7 * Px);
+rz = 0;
+ramp(v) = 2 * v - .3;
+"""
+
+DATA_AND_PICTURE = """
+void light bright 0 0 3 30 30 30
+bright sphere lamp 0 0 4 0 0 3 .3
+void colorfunc warm 4 1 .55 .3 .
+0
+0
+void brightfunc dark 2 .25 .
+0
+0
+void mixdata spots 7 warm dark ramp mix.dat mix.cal Px Py
+0
+0
+spots plastic floorpaint 0 0 5 .8 .8 .8 0 0
+floorpaint polygon floor 0 0 12 -4 -4 0  4 -4 0  0 4 0  -4 4 0
+void mixpict photo 7 warm void grey flower.hdr . .3+Px/3 .2+Py/2.5
+0
+0
+photo plastic canvas 0 0 5 .9 .9 .9 0 0
+canvas polygon floor2 0 0 12 0 4 0  4 -4 0  4 4 0  0 4 0
+"""
+MIX_DAT = "2\n-4 4 5\n-4 4 4\n0 .2 .9 .1\n.4 .6 0 .3\n.1 .3 .7 .4\n.2 0 .8 .1\n.5 .3 .1 1\n"
+VIEW = ["-vp", "0", "-6", "3", "-vd", "0", "1", "-.45", "-vu", "0", "0", "1", "-vh", "75", "-vv", "65"]
+
+
+def test_mixfunc_of_patterns_textures_and_void_matches_rpict(tmp_path, monkeypatch):
+    # a smooth mixture of two colour patterns (its own transform and real argument) on a material's
+    # modifier chain, a sharp checker between void and a pattern between a surface and its material, and a
+    # texture mixed with void (half the perturbation) on a pure metal
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mix.cal").write_text(MIX_CAL)
+    ours, theirs = _pictures(MIXED, tmp_path, COMMON + VIEW)
+    _compare(ours, theirs)
+    # the mixture matters here: the picture without it (the foreground alone) fails this comparison
+    other = tmp_path / "alone"
+    other.mkdir()
+    shutil.copy(tmp_path / "mix.cal", other / "mix.cal")
+    monkeypatch.chdir(other)
+    alone, _ = _pictures(MIXED.replace("blend plastic", "warm plastic"), other, COMMON + VIEW)
+    assert np.abs(alone.mean() / theirs.mean() - 1) > 0.02 or not _passes(alone, theirs)
+
+
+def _passes(ours, theirs) -> bool:
+    try:
+        _compare(ours, theirs)
+    except AssertionError:
+        return False
+    return True
+
+
+def test_mixdata_and_mixpict_match_rpict(tmp_path, monkeypatch):
+    # a 2-D data array through a one-argument function; a picture's three values through rayinit.cal's grey
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mix.cal").write_text(MIX_CAL)
+    (tmp_path / "mix.dat").write_text(MIX_DAT)
+    shutil.copy(SCENES / "radiance-test" / "flower.hdr", tmp_path / "flower.hdr")
+    ours, theirs = _pictures(DATA_AND_PICTURE, tmp_path, COMMON + VIEW)
+    _compare(ours, theirs)
+
+
+def test_mixture_of_materials_says_what_it_uses(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mix.cal").write_text(MIX_CAL)
+    scene = """
+void light bright 0 0 3 30 30 30
+bright sphere lamp 0 0 4 0 0 3 .3
+void plastic red 0 0 5 .8 .1 .1 0 0
+void plastic blue 0 0 5 .1 .1 .8 0 0
+void mixfunc both 4 red blue checker mix.cal
+0
+0
+both polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+"""
+    from rpict_gpu.cli import run as rpict_gpu
+    from radiance_tools import run
+    (tmp_path / "s.rad").write_text(scene)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
+    assert rpict_gpu([*COMMON, *VIEW, "-o", str(tmp_path / "o.hdr"), "s.oct"]) == 0
+    err = capsys.readouterr().err
+    assert 'mixfunc "both" mixes materials' in err and 'plastic "red" alone' in err
