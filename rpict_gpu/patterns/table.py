@@ -6,7 +6,10 @@ real arguments, and its function-space transform (rt/func.c ``getfunc``:
 the inverse of the transform arguments).  Each material row has the chain of
 pattern rows that ``raytexture`` and ``rayshade`` would apply to it; a
 pattern multiplies the material's colour (p_func.c, p_data.c), a texture
-adds to its normal's perturbation (t_func.c, t_data.c).
+adds to its normal's perturbation (t_func.c, t_data.c).  A mixture's row
+(mx_func.c, mx_data.c) gives the coefficient; in a chain it is followed by
+its foreground's and its background's rows (``mixlen`` long), which
+raytexture mixes by it as raymixture does.
 
 The generated module is written to the kernel cache folder under a name
 that is the hash of its source, so an unchanged scene reuses its compiled
