@@ -381,6 +381,14 @@ class SceneGPU:
     prim_al: wp.array(dtype=float)             # axis length
     prim_r0: wp.array(dtype=float)             # radius (sphere), r0 (cone, ring)
     prim_r1: wp.array(dtype=float)
+    tri_inst: wp.array(dtype=wp.int32)         # each surface's placement, -1 at the top level (empty unless
+    prim_inst: wp.array(dtype=wp.int32)        # patterns inside instances need it)
+    inst_m: wp.array(dtype=wp.mat33)           # a placement's world-to-object transform (o_instance's
+    inst_t: wp.array(dtype=wp.vec3)            # r->rox->b) from the device frame: M p + t, and its scale
+    inst_sca: wp.array(dtype=float)
+    tri_uv0: wp.array(dtype=wp.vec2)           # mesh corner (u, v) (empty unless patterns read Lu, Lv)
+    tri_uv1: wp.array(dtype=wp.vec2)
+    tri_uv2: wp.array(dtype=wp.vec2)
     dsrc_dir: wp.array(dtype=wp.vec3)          # distant sources (any material)
     dsrc_ss2: wp.array(dtype=float)
     dsrc_obj: wp.array(dtype=wp.int32)
@@ -405,6 +413,7 @@ class SceneGPU:
     pat_args: wp.array(dtype=float)
     pat_m: wp.array(dtype=wp.mat33)            # world to function space: v -> pat_m v (transposed xfm)
     pat_t: wp.array(dtype=wp.vec3)             # and its translation
+    pat_t0: wp.array(dtype=wp.vec3)            # the translation alone, after a placement's transform
     pat_sca: wp.array(dtype=float)             # its scale
     pat_data: wp.array(dtype=wp.vec3i)         # its data arrays in pdat (brightdata, colordata)
     pat_texture: wp.array(dtype=wp.int32)      # 1: a texture (its value perturbs the normal), 2: a mixture
@@ -528,16 +537,30 @@ class Geometry:
     tri_mat: list = field(default_factory=list)
     tri_obj: list = field(default_factory=list)
     tri_normals: list = field(default_factory=list)   # (T, 3, 3) corner normals, zero if none
+    tri_inst: list = field(default_factory=list)      # each triangle's placement (-1: the top level)
+    tri_uv: list = field(default_factory=list)        # (T, 3, 2) corner (u, v) of meshes, zero if none
     prims: list = field(default_factory=list)
+    placements: list = field(default_factory=list)    # each instance's or mesh's world-to-object transform
     nvert: int = 0
 
-    def add_triangles(self, v, idx, mat, obj, normals=None) -> None:
+    def add_triangles(self, v, idx, mat, obj, normals=None, inst: int = -1, uv=None) -> None:
         self.vertices.append(np.asarray(v, np.float64))
         self.indices.append(np.asarray(idx, np.int64) + self.nvert)
         self.tri_mat.append(np.asarray(mat, np.int32))
         self.tri_obj.append(np.asarray(obj, np.int32))
         self.tri_normals.append(np.zeros((len(idx), 3, 3)) if normals is None else normals)
+        self.tri_inst.append(np.full(len(idx), inst, np.int32))
+        self.tri_uv.append(np.zeros((len(idx), 3, 2)) if uv is None else uv)
         self.nvert += len(v)
+
+    def placement(self, chain: list) -> int:
+        """A new placement: the world-to-object transform of ``chain`` (innermost first), as o_instance's
+        r->rox->b, which setfunc puts before a pattern's own (func.c)."""
+        inv, isca = np.eye(4), 1.0
+        for xf in chain:                      # b = the outermost's inverse first, the innermost's last
+            inv, isca = xf.inv @ inv, isca * xf.isca
+        self.placements.append((inv, isca))
+        return len(self.placements) - 1
 
 
 def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupported: set, xfs: list,
@@ -545,10 +568,12 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
     """Instances and meshes of ``scene`` flattened into ``geo`` (not light
     sources: Radiance ignores them as sources).  ``override``: the material
     of an enclosing instance whose modifier is not void (instance.c: it
-    replaces every material inside)."""
+    replaces every material inside).  Each is a placement, in whose object
+    coordinates its surfaces' patterns are evaluated."""
     from radparse.instance import resolve_instances
     for inst in resolve_instances(scene, loader):
         chain = [inst.xf] + xfs
+        place = geo.placement(chain)
         mod = int(scene.omod[inst.index])
         ovr = override
         if ovr is None and mod != ot.OVOID:
@@ -565,9 +590,10 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
             for xf in chain:
                 v = xf.points(v)
             idx = t.indices[:, ::-1] if sum(x.mirrored for x in chain) % 2 else t.indices
-            geo.add_triangles(v, idx, mats, np.full(len(mats), -1))
+            geo.add_triangles(v, idx, mats, np.full(len(mats), -1), inst=place)
             if pr is not None:
                 q = _transform_prims(pr, chain)
+                q["inst"] = np.full(len(pr["obj"]), place, np.int32)
                 q["mat"] = (np.full(len(pr["obj"]), ovr, np.int32) if ovr is not None
                             else table.of_objects(sub, pr["obj"]))
                 q["obj"] = np.full(len(pr["obj"]), -1, np.int32)
@@ -596,7 +622,11 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
                 n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
                 smooth = mesh.has_normal[mesh.triangles].all(axis=1)
                 corner = np.where(smooth[:, None, None], n[idx], 0.0)
-            geo.add_triangles(v, idx, mats, np.full(len(mats), -1), corner)
+            uv = None
+            if mesh.uv is not None:           # o_mesh: (u, v) interpolated where all three corners have one
+                has = mesh.has_uv[mesh.triangles].all(axis=1)
+                uv = np.where(has[:, None, None], mesh.uv[idx], 0.0)
+            geo.add_triangles(v, idx, mats, np.full(len(mats), -1), corner, inst=place, uv=uv)
 
 
 def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None) -> CompiledScene:
@@ -626,6 +656,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     geo.add_triangles(tris.vertices, tris.indices, obj_mat[tris.obj], tris.obj)
     if prims is not None:
         prims["mat"] = obj_mat[prims["obj"]]
+        prims["inst"] = np.full(len(prims["obj"]), -1, np.int32)
         geo.prims.append(prims)
     if np.any((scene.otype == ot.OBJ_INSTANCE) | (scene.otype == ot.OBJ_MESH)):
         from radparse.instance import InstanceLoader
@@ -636,6 +667,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     tri_obj = np.concatenate(geo.tri_obj)
     tri_normals = np.concatenate(geo.tri_normals)
     has_smooth = bool(np.any(tri_normals))
+    tri_inst = np.concatenate(geo.tri_inst)
+    tri_uv = np.concatenate(geo.tri_uv)
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
     # a scene far from the world's origin is moved (in double) to a frame about its centre: float32
@@ -656,9 +689,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     if dsrc is not None:
         features.add("distant")
     features |= {name for name, k in _KIND.items() if k in kinds}
-    if any(r["scene"] != id(scene) for r in patterns.rows):
-        notices.append("patterns inside instances and meshes are evaluated in world coordinates, not the "
-                       "instance's (rpict uses the instance's transform)")
     if patterns.rows:
         from .patterns.table import generated_program
         key = generated_program(patterns.module_source())
@@ -671,6 +701,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             return bool(len(rows) and chained[rows].any())
         if uses(tri_mat) or (prims is not None and uses(prims["mat"])):
             features.add("pattern_surfaces")
+        if uses(tri_mat[tri_inst >= 0]) or (prims is not None and uses(prims["mat"][prims["inst"] >= 0])):
+            features.add("pattern_instances")     # patterns in an instance's or mesh's coordinates
+            if np.any(tri_uv[tri_inst >= 0]):
+                features.add("mesh_uv")           # and meshes' local coordinates (Lu, Lv)
         if dsrc is not None and uses(obj_mat[dsrc["obj"]]):
             features.add("pattern_distant")
         if uses(srcs.mat):
@@ -727,7 +761,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     else:
         g.prim_bvh = wp.uint64(0)
         prims = {k: np.zeros((0, 3) if k in ("p0", "axis") else 0) for k in
-                 ("type", "obj", "mat", "p0", "axis", "al", "r0", "r1")}
+                 ("type", "obj", "mat", "p0", "axis", "al", "r0", "r1", "inst")}
     g.prim_type = i1(prims["type"])
     g.prim_obj = i1(prims["obj"])
     g.prim_mat = i1(prims["mat"])
@@ -736,6 +770,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.prim_al = f1(prims["al"])
     g.prim_r0 = f1(prims["r0"])
     g.prim_r1 = f1(prims["r1"])
+    _placement_arrays(g, geo.placements, tri_inst, prims["inst"], tri_uv, "pattern_instances" in features,
+                      "mesh_uv" in features, origin, f1, i1, device)
     if dsrc is not None:
         g.dsrc_dir = f3(dsrc["direction"])
         g.dsrc_ss2 = f1(dsrc["ss2"])
@@ -840,6 +876,24 @@ def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
     return 0.5 * (lo + hi)
 
 
+def _placement_arrays(g: SceneGPU, placements: list, tri_inst, prim_inst, tri_uv, needed: bool, uv: bool,
+                      origin, f1, i1, device) -> None:
+    """Each surface's placement and each placement's world-to-object transform as M p + t from the device
+    frame, with its scale (only where patterns inside instances need them, else empty), and meshes' corner
+    (u, v) where their patterns read Lu and Lv."""
+    n = len(placements) if needed else 0
+    g.tri_inst = i1(tri_inst if needed else np.zeros(0))
+    g.prim_inst = i1(prim_inst if needed else np.zeros(0))
+    g.inst_m = _arr(np.array([b[:3, :3].T for b, _ in placements[:n]], np.float32).reshape(-1, 3, 3), wp.mat33,
+                    device)
+    g.inst_t = _arr(np.array([origin @ b[:3, :3] + b[3, :3] for b, _ in placements[:n]],
+                             np.float32).reshape(-1, 3), wp.vec3, device)
+    g.inst_sca = f1(np.array([sca for _, sca in placements[:n]]))
+    corners = tri_uv if uv else np.zeros((0, 3, 2))
+    for c in range(3):
+        setattr(g, f"tri_uv{c}", _arr(np.asarray(corners[:, c], np.float32).reshape(-1, 2), wp.vec2, device))
+
+
 def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1, device, origin) -> None:
     """The pattern rows and each material row's chain of them, on the device (a point of the device frame
     p maps to function space as M p + t, t including the frame's origin)."""
@@ -858,6 +912,8 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
     g.pat_args = f1(np.concatenate([r["reals"] for r in rows]) if len(rows) else np.zeros(0))
     m = np.array([np.asarray(r["xfm"])[:3, :3].T for r in rows], np.float32).reshape(-1, 3, 3)
     g.pat_m = _arr(m, wp.mat33, device)
+    g.pat_t0 = _arr(np.array([np.asarray(r["xfm"])[3, :3] for r in rows], np.float32).reshape(-1, 3), wp.vec3,
+                    device)                  # without the device frame's origin, after a placement's transform
     g.pat_t = _arr(np.array([np.asarray(r["xfm"])[3, :3] + origin @ np.asarray(r["xfm"])[:3, :3] for r in rows],
                             np.float32).reshape(-1, 3), wp.vec3, device)
     g.pat_sca = f1(np.array([r["sca"] for r in rows]))

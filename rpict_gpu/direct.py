@@ -113,7 +113,7 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
                     return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
                 gcol = scene.mat_color[m]
                 if wp.static(has_patterns):
-                    gcol = wp.cw_mul(gcol, material_pattern(scene, m, d, h.normal, o + d * h.t, h.t, rod))
+                    gcol = wp.cw_mul(gcol, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod))
                 gc = glass_coefs(gcol, scene.mat_spec[m], wp.abs(rod))
                 return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
@@ -188,7 +188,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             rod = float(1.0)
             if ht < FHUGE:
                 rod = -wp.dot(d, hn)
-            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], d, hn, hp, ht, rod))
+            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], -1, d, hn, hp, ht, rod))
         return t
 
     @wp.func

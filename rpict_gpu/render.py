@@ -66,7 +66,12 @@ _kernels: dict = {}
 
 def _intersect_for(features: frozenset):
     prim_kinds = frozenset(features & {"sphere", "bubble", "cone", "cup", "cylinder", "tube", "ring"})
-    return make_intersect("mesh" in features, prim_kinds)
+    return make_intersect("mesh" in features, prim_kinds, "pattern_instances" in features)
+
+
+def _pattern_funcs_for(features: frozenset):
+    """(material_pattern, raytexture) of the scene's patterns (rpict_gpu.patterns.apply)."""
+    return make_pattern_funcs(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
 
 
 def make_source_ray_kernel(features: frozenset):
@@ -75,7 +80,7 @@ def make_source_ray_kernel(features: frozenset):
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
-        pattern = make_pattern_funcs(program_for(features), "pattern_mix" in features)[0]
+        pattern = _pattern_funcs_for(features)[0]
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
                                            make_transmit("glass" in features, pattern, "pattern_glass" in features),
                                            pattern, "pattern_sources" in features)
@@ -105,7 +110,8 @@ def make_kernel(features: frozenset) -> list:
     has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
     has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
     has_textures = "textures" in features
-    material_pattern, raytexture = make_pattern_funcs(program_for(features), "pattern_mix" in features)
+    has_mesh_uv = "mesh_uv" in features                  # meshes' local coordinates, for Lu and Lv
+    material_pattern, raytexture = _pattern_funcs_for(features)
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -203,7 +209,7 @@ def make_kernel(features: frozenset) -> list:
                             if km == MAT_LIGHT or km == MAT_GLOW or km == MAT_SPOT:
                                 lv = light_value(scene, m, 1.0, FHUGE, black_src, opts.dv, d)
                                 if wp.static(has_sky_patterns):     # rayclear: P the origin, N = -D, T huge
-                                    lv = wp.cw_mul(lv, material_pattern(scene, m, d, -d, org, FHUGE, 1.0))
+                                    lv = wp.cw_mul(lv, material_pattern(scene, m, -1, d, -d, org, FHUGE, 1.0))
                                 color = color + wp.cw_mul(coef, lv)
                 if depth < 0.0:
                     depth = FHUGE
@@ -247,7 +253,12 @@ def make_kernel(features: frozenset) -> list:
             pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
             if wp.static(has_patterns):
-                tx = raytexture(scene, m, d, h.normal, p, tacc + h.t, rod)
+                uv = wp.vec2(0.0)
+                if wp.static(has_mesh_uv):              # o_mesh: the corners' (u, v) interpolated
+                    if h.face >= 0 and h.inst >= 0:
+                        uv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
+                              + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
+                tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
                 pcol = tx.col
                 ptex = tx.pert
             if wp.static(has_light):

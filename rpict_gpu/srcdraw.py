@@ -189,7 +189,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                         if i >= 0 and scene.dsrc_obj[i] == scene.src_obj[s]:
                             c = scene.src_color[s]
                             if wp.static(has_patterns):
-                                c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], r.dir, -r.dir, o,
+                                c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, r.dir, -r.dir, o,
                                                                   FHUGE, 1.0))
                             out[k] = wp.cw_mul(tr, c)
                 return
@@ -197,7 +197,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                 if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
                     c = scene.src_color[s]
                     if wp.static(has_patterns):
-                        c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], r.dir, h.normal, o + r.dir * h.t,
+                        c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, r.dir, h.normal, o + r.dir * h.t,
                                                           h.t, -wp.dot(r.dir, h.normal)))
                     out[k] = wp.cw_mul(tr, c)
                     sm = scene.src_mat[s]

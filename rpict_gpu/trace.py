@@ -36,6 +36,7 @@ class Hit:
     face: int       # triangle index, -1 for an analytic primitive
     u: float        # barycentric weights of the triangle's corners 0 and 1
     v: float
+    inst: int       # the placement (instance or mesh) hit, -1 at the top level (with_inst only)
 
 
 @wp.func
@@ -71,6 +72,7 @@ def prim_hit(scene: SceneGPU, i: int, t: float, n: wp.vec3, flat: int) -> Hit:
     out.normal = n
     out.flat = flat
     out.face = -1
+    out.inst = -1
     return out
 
 
@@ -161,7 +163,7 @@ def hit_ring(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: 
     return prim_hit(scene, i, t, n, 1)
 
 
-def make_intersect(has_mesh: bool, prim_kinds: frozenset):
+def make_intersect(has_mesh: bool, prim_kinds: frozenset, with_inst: bool = False):
     has_prims = bool(prim_kinds)
     has_sph = bool(prim_kinds & {"sphere", "bubble"})
     has_conic = bool(prim_kinds & {"cone", "cup", "cylinder", "tube"})
@@ -176,6 +178,7 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
         h.mat = -1
         h.flat = 0
         h.face = -1
+        h.inst = -1
         if wp.static(has_mesh):
             q = wp.mesh_query_ray(scene.mesh, org + d * tmin, d, tmax - tmin)
             if q.result:
@@ -188,11 +191,14 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
                 h.face = q.face
                 h.u = q.u
                 h.v = q.v
+                if wp.static(with_inst):
+                    h.inst = scene.tri_inst[q.face]
         if wp.static(has_prims):
             query = wp.bvh_query_ray(scene.prim_bvh, org, d)
             i = int(0)
             while wp.bvh_query_next(query, i):
                 kind = scene.prim_type[i]
+                t_before = h.t
                 if wp.static(has_sph):
                     if kind == PRIM_SPHERE or kind == PRIM_BUBBLE:
                         h = hit_sphere(scene, i, org, d, tmin, tmax, h)
@@ -202,6 +208,9 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset):
                 if wp.static(has_ring):
                     if kind == PRIM_RING:
                         h = hit_ring(scene, i, org, d, tmin, h)
+                if wp.static(with_inst):
+                    if h.t < t_before:                  # this primitive is the nearest so far
+                        h.inst = scene.prim_inst[i]
         return h
 
     return intersect

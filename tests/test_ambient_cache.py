@@ -57,7 +57,7 @@ def _lookamb(path) -> np.ndarray:
 
 def test_records_match_radiance(table_room):
     """makeambient's record at a point: real rtrace -ab 1 -aa .1 -ad 1024 -as 256 -ar 256 makes one where
-    the ray lands; ours at the same point and normal has the same value (3%) and Hessian radii (20%)."""
+    the ray lands; ours at the same point and normal has the same value (3%) and Hessian radii (30%)."""
     opts = ["-ab", "1", "-aa", ".1", "-ad", "1024", "-as", "256", "-ar", "256"]
     theirs = []
     for k, (x, y) in enumerate(POINTS):
@@ -80,7 +80,9 @@ def test_records_match_radiance(table_room):
                       CPU, kernels)
     assert len(ours["val"]) == len(POINTS)
     np.testing.assert_allclose(ours["val"][:, 0], theirs[:, 13], rtol=0.03)
-    np.testing.assert_allclose(ours["rad"], theirs[:, 11:13], rtol=0.2)
+    # a record's Hessian radii are one noisy estimate: Radiance's own for point 2 came out 0.588, 0.635 and
+    # 0.702 (major axis) in runs that differed only in the environment rtrace ran in, so 30%, not 20%
+    np.testing.assert_allclose(ours["rad"], theirs[:, 11:13], rtol=0.3)
     assert np.all(ours["rad"][:, 0] <= ours["rad"][:, 1]) and np.all(ours["lvl"] == 0)
     assert np.any(theirs[:, 12] < 1.0)                  # some radius below the maximum (1.2): a real test
 

@@ -157,10 +157,12 @@ def test_progress_report():
 
 
 def test_pattern_on_a_material_warns(tmp_path):
-    """A modifier we do not yet compile (a mixture) on a material is named, never silently dropped."""
-    (tmp_path / "s.rad").write_text("void mixfunc bf 4 void void .5 . 0 0\nbf plastic p 0 0 5 .5 .5 .5 0 0\n"
+    """A modifier we do not yet compile (a mixture inside a mixture) on a material is named, never silently
+    dropped."""
+    (tmp_path / "s.rad").write_text("void brightfunc half 2 .5 . 0 0\nvoid mixfunc inner 4 half void .5 . 0 0\n"
+                                    "void mixfunc bf 4 inner void .5 . 0 0\nbf plastic p 0 0 5 .5 .5 .5 0 0\n"
                                     "void light l 0 0 3 10 10 10\nl sphere s 0 0 4 0 0 3 .5\n"
                                     "p sphere b 0 0 4 0 0 0 1\n")
     (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
     p = rpict_gpu(["-x", "8", "-y", "8", "-vp", "0", "-5", "0", "-vd", "0", "1", "0", "s.oct"], cwd=tmp_path)
-    assert p.returncode == 0 and b"mixfunc is not yet supported" in p.stderr
+    assert p.returncode == 0 and b"a mixture inside a mixture is not yet supported" in p.stderr

@@ -36,69 +36,80 @@ def no_texture() -> Texture:
 _funcs: dict = {}
 
 
-def make_pattern_funcs(program, mix: bool = False):
+def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
     """(material_pattern, raytexture) for the generated ``program`` (None: no patterns), made once per program
-    (``mix``: the scene has mixtures, whose rows are followed by their foreground's and background's):
-    ``material_pattern(scene, m, d, n, p, t, rod)`` is a material's colour factor, ``raytexture`` both its
+    (``mix``: the scene has mixtures, whose rows are followed by their foreground's and background's;
+    ``placed``: patterns inside instances and meshes, seen in their placement's coordinates, ``inst``):
+    ``material_pattern(scene, m, inst, d, n, p, t, rod)`` is a material's colour factor, ``raytexture`` both its
     colour factor and its normal's perturbation in world space (t_func.c: the textures' values through their
     forward transforms), from one pass over its chain."""
-    got = _funcs.get((id(program), mix))
+    got = _funcs.get((id(program), mix, placed))
     if got is not None and got[0] is program:
         return got[1]
     if program is None:
         @wp.func
-        def raytexture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
-                       rod: float) -> Texture:
+        def raytexture(scene: SceneGPU, m: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                       t: float, rod: float) -> Texture:
             return no_texture()
     else:
         @wp.func
-        def pattern_ray(scene: SceneGPU, r: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
-                        rod: float) -> PatRay:
+        def pattern_ray(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                        t: float, rod: float) -> PatRay:
             M = scene.pat_m[r]
             s = scene.pat_sca[r]
+            T = scene.pat_t[r]
+            if wp.static(placed):
+                if inst >= 0:                   # setfunc: the placement's world-to-object transform first
+                    T = M * scene.inst_t[inst] + scene.pat_t0[r]
+                    M = M * scene.inst_m[inst]
+                    s = s * scene.inst_sca[inst]
             pr = PatRay()
             pr.d = (M * d) / s
             pr.n = (M * n) / s
-            pr.p = M * p + scene.pat_t[r]
+            pr.p = M * p + T
             pr.t = t * s
             pr.ts = t * s
             pr.rod = wp.clamp(rod, -1.0, 1.0)
             pr.sca = s
-            pr.org = scene.pat_t[r]
+            pr.org = T
             pr.i = wp.vec3(M[0, 0], M[1, 0], M[2, 0]) / s     # xfm[0] / sca: the first row of xfm
             pr.j = wp.vec3(M[0, 1], M[1, 1], M[2, 1]) / s
             pr.k = wp.vec3(M[0, 2], M[1, 2], M[2, 2]) / s
-            pr.uv = wp.vec2(0.0)
+            pr.uv = uv
             pr.data = scene.pat_data[r]
             return pr
 
         @wp.func
-        def apply_row(scene: SceneGPU, r: int, out: Texture, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
-                      rod: float) -> Texture:
+        def apply_row(scene: SceneGPU, r: int, out: Texture, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
+                      p: wp.vec3, t: float, rod: float) -> Texture:
             """One pattern or texture row applied to ``out`` (skipped where its value is not finite)."""
-            v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+            v = program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod), scene.pat_args,
                         scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
             res = Texture()
             res.col = out.col
             res.pert = out.pert
             if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
                 if scene.pat_texture[r] == 1:
-                    res.pert = out.pert + scene.pat_fm[r] * v     # disp . fxp.xfm / fxp.sca
+                    w = scene.pat_fm[r] * v                       # disp . fxp.xfm / fxp.sca
+                    if wp.static(placed):
+                        if inst >= 0:                             # then . rox->f.xfm / rox->f.sca
+                            w = wp.transpose(scene.inst_m[inst]) * w / scene.inst_sca[inst]
+                    res.pert = out.pert + w
                 else:
                     res.col = wp.cw_mul(out.col, v)
             return res
 
         @wp.func
-        def apply_rows(scene: SceneGPU, k0: int, k1: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
-                       rod: float) -> Texture:
+        def apply_rows(scene: SceneGPU, k0: int, k1: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
+                       p: wp.vec3, t: float, rod: float) -> Texture:
             out = no_texture()
             for k in range(k0, k1):
-                out = apply_row(scene, scene.pat_chain[k], out, d, n, p, t, rod)
+                out = apply_row(scene, scene.pat_chain[k], out, inst, uv, d, n, p, t, rod)
             return out
 
         @wp.func
-        def raytexture(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
-                       rod: float) -> Texture:
+        def raytexture(scene: SceneGPU, m: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                       t: float, rod: float) -> Texture:
             out = no_texture()
             if m < 0:
                 return out
@@ -113,23 +124,24 @@ def make_pattern_funcs(program, mix: bool = False):
                         nb = scene.pat_nback[r]
                         # raymixture: the foreground's and background's colour factors and perturbations mixed
                         # by the coefficient, bounded to [0, 1] (mx_func: skipped on a compute error)
-                        v = program(scene.pat_prog[r], pattern_ray(scene, r, d, n, p, t, rod), scene.pat_args,
+                        v = program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod),
+                                    scene.pat_args,
                                     scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
                         if wp.isfinite(v[0]):
                             c = wp.clamp(v[0], 0.0, 1.0)
-                            fore = apply_rows(scene, k, k + nf, d, n, p, t, rod)
-                            back = apply_rows(scene, k + nf, k + nf + nb, d, n, p, t, rod)
+                            fore = apply_rows(scene, k, k + nf, inst, uv, d, n, p, t, rod)
+                            back = apply_rows(scene, k + nf, k + nf + nb, inst, uv, d, n, p, t, rod)
                             out.col = wp.cw_mul(out.col, c * fore.col + (1.0 - c) * back.col)
                             out.pert = out.pert + c * fore.pert + (1.0 - c) * back.pert
                         k += nf + nb
                         continue
-                out = apply_row(scene, r, out, d, n, p, t, rod)
+                out = apply_row(scene, r, out, inst, uv, d, n, p, t, rod)
             return out
 
     @wp.func
-    def material_pattern(scene: SceneGPU, m: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+    def material_pattern(scene: SceneGPU, m: int, inst: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
                          rod: float) -> wp.vec3:
-        return raytexture(scene, m, d, n, p, t, rod).col
+        return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
-    _funcs[(id(program), mix)] = (program, (material_pattern, raytexture))
+    _funcs[(id(program), mix, placed)] = (program, (material_pattern, raytexture))
     return material_pattern, raytexture
