@@ -709,8 +709,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_distant")
         if uses(srcs.mat):
             features.add("pattern_sources")
-        if any(c and k == MAT_GLASS for (k, _, _), c in zip(table_rows, table.chains)):
-            features.add("pattern_glass")
+        if any(c and k in (MAT_GLASS, MAT_TRANS) for (k, _, _), c in zip(table_rows, table.chains)):
+            features.add("pattern_transmit")      # what shadow rays keep through them
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
                                                                          for r in table.chains[i])}
         if textured:
@@ -724,8 +724,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                      if any(not patterns.rows[r]["texture"] for r in c)}
         for k in sorted(patterned & {MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE}):
             notices.append(f"patterns on {kind_name[k]} are ignored (rpict applies them to its colour)")
-        if MAT_TRANS in patterned and len(srcs.kind):
-            notices.append("patterns on trans do not change what its shadow rays keep (rpict's do)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):

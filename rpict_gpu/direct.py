@@ -84,8 +84,8 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
-    """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's transmission where
-    ``has_patterns`` (some glass has them)."""
+    """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
+    transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them)."""
 
     @wp.func
     def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
@@ -103,7 +103,10 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
             rod = -wp.dot(d, h.normal)
             if bv == 0 and rod < 0.0:
                 return wp.vec4(1.0, 1.0, 1.0, 1.0)       # raytrans
-            t = trans_shadow(scene.mat_color[m], scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
+            tcol = scene.mat_color[m]
+            if wp.static(has_patterns):
+                tcol = wp.cw_mul(tcol, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod))
+            t = trans_shadow(tcol, scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
                              scene.mat_tspec[m], wp.abs(rod))
             return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
         if wp.static(has_glass):
@@ -122,11 +125,11 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
 
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
-                has_patterns: bool, has_glass_patterns: bool):
+                has_patterns: bool, has_transmit_patterns: bool):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
-    them (its shadow rays evaluate them); ``has_glass_patterns``: some glass has (they change what shadow
-    rays keep through it)."""
-    transmit = make_transmit(has_glass, material_pattern, has_glass_patterns)
+    them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass or trans has (they change what
+    shadow rays keep through it)."""
+    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns)
 
     @wp.func
     def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

@@ -82,7 +82,7 @@ def make_source_ray_kernel(features: frozenset):
         from .direct import make_transmit
         pattern = _pattern_funcs_for(features)[0]
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
-                                           make_transmit("glass" in features, pattern, "pattern_glass" in features),
+                                           make_transmit("glass" in features, pattern, "pattern_transmit" in features),
                                            pattern, "pattern_sources" in features)
     return _kernels[key]
 
@@ -121,7 +121,7 @@ def make_kernel(features: frozenset) -> list:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
-                         "pattern_sources" in features, "pattern_glass" in features)   # on sources, on glass
+                         "pattern_sources" in features, "pattern_transmit" in features)  # sources, glass, trans
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,

@@ -315,3 +315,25 @@ def test_small_patterned_sources_are_drawn_with_their_patterns(tmp_path, monkeyp
                              + view)
     assert theirs.max() > 100 * np.median(theirs)    # the bulbs are drawn
     _compare(ours, theirs)
+
+
+PATTERNED_TRANS = """
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 0 3.5 .25
+void colorfunc tint 4 .6+.4*sin(3*Px) .7 .6+.4*cos(2*Py) .
+0
+0
+tint trans panel_mat 0 0 7 .8 .8 .8 0 0 .6 .9
+panel_mat polygon panel 0 0 12 -2 -2 2  2 -2 2  2 2 2  -2 2 2
+void plastic white 0 0 5 .7 .7 .7 0 0
+white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+"""
+
+
+def test_patterned_trans_colours_its_shadow_rays(tmp_path, monkeypatch):
+    # a smooth trans panel with a colour pattern between a lamp and the floor: the floor is lit through it
+    # in the pattern's colours (m_normal's mcolor includes the pattern, shadow rays keep tspec of it)
+    monkeypatch.chdir(tmp_path)
+    view = ["-vp", "0", "-6", "1.5", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
+    ours, theirs = _pictures(PATTERNED_TRANS, tmp_path, COMMON + view)
+    _compare(ours, theirs)
