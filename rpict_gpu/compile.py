@@ -722,7 +722,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal and trans here)")
         patterned = {k for (k, _, _), c in zip(table_rows, table.chains)
                      if any(not patterns.rows[r]["texture"] for r in c)}
-        for k in sorted(patterned & {MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE}):
+        for k in sorted(patterned & {MAT_DIELECTRIC, MAT_INTERFACE}):
             notices.append(f"patterns on {kind_name[k]} are ignored (rpict applies them to its colour)")
     if len(srcs.kind):
         features.add("sources")

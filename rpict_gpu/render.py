@@ -276,11 +276,12 @@ def make_kernel(features: frozenset) -> list:
                     if rod < 0.0:
                         end_path = 1
                         continue
-                    o = rayorigin(scene.mat_color[m], rweight, rlvl + 1, opts, rand_at(opts, 47, step, tid))
+                    mcol = wp.cw_mul(scene.mat_color[m], pcol)       # its colour times its patterns
+                    o = rayorigin(mcol, rweight, rlvl + 1, opts, rand_at(opts, 47, step, tid))
                     if o.ok == 0:
                         end_path = 1
                         continue
-                    coef = wp.cw_mul(coef, scene.mat_color[m]) * o.scale
+                    coef = wp.cw_mul(coef, mcol) * o.scale
                     rweight = o.w
                     rlvl = rlvl + 1
                     org = p + h.normal * (scene.eps * 10.0)

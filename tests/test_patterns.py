@@ -337,3 +337,26 @@ def test_patterned_trans_colours_its_shadow_rays(tmp_path, monkeypatch):
     view = ["-vp", "0", "-6", "1.5", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
     ours, theirs = _pictures(PATTERNED_TRANS, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+PATTERNED_MIRROR = """
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 -1 3 .3
+void colorfunc tint 4 .2+.8*abs(sin(3*Px)) .5 .2+.8*abs(cos(4*Pz)) .
+0
+0
+tint mirror tinted 0 0 3 .9 .9 .9
+tinted polygon glass_wall 0 0 12 -3 2 0  3 2 0  3 2 2.5  -3 2 2.5
+void plastic white 0 0 5 .7 .6 .5 0 0
+white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+"""
+
+
+def test_patterned_mirror_colours_its_reflection(tmp_path, monkeypatch):
+    # m_mirror: the reflected ray's coefficient is the mirror's colour times its patterns (-dr 0: the floor
+    # lit by the lamp's image in the mirror, a virtual source, is not built yet)
+    monkeypatch.chdir(tmp_path)
+    view = ["-vp", "0", "-3", "1.5", "-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "70", "-vv", "55",
+            "-dr", "0"]
+    ours, theirs = _pictures(PATTERNED_MIRROR, tmp_path, COMMON + view)
+    _compare(ours, theirs)
