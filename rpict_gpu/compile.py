@@ -709,7 +709,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_distant")
         if uses(srcs.mat):
             features.add("pattern_sources")
-        if any(c and k in (MAT_GLASS, MAT_TRANS) for (k, _, _), c in zip(table_rows, table.chains)):
+        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE)
+               for (k, _, _), c in zip(table_rows, table.chains)):
             features.add("pattern_transmit")      # what shadow rays keep through them
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
                                                                          for r in table.chains[i])}
@@ -720,10 +721,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         kind_name = {v: n for n, v in _KIND.items()}
         for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal and trans here)")
-        patterned = {k for (k, _, _), c in zip(table_rows, table.chains)
-                     if any(not patterns.rows[r]["texture"] for r in c)}
-        for k in sorted(patterned & {MAT_DIELECTRIC, MAT_INTERFACE}):
-            notices.append(f"patterns on {kind_name[k]} are ignored (rpict applies them to its colour)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):

@@ -127,8 +127,8 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
-    them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass or trans has (they change what
-    shadow rays keep through it)."""
+    them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
+    has (they change what shadow rays keep through it)."""
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns)
 
     @wp.func
@@ -170,8 +170,12 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
                     if dsp.trans <= 0.0:
                         return wp.vec3(0.0)
-                    md = media(int(scene.mat_kind[h.mat] == MAT_INTERFACE), dsp.entering, scene.mat_color[h.mat],
-                               scene.mat_color2[h.mat], cext)
+                    dpat = wp.vec3(1.0)
+                    if wp.static(has_transmit_patterns):
+                        dpat = material_pattern(scene, h.mat, h.inst, d, h.normal, o + d * h.t, h.t,
+                                                -wp.dot(d, h.normal))
+                    md = media(int(scene.mat_kind[h.mat] == MAT_INTERFACE), dsp.entering,
+                               wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext)
                     t = reabsorb(t, cext, md.before, h.t) * dsp.trans
                     cext = md.after
                     o = o + d * h.t - dsp.dnorm * (scene.eps * 10.0)

@@ -292,8 +292,8 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_dielectric):
                 if kind == MAT_DIELECTRIC or kind == MAT_INTERFACE:     # m_dielectric
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[m])
-                    md = media(int(kind == MAT_INTERFACE), dsp.entering, scene.mat_color[m], scene.mat_color2[m],
-                               cext)
+                    md = media(int(kind == MAT_INTERFACE), dsp.entering, wp.cw_mul(scene.mat_color[m], pcol),
+                               wp.cw_mul(scene.mat_color2[m], pcol), cext)     # both media's colours x patterns
                     coef = reabsorb(coef, cext, md.before, h.t)
                     cext = md.before
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))

@@ -360,3 +360,25 @@ def test_patterned_mirror_colours_its_reflection(tmp_path, monkeypatch):
             "-dr", "0"]
     ours, theirs = _pictures(PATTERNED_MIRROR, tmp_path, COMMON + view)
     _compare(ours, theirs)
+
+
+PATTERNED_DIELECTRIC = """
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 -1 3.5 .25
+void colorfunc tint 4 .5+.5*abs(sin(4*Px)) .9 .5+.5*abs(cos(3*Pz)) .
+0
+0
+tint dielectric tinted_glass 0 0 5 .7 .8 .9 1.5 0
+tinted_glass sphere ball 0 0 4 0 0 1 .8
+void plastic white 0 0 5 .7 .7 .7 0 0
+white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+"""
+
+
+def test_patterned_dielectric_colours_its_absorption(tmp_path, monkeypatch):
+    # m_dielectric: each crossing's extinction is -log(colour x pattern) at that point (the inside path's
+    # recomputed where it leaves), for the rays that see the ball and the shadow rays through it
+    monkeypatch.chdir(tmp_path)
+    view = ["-vp", "0", "-4", "1.5", "-vd", "0", "1", "-.15", "-vu", "0", "0", "1", "-vh", "60", "-vv", "50"]
+    ours, theirs = _pictures(PATTERNED_DIELECTRIC, tmp_path, COMMON + view)
+    _compare(ours, theirs)
