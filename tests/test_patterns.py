@@ -317,7 +317,12 @@ def test_small_patterned_sources_are_drawn_with_their_patterns(tmp_path, monkeyp
     _compare(ours, theirs)
 
 
-PATTERNED_TRANS = """
+# patterns on the colours of materials that pass or bend rays, each in a scene that shows it (name: scene,
+# view); rpict -dr 0 for the mirror, whose lamp image lighting the floor (a virtual source) is not built yet
+PATTERNED_PASSING = {
+    # a smooth trans panel between a lamp and the floor: the floor is lit through it in the pattern's colours
+    # (m_normal's mcolor includes the pattern, shadow rays keep tspec of it)
+    "trans shadow rays": ("""
 void light bright 0 0 3 60 60 60
 bright sphere lamp 0 0 4 0 0 3.5 .25
 void colorfunc tint 4 .6+.4*sin(3*Px) .7 .6+.4*cos(2*Py) .
@@ -327,19 +332,9 @@ tint trans panel_mat 0 0 7 .8 .8 .8 0 0 .6 .9
 panel_mat polygon panel 0 0 12 -2 -2 2  2 -2 2  2 2 2  -2 2 2
 void plastic white 0 0 5 .7 .7 .7 0 0
 white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
-"""
-
-
-def test_patterned_trans_colours_its_shadow_rays(tmp_path, monkeypatch):
-    # a smooth trans panel with a colour pattern between a lamp and the floor: the floor is lit through it
-    # in the pattern's colours (m_normal's mcolor includes the pattern, shadow rays keep tspec of it)
-    monkeypatch.chdir(tmp_path)
-    view = ["-vp", "0", "-6", "1.5", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
-    ours, theirs = _pictures(PATTERNED_TRANS, tmp_path, COMMON + view)
-    _compare(ours, theirs)
-
-
-PATTERNED_MIRROR = """
+""", ["-vp", "0", "-6", "1.5", "-vd", "0", "1", "-.3", "-vh", "80", "-vv", "60"]),
+    # m_mirror: the reflected ray's coefficient is the mirror's colour times its patterns
+    "mirror reflection": ("""
 void light bright 0 0 3 60 60 60
 bright sphere lamp 0 0 4 0 -1 3 .3
 void colorfunc tint 4 .2+.8*abs(sin(3*Px)) .5 .2+.8*abs(cos(4*Pz)) .
@@ -349,20 +344,10 @@ tint mirror tinted 0 0 3 .9 .9 .9
 tinted polygon glass_wall 0 0 12 -3 2 0  3 2 0  3 2 2.5  -3 2 2.5
 void plastic white 0 0 5 .7 .6 .5 0 0
 white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
-"""
-
-
-def test_patterned_mirror_colours_its_reflection(tmp_path, monkeypatch):
-    # m_mirror: the reflected ray's coefficient is the mirror's colour times its patterns (-dr 0: the floor
-    # lit by the lamp's image in the mirror, a virtual source, is not built yet)
-    monkeypatch.chdir(tmp_path)
-    view = ["-vp", "0", "-3", "1.5", "-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "70", "-vv", "55",
-            "-dr", "0"]
-    ours, theirs = _pictures(PATTERNED_MIRROR, tmp_path, COMMON + view)
-    _compare(ours, theirs)
-
-
-PATTERNED_DIELECTRIC = """
+""", ["-vp", "0", "-3", "1.5", "-vd", "0", "1", "-.1", "-vh", "70", "-vv", "55", "-dr", "0"]),
+    # m_dielectric: each crossing's extinction is -log(colour x pattern) at that point (the inside path's
+    # recomputed where it leaves), for the rays that see the ball and the shadow rays through it
+    "dielectric absorption": ("""
 void light bright 0 0 3 60 60 60
 bright sphere lamp 0 0 4 0 -1 3.5 .25
 void colorfunc tint 4 .5+.5*abs(sin(4*Px)) .9 .5+.5*abs(cos(3*Pz)) .
@@ -372,13 +357,13 @@ tint dielectric tinted_glass 0 0 5 .7 .8 .9 1.5 0
 tinted_glass sphere ball 0 0 4 0 0 1 .8
 void plastic white 0 0 5 .7 .7 .7 0 0
 white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
-"""
+""", ["-vp", "0", "-4", "1.5", "-vd", "0", "1", "-.15", "-vh", "60", "-vv", "50"]),
+}
 
 
-def test_patterned_dielectric_colours_its_absorption(tmp_path, monkeypatch):
-    # m_dielectric: each crossing's extinction is -log(colour x pattern) at that point (the inside path's
-    # recomputed where it leaves), for the rays that see the ball and the shadow rays through it
+@pytest.mark.parametrize("case", sorted(PATTERNED_PASSING))
+def test_patterns_on_passing_and_bending_materials_match_rpict(case, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    view = ["-vp", "0", "-4", "1.5", "-vd", "0", "1", "-.15", "-vu", "0", "0", "1", "-vh", "60", "-vv", "50"]
-    ours, theirs = _pictures(PATTERNED_DIELECTRIC, tmp_path, COMMON + view)
+    scene, view = PATTERNED_PASSING[case]
+    ours, theirs = _pictures(scene, tmp_path, COMMON + view + ["-vu", "0", "0", "1"])
     _compare(ours, theirs)
