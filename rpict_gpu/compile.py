@@ -538,7 +538,7 @@ class Geometry:
     tri_obj: list = field(default_factory=list)
     tri_normals: list = field(default_factory=list)   # (T, 3, 3) corner normals, zero if none
     tri_inst: list = field(default_factory=list)      # each triangle's placement (-1: the top level)
-    tri_uv: list = field(default_factory=list)        # (T, 3, 2) corner (u, v) of meshes, zero if none
+    tri_uv: list = field(default_factory=list)        # (T, 3, 2) corner (u, v) of meshes, None where none
     prims: list = field(default_factory=list)
     placements: list = field(default_factory=list)    # each instance's or mesh's world-to-object transform
     nvert: int = 0
@@ -550,7 +550,7 @@ class Geometry:
         self.tri_obj.append(np.asarray(obj, np.int32))
         self.tri_normals.append(np.zeros((len(idx), 3, 3)) if normals is None else normals)
         self.tri_inst.append(np.full(len(idx), inst, np.int32))
-        self.tri_uv.append(np.zeros((len(idx), 3, 2)) if uv is None else uv)
+        self.tri_uv.append(uv)
         self.nvert += len(v)
 
     def placement(self, chain: list) -> int:
@@ -668,7 +668,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     tri_normals = np.concatenate(geo.tri_normals)
     has_smooth = bool(np.any(tri_normals))
     tri_inst = np.concatenate(geo.tri_inst)
-    tri_uv = np.concatenate(geo.tri_uv)
+    tri_uv = None                       # (T, 3, 2), only where some mesh has (u, v)
+    if any(uv is not None for uv in geo.tri_uv):
+        tri_uv = np.concatenate([np.zeros((len(m), 3, 2)) if uv is None else uv
+                                 for m, uv in zip(geo.tri_mat, geo.tri_uv)])
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
     # a scene far from the world's origin is moved (in double) to a frame about its centre: float32
@@ -703,7 +706,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_surfaces")
         if uses(tri_mat[tri_inst >= 0]) or (prims is not None and uses(prims["mat"][prims["inst"] >= 0])):
             features.add("pattern_instances")     # patterns in an instance's or mesh's coordinates
-            if np.any(tri_uv[tri_inst >= 0]):
+            if tri_uv is not None:
                 features.add("mesh_uv")           # and meshes' local coordinates (Lu, Lv)
         if dsrc is not None and uses(obj_mat[dsrc["obj"]]):
             features.add("pattern_distant")
@@ -884,7 +887,7 @@ def _placement_arrays(g: SceneGPU, placements: list, tri_inst, prim_inst, tri_uv
     g.inst_t = _arr(np.array([origin @ b[:3, :3] + b[3, :3] for b, _ in placements[:n]],
                              np.float32).reshape(-1, 3), wp.vec3, device)
     g.inst_sca = f1(np.array([sca for _, sca in placements[:n]]))
-    corners = tri_uv if uv else np.zeros((0, 3, 2))
+    corners = tri_uv if uv and tri_uv is not None else np.zeros((0, 3, 2))
     for c in range(3):
         setattr(g, f"tri_uv{c}", _arr(np.asarray(corners[:, c], np.float32).reshape(-1, 2), wp.vec2, device))
 

@@ -198,7 +198,8 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset, with_inst: bool = Fals
             i = int(0)
             while wp.bvh_query_next(query, i):
                 kind = scene.prim_type[i]
-                t_before = h.t
+                if wp.static(with_inst):
+                    t_before = h.t                      # to see whether this primitive is the nearest
                 if wp.static(has_sph):
                     if kind == PRIM_SPHERE or kind == PRIM_BUBBLE:
                         h = hit_sphere(scene, i, org, d, tmin, tmax, h)
@@ -209,7 +210,7 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset, with_inst: bool = Fals
                     if kind == PRIM_RING:
                         h = hit_ring(scene, i, org, d, tmin, h)
                 if wp.static(with_inst):
-                    if h.t < t_before:                  # this primitive is the nearest so far
+                    if h.t < t_before:
                         h.inst = scene.prim_inst[i]
         return h
 

@@ -80,11 +80,17 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
             return pr
 
         @wp.func
+        def row_value(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                      t: float, rod: float) -> wp.vec3:
+            """Row r's program evaluated for this ray, in its function space."""
+            return program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod), scene.pat_args,
+                           scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+
+        @wp.func
         def apply_row(scene: SceneGPU, r: int, out: Texture, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
                       p: wp.vec3, t: float, rod: float) -> Texture:
             """One pattern or texture row applied to ``out`` (skipped where its value is not finite)."""
-            v = program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod), scene.pat_args,
-                        scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+            v = row_value(scene, r, inst, uv, d, n, p, t, rod)
             res = Texture()
             res.col = out.col
             res.pert = out.pert
@@ -124,9 +130,7 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
                         nb = scene.pat_nback[r]
                         # raymixture: the foreground's and background's colour factors and perturbations mixed
                         # by the coefficient, bounded to [0, 1] (mx_func: skipped on a compute error)
-                        v = program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod),
-                                    scene.pat_args,
-                                    scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+                        v = row_value(scene, r, inst, uv, d, n, p, t, rod)
                         if wp.isfinite(v[0]):
                             c = wp.clamp(v[0], 0.0, 1.0)
                             fore = apply_rows(scene, k, k + nf, inst, uv, d, n, p, t, rod)
