@@ -209,6 +209,9 @@ class Definitions:
 RAY_CHANNELS = {"Dx": 1, "Dy": 2, "Dz": 3, "Nx": 4, "Ny": 5, "Nz": 6, "Px": 7, "Py": 8, "Pz": 9, "T": 10,
                 "Rdot": 11, "S": 12, "Tx": 13, "Ty": 14, "Tz": 15, "Ix": 16, "Iy": 17, "Iz": 18, "Jx": 19,
                 "Jy": 20, "Jz": 21, "Kx": 22, "Ky": 23, "Kz": 24, "Ts": 25, "Lu": 26, "Lv": 27}
+# what m_brdf.c setbrdfunc sets for BRTDfunc's expressions: the perturbed normal, its dot product and the
+# material's colour (its patterns), given here as further channels
+BRTD_CHANNELS = {"NxP": 28, "NyP": 29, "NzP": 30, "RdotP": 31, "CrP": 32, "CgP": 33, "CbP": 34}
 
 
 def ray_definitions(searchpath: str | None = None) -> Definitions:
@@ -216,5 +219,7 @@ def ray_definitions(searchpath: str | None = None) -> Definitions:
     d = Definitions()
     for name, n in RAY_CHANNELS.items():
         d.defs[name] = Definition(name, None, "=", ("chan", n), "", "rt/func.c")
+    for name, n in BRTD_CHANNELS.items():
+        d.defs[name] = Definition(name, None, "=", ("chan", n), "", "rt/m_brdf.c")
     d.load(INITFILE, searchpath, context="")
     return d

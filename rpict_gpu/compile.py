@@ -33,15 +33,20 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR, MAT_INTERFACE = range(12)
+    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF = range(16)
+ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
-         "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE}
+         "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE,
+         "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF}
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
-          "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,)}
-_NSARGS = {"illum": 1, "mirror": 1}       # at most: illum's and mirror's alternate material
+          "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,),
+          "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None}     # None: checked by its type
+# at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
+_NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
+           "BRTDfunc": 10 ** 6}
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -61,10 +66,14 @@ class MaterialTable:
 
     def __init__(self, unsupported: set[str], patterns=None):
         self.rows: list[tuple[int, np.ndarray, int]] = []
+        self.scenes: list = []                  # each row's scene (its object index is in that scene)
         self.chains: list[list[int]] = []       # each row's pattern rows (rpict_gpu.patterns.table)
         self.patterns = patterns
         self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
         self.alt: dict[int, int] = {}           # illum row -> its alternate material row
+        self.funcrow: dict[int, int] = {}       # the pattern row of a material's own expressions: plastic2's,
+                                                # metal2's, trans2's orientation; BRTDfunc's reflection (its
+                                                # transmission is the next row)
         self.notes: set[str] = set()            # differences from rpict to warn about
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
@@ -104,14 +113,23 @@ class MaterialTable:
                 chain = pre + self._note_modifiers(scene, int(omod[src_obj]))
                 if name in _KIND:
                     reals = scene.reals(src_obj)
-                    if len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
+                    if _NARGS[name] is None:
+                        pass                     # m_brdf checks its own (below)
+                    elif len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
+                    if _KIND[name] in ANISOTROPIC:
+                        funcrow = self._orientation(scene, src_obj, reals)
+                    if _KIND[name] == MAT_BRTDF:
+                        funcrow = self._brtd(scene, src_obj, reals)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
+                    self.scenes.append(scene)
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
+                    if _KIND[name] in ANISOTROPIC or _KIND[name] == MAT_BRTDF:
+                        self.funcrow[idx] = funcrow
                     if _KIND[name] in (MAT_ILLUM, MAT_MIRROR):
                         # the alternate material rays see (m_light passillum; m_mirror for all but
                         # virtual-source rays): -1 void; a mirror without one reflects (NO_ALT)
@@ -145,6 +163,29 @@ class MaterialTable:
             raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
         self._cache[key] = idx
         return idx
+
+    def _orientation(self, scene: Scene, m: int, reals) -> int:
+        """The pattern row that evaluates an anisotropic material's ux uy uz (aniso.c getacoords: getfunc's
+        three expressions and its forward transform); m_aniso's argument checks."""
+        from .patterns.table import ORIENTATION
+        if reals[4] <= FTINY or reals[5] <= FTINY:
+            raise RadError(f"{scene.describe(m)}: roughness too small", scene.where(m))
+        return self.patterns.row(scene, m, ORIENTATION)
+
+    def _brtd(self, scene: Scene, m: int, reals) -> int:
+        """BRTDfunc's rows (m_brdf.c: its reflection's three expressions, then its transmission's, with the
+        function file and transform after the three directional functions), its argument checks."""
+        from .patterns.table import BRTD_REFLECTION, BRTD_TRANSMISSION
+        sargs = [str(a) for a in scene.sargs[m]]
+        if len(sargs) < 10 or len(reals) < 9:
+            raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
+        if any(f != "0" for f in sargs[6:9]):
+            self.notes.add(f"{scene.describe(m)}: its directional functions ({' '.join(sargs[6:9])}) are not yet "
+                           "evaluated by rpict-gpu (taken as 0: no direct specular part)")
+        first = self.patterns.row(scene, m, BRTD_REFLECTION)
+        second = self.patterns.row(scene, m, BRTD_TRANSMISSION)
+        assert second == first + 1
+        return first
 
     def _pattern(self, scene: Scene, m: int) -> int | None:
         """The pattern row of modifier ``m`` if we compile its type, else None."""
@@ -401,8 +442,15 @@ class SceneGPU:
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
     mat_flen: wp.array(dtype=float)            # spotlight: focal distance
     mat_alt: wp.array(dtype=wp.int32)          # illum: alternate material (-1 none)
-    mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7)
+    mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
+                                               # BRTDfunc: 1 where istransp (a transmission not "0"), for -i
     mat_tspec: wp.array(dtype=float)
+    mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u)
+    mat_funcrow: wp.array(dtype=wp.int32)      # the pattern row of the material's own expressions (-1 none):
+                                               # plastic2/metal2/trans2's orientation, BRTDfunc's reflection
+                                               # (its transmission the row after)
+    mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
+                                               # diffuse reflectance, mat_color the front's)
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
     mat_pat_count: wp.array(dtype=wp.int32)
@@ -704,7 +752,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             return bool(len(rows) and chained[rows].any())
         if uses(tri_mat) or (prims is not None and uses(prims["mat"])):
             features.add("pattern_surfaces")
-        if uses(tri_mat[tri_inst >= 0]) or (prims is not None and uses(prims["mat"][prims["inst"] >= 0])):
+        inside = np.r_[tri_mat[tri_inst >= 0], prims["mat"][prims["inst"] >= 0] if prims is not None else []]
+        own_funcs = np.array([k in ANISOTROPIC or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
+        if uses(inside) or own_funcs[np.asarray(inside, np.int64)].any():
             features.add("pattern_instances")     # patterns in an instance's or mesh's coordinates
             if tri_uv is not None:
                 features.add("mesh_uv")           # and meshes' local coordinates (Lu, Lv)
@@ -712,7 +762,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_distant")
         if uses(srcs.mat):
             features.add("pattern_sources")
-        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE)
+        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE, MAT_BRTDF)
                for (k, _, _), c in zip(table_rows, table.chains)):
             features.add("pattern_transmit")      # what shadow rays keep through them
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
@@ -722,8 +772,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if any(r["mix"] for r in patterns.rows):
             features.add("pattern_mix")
         kind_name = {v: n for n, v in _KIND.items()}
-        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS}):
-            notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal and trans here)")
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF}):
+            notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
+                           "their anisotropic types and BRTDfunc here)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -791,6 +842,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     ttspec = np.zeros(nm, np.float32)
     flen = np.zeros(nm, np.float32)
     color2 = np.zeros((nm, 3), np.float32)
+    vrough = np.zeros(nm, np.float32)
+    funcrow = np.full(nm, -1, np.int32)
+    color3 = np.zeros((nm, 3), np.float32)
     for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
         color[i] = reals[:3]
@@ -798,6 +852,15 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             spec[i], rough[i] = reals[3], reals[4]
         if k == MAT_TRANS:
             ttrans[i], ttspec[i] = reals[5], reals[6]
+        if k in ANISOTROPIC:                    # aniso.c: rspec, u-rough, v-rough (trans2: trans, tspec)
+            spec[i], rough[i], vrough[i] = reals[3], reals[4], reals[5]
+            funcrow[i] = table.funcrow[i]
+        if k == MAT_TRANS2:
+            ttrans[i], ttspec[i] = reals[6], reals[7]
+        if k == MAT_BRTDF:                      # m_brdf: front and back diffuse reflectance, diffuse transmittance
+            color2[i], color3[i] = reals[3:6], reals[6:9]
+            ttrans[i] = float(any(str(a) != "0" for a in table.scenes[i].sargs[mobj][3:6]))    # otspecial.h
+            funcrow[i] = table.funcrow[i]
         if k == MAT_GLASS:                      # spec holds glass's index of refraction
             spec[i] = reals[3] if len(reals) == 4 else 1.52
         if k == MAT_DIELECTRIC:                 # and dielectric's (with the Hartmann constant)
@@ -827,6 +890,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_trans = f1(ttrans)
     g.mat_tspec = f1(ttspec)
     g.mat_color2 = f3(color2)
+    g.mat_vrough = f1(vrough)
+    g.mat_funcrow = i1(funcrow)
+    g.mat_color3 = f3(color3)
     _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():

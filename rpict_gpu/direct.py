@@ -21,9 +21,11 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import NO_ALT, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
+from .materials.aniso import diraniso
+from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, trans_shadow
 from .trace import FHUGE, Hit
 
@@ -83,9 +85,12 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
+def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
-    transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them)."""
+    transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
+    ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
+    expressions give what shadow rays keep."""
+    has_brdf = brtd_value is not None
 
     @wp.func
     def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
@@ -109,6 +114,20 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
             t = trans_shadow(tcol, scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
                              scene.mat_tspec[m], wp.abs(rod))
             return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
+        if wp.static(has_brdf):
+            if scene.mat_kind[m] == MAT_BRTDF:
+                # m_brdf's transmitted ray for a shadow ray: unperturbed, its expressions at this hit (NxP: the
+                # normal turned to the ray; a texture's perturbation of it is not applied here)
+                rod = -wp.dot(d, h.normal)
+                pn = h.normal
+                if rod < 0.0:
+                    pn = -pn
+                bcol = wp.vec3(1.0)
+                if wp.static(has_patterns):
+                    bcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
+                t = brtd_value(scene, scene.mat_funcrow[m] + 1, h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t,
+                               h.t, rod, pn, wp.abs(rod), bcol)
+                return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
         if wp.static(has_glass):
             if scene.mat_kind[m] == MAT_GLASS:
                 rod = -wp.dot(d, h.normal)
@@ -125,11 +144,13 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool):
 
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
-                has_patterns: bool, has_transmit_patterns: bool):
+                has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
-    has (they change what shadow rays keep through it)."""
-    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns)
+    has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
+    ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays)."""
+    has_brdf = brtd_value is not None
+    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value)
 
     @wp.func
     def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
@@ -260,7 +281,17 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     return wp.vec4(0.0)
                 dd = dist + scene.mat_flen[sm]
                 dom = dom * dist * dist / (dd * dd)
-        coef = dirnorm(nd, rdir, d, dom)
+        coef = wp.vec3(0.0)
+        if wp.static(has_aniso):
+            if nd.aniso != 0:
+                coef = diraniso(nd, rdir, d, dom)            # plastic2, metal2, trans2
+            else:
+                coef = dirnorm(nd, rdir, d, dom)
+        else:
+            coef = dirnorm(nd, rdir, d, dom)
+        if wp.static(has_brdf):
+            if nd.brdf != 0:
+                coef = dirbrdf(nd, d, dom)                  # BRTDfunc
         if wp.max(coef) <= 0.0:
             return wp.vec4(0.0)
         o = org

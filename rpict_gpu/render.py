@@ -37,14 +37,17 @@ from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
-                      MAT_MIRROR, MAT_SPOT, MAT_TRANS, NO_ALT, SceneGPU)
+                      MAT_BRTDF, MAT_METAL2, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
+                      SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, media, reabsorb
+from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
+from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
-from .patterns.apply import make_pattern_funcs
+from .patterns.apply import make_brtd_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
 
@@ -81,8 +84,10 @@ def make_source_ray_kernel(features: frozenset):
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
         pattern = _pattern_funcs_for(features)[0]
-        _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features,
-                                           make_transmit("glass" in features, pattern, "pattern_transmit" in features),
+        brtd = (make_brtd_func(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
+                if "BRTDfunc" in features else None)
+        transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd)
+        _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features)
     return _kernels[key]
 
@@ -102,7 +107,9 @@ def make_kernel(features: frozenset) -> list:
     has_smooth = "smooth_normals" in features
     has_illum = "illum" in features
     has_glass = "glass" in features
-    has_trans = "trans" in features
+    has_brdf = "BRTDfunc" in features
+    has_trans = "trans" in features or "trans2" in features or has_brdf    # a transmitted side and ray
+    has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_dielectric = "dielectric" in features or "interface" in features
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
@@ -112,6 +119,9 @@ def make_kernel(features: frozenset) -> list:
     has_textures = "textures" in features
     has_mesh_uv = "mesh_uv" in features                  # meshes' local coordinates, for Lu and Lv
     material_pattern, raytexture = _pattern_funcs_for(features)
+    orientation = make_orientation_func(program_for(features), "pattern_mix" in features,
+                                        "pattern_instances" in features)
+    brtd_value = make_brtd_func(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -121,7 +131,8 @@ def make_kernel(features: frozenset) -> list:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
-                         "pattern_sources" in features, "pattern_transmit" in features)  # sources, glass, trans
+                         "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
+                         brtd_value if has_brdf else None)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -232,15 +243,18 @@ def make_kernel(features: frozenset) -> list:
                     passes = int(m < 0)
                     if m >= 0:
                         kind = scene.mat_kind[m]
+            irrad_hit = int(opts.irrad != 0 and rlvl == 0)     # -i: raytirrad's test, for primary and TRANS rays
             if wp.static(has_mirror):
-                if kind == MAT_MIRROR and scene.mat_alt[m] != NO_ALT:
+                if kind == MAT_MIRROR and scene.mat_alt[m] != NO_ALT and irrad_hit == 0:
                     m = scene.mat_alt[m]                # m_mirror: every ray but a virtual source's sees
                     kind = int(-1)                      # the alternate material (or raytrans for void)
                     passes = int(m < 0)
                     if m >= 0:
                         kind = scene.mat_kind[m]
-            if opts.irrad != 0 and rlvl == 0 and (kind == MAT_GLASS or kind == MAT_TRANS):
-                passes = 1                              # -i: raytirrad passes transparent materials
+            if irrad_hit != 0 and (kind == MAT_GLASS or kind == MAT_TRANS or kind == MAT_TRANS2
+                                   or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE
+                                   or (kind == MAT_BRTDF and scene.mat_trans[m] > 0.0)):
+                passes = 1                              # -i: raytirrad passes transparent materials (istransp)
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
                     if kind != MAT_DIELECTRIC and kind != MAT_INTERFACE and kind != MAT_MIRROR:
@@ -252,12 +266,13 @@ def make_kernel(features: frozenset) -> list:
                 continue
             pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
-            if wp.static(has_patterns):
-                uv = wp.vec2(0.0)
+            uv = wp.vec2(0.0)
+            if wp.static(has_patterns or has_aniso or has_brdf):
                 if wp.static(has_mesh_uv):              # o_mesh: the corners' (u, v) interpolated
                     if h.face >= 0 and h.inst >= 0:
                         uv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
                               + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
+            if wp.static(has_patterns):
                 tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
                 pcol = tx.col
                 ptex = tx.pert
@@ -270,7 +285,7 @@ def make_kernel(features: frozenset) -> list:
                     end_path = 1
                     continue
             if wp.static(has_mirror):
-                if kind == MAT_MIRROR:                  # m_mirror: one mirror ray (REFLECTED), the back black
+                if kind == MAT_MIRROR and irrad_hit == 0:     # m_mirror: one mirror ray (REFLECTED), the back black
                     if depth < 0.0:
                         depth = tacc + h.t
                     if rod < 0.0:
@@ -339,7 +354,7 @@ def make_kernel(features: frozenset) -> list:
                     limited = 0
                     tacc = tacc + h.t                   # depth: through the pane
                     continue
-            # plastic, metal or trans (m_normal)
+            # plastic, metal or trans (m_normal), or their anisotropic types (m_aniso)
             if depth < 0.0:
                 depth = tacc + h.t
             mcolor = wp.cw_mul(scene.mat_color[m], pcol)
@@ -359,6 +374,9 @@ def make_kernel(features: frozenset) -> list:
             is_metal = int(0)
             if wp.static(has_metal):
                 is_metal = int(kind == MAT_METAL)
+            is_aniso = int(0)
+            if wp.static(has_aniso):
+                is_aniso = int(kind == MAT_PLASTIC2 or kind == MAT_METAL2 or kind == MAT_TRANS2)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -369,6 +387,7 @@ def make_kernel(features: frozenset) -> list:
                 spec = 0.0
                 rough = 0.0
                 is_metal = 0
+                is_aniso = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -389,13 +408,37 @@ def make_kernel(features: frozenset) -> list:
             a6 = float(0.0)
             a7 = float(0.0)
             if wp.static(has_trans):
-                if kind == MAT_TRANS:
+                if kind == MAT_TRANS or (kind == MAT_TRANS2 and is_aniso != 0):
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
             # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
             nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st, a6,
-                              a7, pn)
-            if hastexture != 0 and nd.refl != 0:
+                              a7, pn, pert)
+            if wp.static(has_aniso):
+                if is_aniso != 0:                       # m_aniso, its orientation from the flipped surface
+                    uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
+                    nd = aniso_setup(int(kind == MAT_METAL2), mcolor, spec, rough, scene.mat_vrough[m], a6, a7,
+                                     snorm, sdot, d, pn, pert, h.flat, opts.st, uvec)
+            if wp.static(has_brdf):
+                if kind == MAT_BRTDF and opts.irrad * int(rlvl == 0) == 0:
+                    # m_brdf: the side's diffuse reflectance and the diffuse transmittance times the patterns;
+                    # the expressions see the surface as hit (N, Rdot) and the perturbed normal turned to the ray
+                    rdc = scene.mat_color[m]
+                    if flipped != 0:
+                        rdc = scene.mat_color2[m]
+                    orod = rod
+                    if flipped != 0:
+                        orod = -rod
+                    fr = scene.mat_funcrow[m]
+                    refl = brtd_value(scene, fr, h.inst, uv, d, h.normal, p_hit, tacc + h.t, orod, snorm, sdot, pcol)
+                    trn = brtd_value(scene, fr + 1, h.inst, uv, d, h.normal, p_hit, tacc + h.t, orod, snorm, sdot,
+                                     pcol)
+                    tdir = d                            # bent by a texture, except for ambient descendants
+                    if hastexture != 0 and adepth == 0 and wp.length(d - pert) > 0.0:
+                        tdir = wp.normalize(d - pert)
+                    nd = brdf_setup(wp.cw_mul(rdc, pcol), wp.cw_mul(scene.mat_color3[m], pcol), refl, trn, snorm,
+                                    sdot, d, pn, tdir)
+            if hastexture != 0 and nd.refl != 0 and is_aniso == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
@@ -407,9 +450,9 @@ def make_kernel(features: frozenset) -> list:
                     if nd.rblt != 0:
                         ac = ac + nd.scolor
                 if side == 1 and nd.tdiff > FTINY:
-                    ac = nd.mcolor * nd.tdiff
+                    ac = nd.tcolor * nd.tdiff
                     if nd.tblt != 0:
-                        ac = nd.mcolor * nd.trans
+                        ac = nd.tcolor * nd.trans
                     sgn = -1.0
                 if wp.max(ac) > 0.0:
                     sampled = int(0)
@@ -460,7 +503,12 @@ def make_kernel(features: frozenset) -> list:
             elif nd.refl != 0 and nd.rblt == 0:
                 rng = wp.rand_init(opts.seed + 977 * step + 5, tid)
                 for trial in range(10):
-                    child = gaussamp_dir(nd, d, pn, wp.randf(rng), wp.randf(rng), opts.ss)
+                    r0 = wp.randf(rng)
+                    r1 = wp.randf(rng)
+                    child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
+                    if wp.static(has_aniso):
+                        if is_aniso != 0:
+                            child = agaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                     if wp.length_sq(child) > 0.0:
                         break
                 child_black = 1
@@ -477,11 +525,16 @@ def make_kernel(features: frozenset) -> list:
                     else:
                         rngt = wp.rand_init(opts.seed + 1499 * step + 7, tid)
                         for trial in range(10):
-                            tchild = gaussamp_trans(nd, pn, wp.randf(rngt), wp.randf(rngt), opts.ss)
+                            r0 = wp.randf(rngt)
+                            r1 = wp.randf(rngt)
+                            tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
+                            if wp.static(has_aniso):
+                                if is_aniso != 0:
+                                    tchild = agaussamp_trans(nd, pn, r0, r1, opts.ss)
                             if wp.length_sq(tchild) > 0.0:
                                 break
                         tinc = 1
-                tcoef = nd.mcolor * nd.tspec
+                tcoef = nd.tscolor
                 torg = p - pn * (scene.eps * 20.0)
                 if wp.length_sq(tchild) > 0.0:
                     tblack = wp.max(black_src, tinc)

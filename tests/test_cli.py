@@ -135,10 +135,12 @@ def test_octree_from_stdin(picture):
 
 
 def test_unhonoured_options_warn_once():
-    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "-ps", "4", "-ab", "2", "room.oct"])
+    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "-ps", "4", "-ab", "2", "-ss", "4",
+                   "room.oct"])
     err = p.stderr.decode()
     assert p.returncode == 0
     assert err.count("-dp") == 1 and "every pixel is computed" in err and "-ab" not in err
+    assert err.count("-ss 4: one sample per rough specular") == 1     # multiple specular samples: not yet
     quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "room.oct"])
     assert b"-dp" not in quiet.stderr
 

@@ -25,6 +25,14 @@ def test_feature_sets_follow_the_scene():
         b"t ring r 0 0 8 .5 .5 .5 0 0 1 0 .1\n"
     g = compile_scene(read_bytes(more, "g.rad"), "cpu").features
     assert {"glass", "trans", "sphere", "ring"} <= g and "cone" not in g and "metal" not in g
+    assert not g & {"plastic2", "metal2", "trans2", "patterns"}
+    # an anisotropic material brings its type and the generated program of its orientation, nothing else
+    aniso = PLASTIC + b"void metal2 brushed 4 1 0 0 . 0 6 .5 .5 .5 .9 .05 .2\nbrushed sphere b 0 0 4 .5 .5 1 .2\n"
+    a = compile_scene(read_bytes(aniso, "a.rad"), "cpu").features
+    assert {"metal2", "patterns"} <= a and not a & {"plastic2", "trans2", "pattern_surfaces", "trans", "metal"}
+    brtd = PLASTIC + b"void BRTDfunc b 10 .1 .1 .1 0 0 0 0 0 0 . 0 9 0 0 0 0 0 0 0 0 0\nb sphere s 0 0 4 .5 .5 1 .2\n"
+    b = compile_scene(read_bytes(brtd, "b.rad"), "cpu").features
+    assert {"BRTDfunc", "patterns"} <= b and not b & {"metal2", "trans", "pattern_surfaces"}
     # one kernel per feature set; a plastic-only scene's kernel is not the other's
     assert make_kernel(f) is make_kernel(frozenset(f)) and make_kernel(f) is not make_kernel(g)
 

@@ -333,6 +333,21 @@ panel_mat polygon panel 0 0 12 -2 -2 2  2 -2 2  2 2 2  -2 2 2
 void plastic white 0 0 5 .7 .7 .7 0 0
 white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
 """, ["-vp", "0", "-6", "1.5", "-vd", "0", "1", "-.3", "-vh", "80", "-vv", "60"]),
+    # m_normal: a texture bends a smooth trans panel's transmitted ray (prdir = rdir - pert), not its shadow rays
+    "trans transmitted ray": ("""
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 2 3.5 .25
+void texfunc ripple 4 .3*sin(4*Px) .3*cos(3*Py) 0 .
+0
+0
+ripple trans panel_mat 0 0 7 .8 .8 .8 0 0 .7 1
+panel_mat polygon panel 0 0 12 -2 -2 2  2 -2 2  2 2 2  -2 2 2
+void colorfunc checks 4 .3+.6*if(sin(5*Px)*sin(5*Py),1,0) .5 .5 .
+0
+0
+checks plastic floor_mat 0 0 5 .7 .7 .7 0 0
+floor_mat polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+""", ["-vp", "0", "-3", "4", "-vd", "0", ".6", "-1", "-vh", "60", "-vv", "50"]),
     # m_mirror: the reflected ray's coefficient is the mirror's colour times its patterns
     "mirror reflection": ("""
 void light bright 0 0 3 60 60 60

@@ -403,3 +403,26 @@ def test_interface_matches_rpict(tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", "i.rad"], cwd=tmp_path))
     args = COMMON + VIEW
     _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+IRRADIANCE_SCREENS = ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void dielectric water 0 0 5 .9 .9 .9 1.33 0
+void interface pane 0 0 8 .9 .9 .9 1.5 1 1 1 1
+void mirror silver 0 0 3 .9 .9 .9
+void trans2 veil 4 0 1 0 . 0 8 .6 .7 .8 .2 .15 .05 .6 .4
+water polygon s1 0 0 12 .8 3 .3  1.8 3 .3  1.8 3 1.3  .8 3 1.3
+pane polygon s2 0 0 12 2 3 .3  2.9 3 .3  2.9 3 1.3  2 3 1.3
+silver polygon s3 0 0 12 3.1 3 .3  4 3 .3  4 3 1.3  3.1 3 1.3
+veil polygon s4 0 0 12 4.2 3 .3  5.2 3 .3  5.2 3 1.3  4.2 3 1.3
+"""
+
+
+def test_irradiance_picture_passes_transparent_materials_and_flattens_the_rest(tmp_path):
+    """-i (raytrace.c raytirrad): a primary ray passes what istransp names (dielectric, interface and trans2
+    among them) and sees every other material, a mirror included, as the white Lambertian surface."""
+    (tmp_path / "s.rad").write_text(IRRADIANCE_SCREENS)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = COMMON + VIEW + ["-i", "-dr", "0"]
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))

@@ -42,6 +42,13 @@ class NormDat:
     tblt: int       # SP_TBLT: specular transmission below -st
     prdir: wp.vec3  # the transmitted direction
     ron: wp.vec3    # the surface normal, turned toward the ray
+    aniso: int      # plastic2, metal2, trans2 (materials.aniso): alpha2 is then u_alpha^2,
+    valpha2: float  # this v_alpha^2, and u, v the orienting axes (aniso.c ANISODAT)
+    u: wp.vec3
+    v: wp.vec3
+    tcolor: wp.vec3  # the colour of diffuse transmission (mcolor, but BRTDfunc's own) and the coefficient of
+    tscolor: wp.vec3  # the specular transmitted ray (mcolor tspec, but BRTDfunc's expressions)
+    brdf: int       # BRTDfunc (materials.brdf)
 
 
 @wp.func
@@ -61,9 +68,21 @@ def raynormal(ron: wp.vec3, pert: wp.vec3, rdir: wp.vec3, rod: float) -> wp.vec4
 
 
 @wp.func
+def perturbed_transmission(rdir: wp.vec3, pert: wp.vec3, ron: wp.vec3) -> wp.vec3:
+    """m_normal's (and m_aniso's) transmitted direction: the ray's, bent by the normal's perturbation where
+    that still goes through the surface."""
+    if wp.dot(pert, pert) <= FTINY * FTINY:
+        return rdir
+    prdir = rdir - pert
+    if wp.dot(prdir, ron) < -FTINY:
+        return wp.normalize(prdir)
+    return rdir
+
+
+@wp.func
 def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm: wp.vec3,
                  pdot: float, rdir: wp.vec3, flat: int, specthresh: float,
-                 trans_a6: float, tspec_a7: float, ron: wp.vec3) -> NormDat:
+                 trans_a6: float, tspec_a7: float, ron: wp.vec3, pert: wp.vec3) -> NormDat:
     nd = NormDat()
     nd.ron = ron
     nd.mcolor = color
@@ -87,7 +106,10 @@ def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm
         nd.tran = 1
         if nd.pure == 0 and specthresh >= nd.tspec - FTINY:
             nd.tblt = 1
+        nd.prdir = perturbed_transmission(rdir, pert, ron)
     nd.rdiff = 1.0 - nd.trans - nd.rspec
+    nd.tcolor = color
+    nd.tscolor = color * nd.tspec
     nd.refl = 0
     nd.rblt = 0
     nd.scolor = wp.vec3(0.0)

@@ -51,6 +51,16 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
         def raytexture(scene: SceneGPU, m: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                        t: float, rod: float) -> Texture:
             return no_texture()
+
+        @wp.func
+        def orientation(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                        t: float, rod: float) -> wp.vec3:
+            return wp.vec3(0.0)
+
+        @wp.func
+        def brtd_value(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                       t: float, rod: float, pnorm: wp.vec3, pdot: float, mcol: wp.vec3) -> wp.vec3:
+            return wp.vec3(0.0)
     else:
         @wp.func
         def pattern_ray(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
@@ -76,6 +86,9 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
             pr.j = wp.vec3(M[0, 1], M[1, 1], M[2, 1]) / s
             pr.k = wp.vec3(M[0, 2], M[1, 2], M[2, 2]) / s
             pr.uv = uv
+            pr.pn = pr.n
+            pr.pdot = pr.rod
+            pr.mcol = wp.vec3(1.0)
             pr.data = scene.pat_data[r]
             return pr
 
@@ -85,6 +98,28 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
             """Row r's program evaluated for this ray, in its function space."""
             return program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod), scene.pat_args,
                            scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+
+        @wp.func
+        def orientation(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                        t: float, rod: float) -> wp.vec3:
+            """An anisotropic material's orientation vector (aniso.c getacoords): row r's three values through
+            its forward transform (fxp alone: unlike a texture's, not back through an instance's)."""
+            return scene.pat_fm[r] * row_value(scene, r, inst, uv, d, n, p, t, rod)
+
+        @wp.func
+        def brtd_value(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                       t: float, rod: float, pnorm: wp.vec3, pdot: float, mcol: wp.vec3) -> wp.vec3:
+            """BRTDfunc's reflection (row r) or transmission (the row after) for this ray (m_brdf.c, with
+            setbrdfunc's NxP, RdotP and CrP from ``pnorm``, ``pdot`` and ``mcol``); 0 where not finite (rpict:
+            a "compute error" warning, no ray)."""
+            pr = pattern_ray(scene, r, inst, uv, d, n, p, t, rod)
+            pr.pn = pattern_ray(scene, r, inst, uv, d, pnorm, p, t, rod).n     # in function space, as N
+            pr.pdot = wp.clamp(pdot, -1.0, 1.0)
+            pr.mcol = mcol
+            v = program(scene.pat_prog[r], pr, scene.pat_args, scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+            if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
+                return v
+            return wp.vec3(0.0)
 
         @wp.func
         def apply_row(scene: SceneGPU, r: int, out: Texture, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
@@ -147,5 +182,19 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
                          rod: float) -> wp.vec3:
         return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
-    _funcs[(id(program), mix, placed)] = (program, (material_pattern, raytexture))
+    _funcs[(id(program), mix, placed)] = (program, (material_pattern, raytexture), orientation, brtd_value)
     return material_pattern, raytexture
+
+
+def make_orientation_func(program, mix: bool = False, placed: bool = False):
+    """``orientation(scene, r, inst, uv, d, n, p, t, rod)``: the orientation vector of plastic2, metal2 and
+    trans2, from their pattern row r (patterns.table.ORIENTATION), for the same program as make_pattern_funcs."""
+    make_pattern_funcs(program, mix, placed)
+    return _funcs[(id(program), mix, placed)][2]
+
+
+def make_brtd_func(program, mix: bool = False, placed: bool = False):
+    """``brtd_value(scene, r, inst, uv, d, n, p, t, rod, pnorm, pdot, mcol)``: BRTDfunc's specular reflection
+    or transmission from its pattern rows (patterns.table.BRTD_REFLECTION, BRTD_TRANSMISSION)."""
+    make_pattern_funcs(program, mix, placed)
+    return _funcs[(id(program), mix, placed)][3]

@@ -27,6 +27,9 @@ class PatRay:
     j: wp.vec3
     k: wp.vec3
     uv: wp.vec2         # Lu Lv
+    pn: wp.vec3         # NxP NyP NzP, RdotP, CrP CgP CbP: BRTDfunc's perturbed normal, its dot product and the
+    pdot: float         # material's colour (m_brdf.c setbrdfunc; for other rows the normal, Rdot and 1)
+    mcol: wp.vec3
     data: wp.vec3i      # the pattern's data arrays (brightdata: 1, colordata: red, green, blue)
 
 

@@ -45,11 +45,19 @@ PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nex
                  "mixfunc": dict(nexpr=1, ff=1, min=2, mix=True), "mixdata": dict(ndata=1, ff=2, min=4, mix=True),
                  "mixpict": dict(ndata=1, ff=2, min=5, pict=True, mix=True)}
 
+# a material's own expressions, rows of their own that no chain applies (first: the first expression):
+# plastic2, metal2 and trans2's orientation vector (aniso.c getacoords: getfunc(m, 3, 0x7, 1)); BRTDfunc's
+# specular reflection and its specular transmission (m_brdf.c: getfunc(m, 9, 0x3f, 0), six expressions)
+ORIENTATION = dict(nexpr=3, ff=3, min=4, name="orientation")
+BRTD_REFLECTION = dict(nexpr=3, ff=9, min=10, name="reflection")
+BRTD_TRANSMISSION = dict(nexpr=3, first=3, ff=9, min=10, name="transmission")
+
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
                  13: "pr.org[0]", 14: "pr.org[1]", 15: "pr.org[2]", 16: "pr.i[0]", 17: "pr.i[1]", 18: "pr.i[2]",
                  19: "pr.j[0]", 20: "pr.j[1]", 21: "pr.j[2]", 22: "pr.k[0]", 23: "pr.k[1]", 24: "pr.k[2]",
-                 25: "pr.ts", 26: "pr.uv[0]", 27: "pr.uv[1]"}
+                 25: "pr.ts", 26: "pr.uv[0]", 27: "pr.uv[1]", 28: "pr.pn[0]", 29: "pr.pn[1]", 30: "pr.pn[2]",
+                 31: "pr.pdot", 32: "pr.mcol[0]", 33: "pr.mcol[1]", 34: "pr.mcol[2]"}
 SIGNATURE = "pr: PatRay, args: wp.array(dtype=float), a0: int, na: int, dat: PatData"
 
 
@@ -96,19 +104,20 @@ class PatternSet:
             self._compiler = CalcCompiler(self._defs)
         return self._compiler
 
-    def row(self, scene, obj: int) -> int:
-        """The pattern row of object ``obj`` (a PATTERN_TYPES modifier) of ``scene``."""
-        key = (id(scene), obj)
+    def row(self, scene, obj: int, layout: dict | None = None) -> int:
+        """The pattern row of object ``obj`` (a PATTERN_TYPES modifier) of ``scene``, or of the string
+        arguments ``layout`` describes (ORIENTATION)."""
+        key = (id(scene), obj, layout["name"] if layout else "")
         got = self._row_of.get(key)
         if got is not None:
             return got
         name = ot.OTYPES[int(scene.otype[obj])]
-        kind = PATTERN_TYPES[name]
+        kind = layout or PATTERN_TYPES[name]
         sargs = [str(s) for s in scene.sargs[obj]][2 if kind.get("mix") else 0:]
         where = scene.where(obj)
         what = scene.describe(obj)
         if len(sargs) < kind["min"]:
-            raise RadError(f"{what}: bad # arguments", where)
+            raise RadError(f"{what}: {'too few string arguments' if layout else 'bad # arguments'}", where)
         ff = kind["ff"]                          # getfunc's file argument
         fname = sargs[ff]
         context = context_of(fname)
@@ -120,8 +129,10 @@ class PatternSet:
             if "ndata" in kind:
                 outs, data, nexpr = self._data_outputs(sargs, kind, context, where)
             else:
-                nexpr = kind["nexpr"]
-                outs = [self._compiler.compile(parse_expression(s, where), context, where) for s in sargs[:nexpr]]
+                first = kind.get("first", 0)
+                nexpr = first + kind["nexpr"]
+                outs = [self._compiler.compile(parse_expression(s, where), context, where)
+                        for s in sargs[first:nexpr]]
         except RadError as e:
             if e.where and e.where != where:     # an error inside a file: its own file and line
                 raise RadError(f"{e.message} (for {what})", e.where) from None
