@@ -28,6 +28,7 @@ from radparse.geometry import analytic, triangulate
 from radparse.scene import Scene
 
 from .patterns.builtins import PatData
+from .patterns.text import TextSet, TextTables
 
 FTINY = 1e-6
 
@@ -469,6 +470,8 @@ class SceneGPU:
     pat_nfore: wp.array(dtype=wp.int32)        # a mixture: how many rows of its foreground, then of its
     pat_nback: wp.array(dtype=wp.int32)        # background, follow it in pat_chain (0 for other rows)
     pdat: PatData
+    pat_text: wp.array(dtype=wp.int32)         # a text pattern's row: its pattern in text (-1 other rows)
+    text: TextTables
     src_kind: wp.array(dtype=wp.int32)
     src_obj: wp.array(dtype=wp.int32)
     src_loc: wp.array(dtype=wp.vec3)
@@ -771,10 +774,12 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("textures")
         if any(r["mix"] for r in patterns.rows):
             features.add("pattern_mix")
+        if patterns.texts is not None:
+            features.add("pattern_text")          # brighttext, colortext, mixtext
         kind_name = {v: n for n, v in _KIND.items()}
-        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF}):
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF, MAT_GLASS, MAT_MIRROR}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
-                           "their anisotropic types and BRTDfunc here)")
+                           "their anisotropic types, BRTDfunc, glass and mirror here)")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -988,6 +993,8 @@ def _pattern_arrays(g: SceneGPU, table: MaterialTable, patterns, nm: int, f1, i1
     fm = np.array([np.asarray(r["fxfm"])[:3, :3].T / r["fsca"] for r in rows], np.float32).reshape(-1, 3, 3)
     g.pat_fm = _arr(fm, wp.mat33, device)
     g.pdat = _data_tables(patterns.data, f1, i1)
+    g.pat_text = i1(np.array([r.get("text", -1) for r in rows], np.int32))
+    g.text = (patterns.texts or TextSet()).tables(device)
 
 
 def _data_tables(arrays, f1, i1) -> PatData:

@@ -26,7 +26,7 @@ from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
 from .materials.brdf import dirbrdf
-from .materials.normal import NormDat, dirnorm, trans_shadow
+from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .trace import FHUGE, Hit
 
 MAXSPART = 64
@@ -85,11 +85,12 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None):
+def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
-    expressions give what shadow rays keep."""
+    expressions give what shadow rays keep; ``has_smooth``: meshes with normals, whose interpolated normal
+    sets glass's coefficients (o_mesh's perturbation; a texture's is not applied to shadow rays here)."""
     has_brdf = brtd_value is not None
 
     @wp.func
@@ -133,10 +134,22 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
                 rod = -wp.dot(d, h.normal)
                 if bv == 0 and rod <= 0.0:
                     return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
-                gcol = scene.mat_color[m]
-                if wp.static(has_patterns):
-                    gcol = wp.cw_mul(gcol, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod))
-                gc = glass_coefs(gcol, scene.mat_spec[m], wp.abs(rod))
+                gdot = wp.abs(rod)
+                if wp.static(has_smooth):
+                    if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
+                        ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
+                                          + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
+                        gn = h.normal
+                        gp = ni - h.normal
+                        if rod < 0.0:                   # flipsurface
+                            gn = -gn
+                            gp = -gp
+                        if wp.length_sq(gp) > 1.0e-12:
+                            gdot = raynormal(gn, gp, d, wp.abs(rod))[3]
+                gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
+                if wp.static(has_patterns):             # m_glass: the coefficient times the patterns
+                    gc.trans = wp.cw_mul(gc.trans, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t,
+                                                                    h.t, rod))
                 return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
 
@@ -144,13 +157,14 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
-                has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None):
+                has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
+                has_smooth: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
     ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays)."""
     has_brdf = brtd_value is not None
-    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value)
+    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth)
 
     @wp.func
     def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

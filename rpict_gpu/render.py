@@ -74,7 +74,13 @@ def _intersect_for(features: frozenset):
 
 def _pattern_funcs_for(features: frozenset):
     """(material_pattern, raytexture) of the scene's patterns (rpict_gpu.patterns.apply)."""
-    return make_pattern_funcs(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
+    return make_pattern_funcs(*_pattern_flags(features))
+
+
+def _pattern_flags(features: frozenset) -> tuple:
+    """The arguments of patterns.apply's make_*_func for a feature set."""
+    return (program_for(features), "pattern_mix" in features, "pattern_instances" in features,
+            "pattern_text" in features)
 
 
 def make_source_ray_kernel(features: frozenset):
@@ -84,9 +90,9 @@ def make_source_ray_kernel(features: frozenset):
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
         pattern = _pattern_funcs_for(features)[0]
-        brtd = (make_brtd_func(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
-                if "BRTDfunc" in features else None)
-        transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd)
+        brtd = make_brtd_func(*_pattern_flags(features)) if "BRTDfunc" in features else None
+        transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
+                                 "smooth_normals" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features)
     return _kernels[key]
@@ -119,9 +125,8 @@ def make_kernel(features: frozenset) -> list:
     has_textures = "textures" in features
     has_mesh_uv = "mesh_uv" in features                  # meshes' local coordinates, for Lu and Lv
     material_pattern, raytexture = _pattern_funcs_for(features)
-    orientation = make_orientation_func(program_for(features), "pattern_mix" in features,
-                                        "pattern_instances" in features)
-    brtd_value = make_brtd_func(program_for(features), "pattern_mix" in features, "pattern_instances" in features)
+    orientation = make_orientation_func(*_pattern_flags(features))
+    brtd_value = make_brtd_func(*_pattern_flags(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -132,7 +137,7 @@ def make_kernel(features: frozenset) -> list:
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
-                         brtd_value if has_brdf else None)
+                         brtd_value if has_brdf else None, has_smooth)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -245,9 +250,12 @@ def make_kernel(features: frozenset) -> list:
                         kind = scene.mat_kind[m]
             irrad_hit = int(opts.irrad != 0 and rlvl == 0)     # -i: raytirrad's test, for primary and TRANS rays
             if wp.static(has_mirror):
-                if kind == MAT_MIRROR and scene.mat_alt[m] != NO_ALT and irrad_hit == 0:
-                    m = scene.mat_alt[m]                # m_mirror: every ray but a virtual source's sees
-                    kind = int(-1)                      # the alternate material (or raytrans for void)
+                if kind == MAT_MIRROR and scene.mat_alt[m] != NO_ALT and irrad_hit == 0 and not (
+                        black_src != 0 and rod > 0.0):
+                    # m_mirror: every ray but a virtual source's sees the alternate material (or raytrans for
+                    # void), except an ambient or rough-specular descendant on the front (no double counting)
+                    m = scene.mat_alt[m]
+                    kind = int(-1)
                     passes = int(m < 0)
                     if m >= 0:
                         kind = scene.mat_kind[m]
@@ -276,6 +284,12 @@ def make_kernel(features: frozenset) -> list:
                 tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
                 pcol = tx.col
                 ptex = tx.pert
+            if wp.static(has_smooth):
+                if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
+                    # o_mesh: the corner normals interpolated, as a perturbation
+                    ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
+                                      + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
+                    ptex = ptex + ni - h.normal
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if depth < 0.0:
@@ -300,7 +314,14 @@ def make_kernel(features: frozenset) -> list:
                     rweight = o.w
                     rlvl = rlvl + 1
                     org = p + h.normal * (scene.eps * 10.0)
-                    d = wp.normalize(d + h.normal * (2.0 * rod))
+                    mdir = d + h.normal * (2.0 * rod)
+                    if wp.static(has_smooth or has_textures):
+                        if adepth == 0 and wp.length_sq(ptex) > FTINY * FTINY:      # textures, but not for
+                            rn = raynormal(h.normal, ptex, d, rod)                  # ambient descendants
+                            tdir = d + wp.vec3(rn[0], rn[1], rn[2]) * (2.0 * rn[3])
+                            if wp.dot(tdir, h.normal) > FTINY:                      # unless it would penetrate
+                                mdir = tdir
+                    d = wp.normalize(mdir)
                     tmax = FHUGE
                     limited = 0
                     continue
@@ -332,14 +353,29 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_glass):
                 if kind == MAT_GLASS:                   # m_glass
                     gn = h.normal
+                    gpert = ptex
                     if rod < 0.0:
-                        gn = -gn
+                        gn = -gn                        # flipsurface
                         rod = -rod
-                    gc = glass_coefs(wp.cw_mul(scene.mat_color[m], pcol), scene.mat_spec[m], rod)  # patterns: transmission
+                        gpert = -gpert
+                    gnorm = gn                          # the perturbed normal and its dot product
+                    gdot = rod
+                    gtdir = d                           # the transmitted direction
+                    if wp.static(has_smooth or has_textures):
+                        if wp.length_sq(gpert) > FTINY * FTINY:
+                            rn = raynormal(gn, gpert, d, rod)
+                            gnorm = wp.vec3(rn[0], rn[1], rn[2])
+                            gdot = rn[3]
+                            if adepth == 0:             # not for ambient descendants
+                                tv = d + gpert * (2.0 * (1.0 - scene.mat_spec[m]))
+                                if wp.length(tv) > 0.0:
+                                    gtdir = wp.normalize(tv)
+                    gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
+                    gc.trans = wp.cw_mul(gc.trans, pcol)    # patterns change the transmission only
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
-                        st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gn * (2.0 * rod)),
+                        st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
                                          wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
@@ -350,6 +386,7 @@ def make_kernel(features: frozenset) -> list:
                     coef = wp.cw_mul(coef, gc.trans) * o.scale
                     rweight = o.w
                     org = p - gn * (scene.eps * 10.0)
+                    d = gtdir
                     tmax = FHUGE
                     limited = 0
                     tacc = tacc + h.t                   # depth: through the pane
@@ -391,12 +428,6 @@ def make_kernel(features: frozenset) -> list:
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
-            if wp.static(has_smooth):
-                if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
-                    # o_mesh: the corner normals interpolated, as a perturbation
-                    ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
-                                      + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
-                    pert = pert + ni - h.normal
             if wp.static(has_smooth or has_textures):
                 if flipped != 0:
                     pert = -pert                        # flipsurface

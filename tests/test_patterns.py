@@ -348,6 +348,32 @@ void colorfunc checks 4 .3+.6*if(sin(5*Px)*sin(5*Py),1,0) .5 .5 .
 checks plastic floor_mat 0 0 5 .7 .7 .7 0 0
 floor_mat polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
 """, ["-vp", "0", "-3", "4", "-vd", "0", ".6", "-1", "-vh", "60", "-vv", "50"]),
+    # m_glass and m_mirror with textures: the perturbed normal sets glass's coefficients and reflected ray and
+    # bends its transmitted ray (rdir + 2 (1 - n) pert); a mirror reflects about it; glass's pattern changes its
+    # transmission only
+    "textured glass and mirror": ("""
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 -1 3 .3
+void texfunc ripple 4 .25*sin(5*Px) .2*cos(4*Pz) 0 .
+0
+0
+void colorfunc tint 4 .5+.5*abs(sin(3*Px)) .8 .7 .
+0
+0
+tint texfunc ripple2 4 .25*sin(5*Px) .2*cos(4*Pz) 0 .
+0
+0
+ripple2 glass rippled 0 0 3 .9 .9 .9
+ripple mirror wavy 0 0 3 .9 .8 .7
+rippled polygon pane 0 0 12 -3 1 0  0 1 0  0 1 2.5  -3 1 2.5
+wavy polygon mwall 0 0 12 0 2 0  3 2 0  3 2 2.5  0 2 2.5
+void colorfunc checks 4 .3+.6*if(sin(5*Px)*sin(5*Py),1,0) .5 .5 .
+0
+0
+checks plastic floor_mat 0 0 5 .7 .7 .7 0 0
+floor_mat polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+floor_mat polygon back 0 0 12 -4 4 0  4 4 0  4 4 3  -4 4 3
+""", ["-vp", "0", "-3", "1.5", "-vd", "0", "1", "-.1", "-vh", "70", "-vv", "55", "-dr", "0"]),
     # m_mirror: the reflected ray's coefficient is the mirror's colour times its patterns
     "mirror reflection": ("""
 void light bright 0 0 3 60 60 60

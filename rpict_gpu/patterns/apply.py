@@ -14,6 +14,7 @@ import warp as wp
 
 from ..compile import SceneGPU
 from .builtins import PatRay
+from .text import text_value
 
 
 @wp.struct
@@ -36,14 +37,15 @@ def no_texture() -> Texture:
 _funcs: dict = {}
 
 
-def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
+def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: bool = False):
     """(material_pattern, raytexture) for the generated ``program`` (None: no patterns), made once per program
     (``mix``: the scene has mixtures, whose rows are followed by their foreground's and background's;
-    ``placed``: patterns inside instances and meshes, seen in their placement's coordinates, ``inst``):
+    ``placed``: patterns inside instances and meshes, seen in their placement's coordinates, ``inst``;
+    ``text``: text patterns, whose rows name a pattern of patterns.text rather than a program):
     ``material_pattern(scene, m, inst, d, n, p, t, rod)`` is a material's colour factor, ``raytexture`` both its
     colour factor and its normal's perturbation in world space (t_func.c: the textures' values through their
     forward transforms), from one pass over its chain."""
-    got = _funcs.get((id(program), mix, placed))
+    got = _funcs.get((id(program), mix, placed, text))
     if got is not None and got[0] is program:
         return got[1]
     if program is None:
@@ -95,7 +97,12 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
         @wp.func
         def row_value(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                       t: float, rod: float) -> wp.vec3:
-            """Row r's program evaluated for this ray, in its function space."""
+            """Row r's program evaluated for this ray, in its function space (a text pattern's value)."""
+            if wp.static(text):
+                k = scene.pat_text[r]
+                if k >= 0:
+                    return text_value(scene.text, k, pattern_ray(scene, r, inst, uv, d, n, p, t, rod).p,
+                                      scene.pat_args, scene.pat_arg0[r])
             return program(scene.pat_prog[r], pattern_ray(scene, r, inst, uv, d, n, p, t, rod), scene.pat_args,
                            scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
 
@@ -182,19 +189,19 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False):
                          rod: float) -> wp.vec3:
         return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
-    _funcs[(id(program), mix, placed)] = (program, (material_pattern, raytexture), orientation, brtd_value)
+    _funcs[(id(program), mix, placed, text)] = (program, (material_pattern, raytexture), orientation, brtd_value)
     return material_pattern, raytexture
 
 
-def make_orientation_func(program, mix: bool = False, placed: bool = False):
+def make_orientation_func(program, mix: bool = False, placed: bool = False, text: bool = False):
     """``orientation(scene, r, inst, uv, d, n, p, t, rod)``: the orientation vector of plastic2, metal2 and
     trans2, from their pattern row r (patterns.table.ORIENTATION), for the same program as make_pattern_funcs."""
-    make_pattern_funcs(program, mix, placed)
-    return _funcs[(id(program), mix, placed)][2]
+    make_pattern_funcs(program, mix, placed, text)
+    return _funcs[(id(program), mix, placed, text)][2]
 
 
-def make_brtd_func(program, mix: bool = False, placed: bool = False):
+def make_brtd_func(program, mix: bool = False, placed: bool = False, text: bool = False):
     """``brtd_value(scene, r, inst, uv, d, n, p, t, rod, pnorm, pdot, mcol)``: BRTDfunc's specular reflection
     or transmission from its pattern rows (patterns.table.BRTD_REFLECTION, BRTD_TRANSMISSION)."""
-    make_pattern_funcs(program, mix, placed)
-    return _funcs[(id(program), mix, placed)][3]
+    make_pattern_funcs(program, mix, placed, text)
+    return _funcs[(id(program), mix, placed, text)][3]

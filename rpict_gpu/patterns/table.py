@@ -43,7 +43,9 @@ PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nex
                  "texfunc": dict(nexpr=3, ff=3, min=4, texture=True), "colorpict": dict(ndata=3, ff=4, min=7, pict=True),
                  "texdata": dict(ndata=3, ff=6, min=8, texture=True, three_args=True),
                  "mixfunc": dict(nexpr=1, ff=1, min=2, mix=True), "mixdata": dict(ndata=1, ff=2, min=4, mix=True),
-                 "mixpict": dict(ndata=1, ff=2, min=5, pict=True, mix=True)}
+                 "mixpict": dict(ndata=1, ff=2, min=5, pict=True, mix=True),
+                 # text patterns (text.c): laid out by patterns.text, whose value replaces a program's
+                 "brighttext": dict(text=True), "colortext": dict(text=True), "mixtext": dict(text=True, mix=True)}
 
 # a material's own expressions, rows of their own that no chain applies (first: the first expression):
 # plastic2, metal2 and trans2's orientation vector (aniso.c getacoords: getfunc(m, 3, 0x7, 1)); BRTDfunc's
@@ -96,6 +98,7 @@ class PatternSet:
         self.rows: list[dict] = []
         self._row_of: dict = {}
         self.data: list = []                     # radparse.data.DataArray, by id
+        self.texts = None                        # patterns.text.TextSet, once a scene has text
         self._data_of: dict[str, int] = {}
 
     def _calc(self) -> CalcCompiler:
@@ -113,6 +116,8 @@ class PatternSet:
             return got
         name = ot.OTYPES[int(scene.otype[obj])]
         kind = layout or PATTERN_TYPES[name]
+        if kind.get("text"):
+            return self._text_row(scene, obj, key, kind)
         sargs = [str(s) for s in scene.sargs[obj]][2 if kind.get("mix") else 0:]
         where = scene.where(obj)
         what = scene.describe(obj)
@@ -154,6 +159,20 @@ class PatternSet:
                               sca=abs(bxp.sca), name=what, scene=id(scene), data=data,
                               texture=bool(kind.get("texture")), fxfm=fxp.xfm, fsca=abs(fxp.sca),
                               mix=bool(kind.get("mix")), mixlen=(0, 0)))
+        self._row_of[key] = len(self.rows) - 1
+        return len(self.rows) - 1
+
+    def _text_row(self, scene, obj: int, key, kind) -> int:
+        """A brighttext's, colortext's or mixtext's row: no program (prog -1), its text pattern instead
+        (text.c do_text sees the point in world or placement coordinates: no transform of its own)."""
+        from .text import TextSet
+        if self.texts is None:
+            self.texts = TextSet(self.searchpath, self.cwd)
+        k = self.texts.add(scene, obj)
+        eye = np.eye(4)
+        self.rows.append(dict(prog=-1, reals=np.asarray(scene.reals(obj), np.float64), xfm=eye, sca=1.0,
+                              name=scene.describe(obj), scene=id(scene), data=[-1, -1, -1], texture=False,
+                              fxfm=eye, fsca=1.0, mix=bool(kind.get("mix")), mixlen=(0, 0), text=k))
         self._row_of[key] = len(self.rows) - 1
         return len(self.rows) - 1
 
