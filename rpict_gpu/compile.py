@@ -89,6 +89,7 @@ class MaterialTable:
         otype, omod = scene.otype, scene.omod
         idx = -1
         pre: list[int] = []                      # patterns between the surface and its material (rayshade)
+        alias_mod = None                         # m_alias: the material takes the (outermost) alias's modifier
         for _ in range(10000):
             if m == ot.OVOID:
                 break
@@ -99,6 +100,8 @@ class MaterialTable:
                     m = int(omod[m])             # a pure pass-through alias
                     continue
                 # m_alias: a copy of the referenced material with the alias's modifier
+                if alias_mod is None:
+                    alias_mod = int(omod[m])
                 ref = scene.lastmod(m, scene.sargs[m][0])
                 if ref == ot.OVOID:
                     raise RadError(f'cannot find alias reference "{scene.sargs[m][0]}"', scene.where(m))
@@ -111,7 +114,7 @@ class MaterialTable:
                 t = int(otype[ref])
             name = ot.OTYPES[t]
             if ot.ismaterial(t):
-                chain = pre + self._note_modifiers(scene, int(omod[src_obj]))
+                chain = pre + self._note_modifiers(scene, int(omod[src_obj]) if alias_mod is None else alias_mod)
                 if name in _KIND:
                     reals = scene.reals(src_obj)
                     if _NARGS[name] is None:

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import run
+from radiance_tools import LIB, SCENES as SCENE_DIR, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
@@ -408,3 +408,28 @@ def test_patterns_on_passing_and_bending_materials_match_rpict(case, tmp_path, m
     scene, view = PATTERNED_PASSING[case]
     ours, theirs = _pictures(scene, tmp_path, COMMON + view + ["-vu", "0", "0", "1"])
     _compare(ours, theirs)
+
+
+def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):
+    """radiance-test's patterns.rif scene at -ab 0 (its reference picture's octree and view): nine saucers
+    painted with fnoise3, colortext and brighttext lines and files, colorfunc noise and aliases that replace
+    or inherit a material's modifier (m_alias: the alias's own modifier), under an IES-style brightdata
+    fixture.  The mean within 1%, radcompare's rms; the saucers are stacks of thin cones, where a few
+    pixels (at most 0.5%) differ at the cones' seams."""
+    test_dir = SCENE_DIR / "radiance-test"
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("RAYPATH", f".:{test_dir}:{SCENE_DIR / 'fonts'}:{LIB}")
+    files = ["basic.mat", "patterns.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "disks.rad",
+             "rect_fixture.rad"]
+    (tmp_path / "p.oct").write_bytes(run(["oconv", "-f", *files], cwd=test_dir))
+    args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "96", "-y", "96", "-vta", "-vp", "-0.2", "3.07", "2.78",
+            "-vd", "-2.64", "-0.48", "-1.25", "-vh", "66.6667", "-vv", "37.5"]
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", "p.oct"], cwd=tmp_path,
+                              raypath=[test_dir, SCENE_DIR / "fonts"])).pixels
+    assert rpict_gpu([*args, "-o", "ours.hdr", "p.oct"]) == 0
+    ours = read_picture(tmp_path / "ours.hdr").pixels
+    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
+    err = radcompare.errors(ours, theirs)
+    assert np.sqrt((err ** 2).mean()) <= 0.1
+    assert (err > 0.5).mean() <= 0.005, f"{(err > 0.5).sum()} pixels beyond 0.5"
