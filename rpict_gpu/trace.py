@@ -99,51 +99,74 @@ def hit_sphere(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, t
 
 
 @wp.func
+def quadratic_first64(a: wp.float64, b: wp.float64, c: wp.float64, which: int) -> wp.float64:
+    """Root ``which`` (0 smaller, 1 larger) of a t^2 + b t + c in double precision, or -1."""
+    zero = wp.float64(0.0)
+    disc = b * b - wp.float64(4.0) * a * c
+    if disc < zero or a == zero:
+        return wp.float64(-1.0)
+    s = wp.sqrt(disc)
+    q = wp.float64(-0.5) * (b + wp.sign(b) * s)       # numerically stable pair of roots
+    if b == zero:
+        q = wp.float64(-0.5) * s
+    r0 = q / a
+    r1 = r0
+    if q != zero:
+        r1 = c / q
+    if which == 0:
+        return wp.min(r0, r1)
+    return wp.max(r0, r1)
+
+
+@wp.func
 def hit_conic(scene: SceneGPU, i: int, org: wp.vec3, d: wp.vec3, tmin: float, h: Hit) -> Hit:
-    """Cone, cup, cylinder, tube: o_cone for the side surface."""
+    """Cone, cup, cylinder, tube: o_cone for the side surface.  Solved in double precision, as Radiance
+    does: a shallow cone (a genrev band a fraction of a millimetre high) is an ill-conditioned quadratic,
+    and in float32 rays slip through the seams of stacked bands."""
     kind = scene.prim_type[i]
-    p0 = scene.prim_p0[i]
-    ax = scene.prim_axis[i]
-    al = scene.prim_al[i]
-    r0 = scene.prim_r0[i]
-    r1 = scene.prim_r1[i]
-    oc = org - p0
-    dz = wp.dot(d, ax)
+    ax = wp.vec3d(scene.prim_axis[i])
+    al = wp.float64(scene.prim_al[i])
+    r0 = wp.float64(scene.prim_r0[i])
+    r1 = wp.float64(scene.prim_r1[i])
+    dd = wp.vec3d(d)
+    oc = wp.vec3d(org) - wp.vec3d(scene.prim_p0[i])
+    dz = wp.dot(dd, ax)
     oz = wp.dot(oc, ax)
-    dp = d - ax * dz
+    dp = dd - ax * dz
     op = oc - ax * oz
     a = wp.dot(dp, dp)
-    b = 2.0 * wp.dot(dp, op)
+    b = wp.float64(2.0) * wp.dot(dp, op)
     c = wp.dot(op, op) - r0 * r0
-    k = float(0.0)
-    if kind == PRIM_CONE or kind == PRIM_CUP:
+    k = wp.float64(0.0)
+    cone = int(kind == PRIM_CONE or kind == PRIM_CUP)
+    if cone != 0:
         # radius grows linearly with height: rho(z) = r0 + k z
         k = (r1 - r0) / al
         a = a - k * k * dz * dz
-        b = b - 2.0 * k * dz * (r0 + k * oz)
+        b = b - wp.float64(2.0) * k * dz * (r0 + k * oz)
         c = wp.dot(op, op) - (r0 + k * oz) * (r0 + k * oz)
     for which in range(2):
-        t = quadratic_first(a, b, c, tmin, which)
-        if t <= tmin:
+        t = quadratic_first64(a, b, c, which)
+        if t <= wp.float64(tmin):
             continue
-        if t >= h.t:
+        if t >= wp.float64(h.t):
             break
         z = oz + t * dz
-        if z < 0.0 or z > al:
+        if z < wp.float64(0.0) or z > al:
             continue
         rho = r0 + k * z
-        if kind == PRIM_CONE or kind == PRIM_CUP:
-            if rho < 0.0:
+        if cone != 0:
+            if rho < wp.float64(0.0):
                 continue                 # the other nappe
-        q = oc + d * t - ax * z
-        n = q / wp.max(rho, 1.0e-12)
-        if kind == PRIM_CONE or kind == PRIM_CUP:
+        q = oc + dd * t - ax * z
+        n = q / wp.max(rho, wp.float64(1.0e-12))
+        if cone != 0:
             sl = wp.sqrt(al * al + (r1 - r0) * (r1 - r0))
             n = (al * n - (r1 - r0) * ax) / sl
-        n = wp.normalize(n)
+        nf = wp.normalize(wp.vec3(float(n[0]), float(n[1]), float(n[2])))
         if kind == PRIM_CUP or kind == PRIM_TUBE:
-            n = -n
-        return prim_hit(scene, i, t, n, 0)
+            nf = -nf
+        return prim_hit(scene, i, float(t), nf, 0)
     return h
 
 

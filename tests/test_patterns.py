@@ -414,8 +414,8 @@ def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):
     """radiance-test's patterns.rif scene at -ab 0 (its reference picture's octree and view): nine saucers
     painted with fnoise3, colortext and brighttext lines and files, colorfunc noise and aliases that replace
     or inherit a material's modifier (m_alias: the alias's own modifier), under an IES-style brightdata
-    fixture.  The mean within 1%, radcompare's rms; the saucers are stacks of thin cones, where a few
-    pixels (at most 0.5%) differ at the cones' seams."""
+    fixture; the saucers are stacks of 55 thin cones (trace.hit_conic solves them in double).  Per pixel
+    within radcompare's tolerances, the mean within 1%."""
     test_dir = SCENE_DIR / "radiance-test"
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("RAYPATH", f".:{test_dir}:{SCENE_DIR / 'fonts'}:{LIB}")
@@ -430,6 +430,5 @@ def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):
     ours = read_picture(tmp_path / "ours.hdr").pixels
     m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
     assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    err = radcompare.errors(ours, theirs)
-    assert np.sqrt((err ** 2).mean()) <= 0.1
-    assert (err > 0.5).mean() <= 0.005, f"{(err > 0.5).sum()} pixels beyond 0.5"
+    ok, msg = radcompare.check(ours, theirs)
+    assert ok, msg
