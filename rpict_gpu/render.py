@@ -531,9 +531,22 @@ def make_kernel(features: frozenset) -> list:
             child_black = black_src
             if nd.refl != 0 and nd.pure != 0:
                 child = nd.vrefl
-            elif nd.refl != 0 and nd.rblt == 0:
+            wgmd = float(1.0)                           # gaussamp's W-G-M-D factor at -ss above 1.5
+            if nd.refl != 0 and nd.pure == 0 and nd.rblt == 0:
                 rng = wp.rand_init(opts.seed + 977 * step + 5, tid)
-                for trial in range(10):
+                # -ss above 1.5: rpict takes nstarget samples, each weighted 2 / (1 + rod / (out . N)), and
+                # scales their sum by nstarget / ntrials; one trial so weighted (none if it goes below the
+                # surface) has the same expectation
+                nstarget = int(1)
+                if opts.ss > 1.5:
+                    nstarget = int(opts.ss * rweight + 0.5)
+                    sw = rweight * wp.min(1.0, wp.max(nd.scolor))      # the sample ray's weight
+                    if sw <= opts.lw * float(nstarget):
+                        nstarget = int(sw / opts.lw)
+                ntries = 10
+                if nstarget > 1:
+                    ntries = 1
+                for trial in range(ntries):
                     r0 = wp.randf(rng)
                     r1 = wp.randf(rng)
                     child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
@@ -542,8 +555,10 @@ def make_kernel(features: frozenset) -> list:
                             child = agaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                     if wp.length_sq(child) > 0.0:
                         break
+                if nstarget > 1 and wp.length_sq(child) > 0.0:
+                    wgmd = 2.0 / (1.0 + rod / wp.dot(child, pn))
                 child_black = 1
-            ccoef = nd.scolor
+            ccoef = nd.scolor * wgmd
             clvl = rlvl + 1                             # REFLECTED, SPECULAR count toward -lr
             corg = p
             if wp.static(has_trans):

@@ -140,7 +140,7 @@ def test_unhonoured_options_warn_once():
     err = p.stderr.decode()
     assert p.returncode == 0
     assert err.count("-dp") == 1 and "every pixel is computed" in err and "-ab" not in err
-    assert err.count("-ss 4: one sample per rough specular") == 1     # multiple specular samples: not yet
+    assert err.count("-ss 4: one sample per rough specular") == 1     # one specular sample, weighted
     quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-dp", "256", "room.oct"])
     assert b"-dp" not in quiet.stderr
 

@@ -426,3 +426,29 @@ def test_irradiance_picture_passes_transparent_materials_and_flattens_the_rest(t
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = COMMON + VIEW + ["-i", "-dr", "0"]
     _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+
+
+SPECULAR_SAMPLES = ROOM + """
+bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.99
+void metal rough_gold 0 0 5 .8 .6 .2 .9 .25
+void plastic gloss 0 0 5 .1 .2 .6 .2 .15
+rough_gold sphere ball 0 0 4 2 3.5 .6 .6
+rough_gold sphere ball2 0 0 4 4 3.5 .6 .6
+gloss polygon floor_gloss 0 0 12 .5 .5 .002  5.5 .5 .002  5.5 5.5 .002  .5 5.5 .002
+"""
+
+
+def test_multiple_specular_samples_match_rpict_in_the_mean(tmp_path):
+    """-ss 16 (normal.c gaussamp): rpict takes 16 x weight samples, each weighted 2 / (1 + rod / (out . N)),
+    their sum times nstarget / ntrials; rpict-gpu's one weighted trial has that expectation.  The difference
+    from -ss 1 is about 1.5% here; ours agrees with rpict at -ss 16 within 0.5% (300 x 216 pixels)."""
+    (tmp_path / "s.rad").write_text(SPECULAR_SAMPLES)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "300", "-y", "216", "-vp", "3", ".3", "1.6", "-vd", "0", "1",
+            "-.25", "-vu", "0", "0", "1", "-vh", "70", "-vv", "50"]
+    theirs16 = radcompare.mean_radiance(_rpict([*args, "-ss", "16"], oct_path))
+    theirs1 = radcompare.mean_radiance(_rpict([*args, "-ss", "1"], oct_path))
+    ours16 = radcompare.mean_radiance(_ours([*args, "-ss", "16"], oct_path, tmp_path))
+    assert theirs1.sum() > 1.008 * theirs16.sum()                 # -ss matters in this scene
+    assert np.all(np.abs(ours16 - theirs16) <= 0.005 * theirs16), f"{ours16} vs rpict {theirs16}"
