@@ -455,7 +455,7 @@ class SceneGPU:
                                                # (its transmission the row after)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
-    mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour
+    mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; BRTDfunc: the back's
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
     mat_pat_count: wp.array(dtype=wp.int32)
     pat_chain: wp.array(dtype=wp.int32)        # pattern rows, per material row in turn

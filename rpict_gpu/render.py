@@ -469,7 +469,7 @@ def make_kernel(features: frozenset) -> list:
                         tdir = wp.normalize(d - pert)
                     nd = brdf_setup(wp.cw_mul(rdc, pcol), wp.cw_mul(scene.mat_color3[m], pcol), refl, trn, snorm,
                                     sdot, d, pn, tdir)
-            if hastexture != 0 and nd.refl != 0 and is_aniso == 0:
+            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and nd.brdf == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
