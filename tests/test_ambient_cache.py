@@ -334,15 +334,18 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
             "-y", "12", "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120", "-vv", "120", "-ac", "512",
             "-aa", ".1"]
 
-    def illuminance(extra):
-        out = tmp_path / f"o{len(list(tmp_path.iterdir()))}.hdr"
-        assert rpict_gpu(["-w-", *args, *extra, "-o", str(out), str(oct_path)]) == 0
+    def illuminance(out):
         return 179.0 * (read_picture(out).pixels.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065])).mean()
 
-    plain, refined = illuminance(["-au", "1"]), illuminance([])
+    assert rpict_gpu(["-w-", *args, "-au", "1", "-o", str(tmp_path / "plain.hdr"), str(oct_path)]) == 0
+    plain = illuminance(tmp_path / "plain.hdr")
+    # the refined cache, with its statistics (-t): the same run tells how refinement went
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-o",
+                        str(tmp_path / "refined.hdr"), str(oct_path)], capture_output=True)
+    assert p.returncode == 0, p.stderr.decode()[-800:]
+    refined = illuminance(tmp_path / "refined.hdr")
     assert abs(plain - expected) <= 0.03 * expected, (plain, expected)
     assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
-    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, str(oct_path)], capture_output=True)
     assert re.search(rb"level 3 uncovered: [0-9.]+% -> ", p.stderr), p.stderr.decode()[-1500:]
 
 
