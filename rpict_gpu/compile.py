@@ -67,7 +67,6 @@ class MaterialTable:
 
     def __init__(self, unsupported: set[str], patterns=None):
         self.rows: list[tuple[int, np.ndarray, int]] = []
-        self.scenes: list = []                  # each row's scene (its object index is in that scene)
         self.chains: list[list[int]] = []       # each row's pattern rows (rpict_gpu.patterns.table)
         self.patterns = patterns
         self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
@@ -75,6 +74,7 @@ class MaterialTable:
         self.funcrow: dict[int, int] = {}       # the pattern row of a material's own expressions: plastic2's,
                                                 # metal2's, trans2's orientation; BRTDfunc's reflection (its
                                                 # transmission is the next row)
+        self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
         self.notes: set[str] = set()            # differences from rpict to warn about
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
@@ -127,7 +127,6 @@ class MaterialTable:
                     if _KIND[name] == MAT_BRTDF:
                         funcrow = self._brtd(scene, src_obj, reals)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
-                    self.scenes.append(scene)
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
@@ -186,6 +185,8 @@ class MaterialTable:
         if any(f != "0" for f in sargs[6:9]):
             self.notes.add(f"{scene.describe(m)}: its directional functions ({' '.join(sargs[6:9])}) are not yet "
                            "evaluated by rpict-gpu (taken as 0: no direct specular part)")
+        if any(f != "0" for f in sargs[3:6]):
+            self.istransp.add(len(self.rows))   # the row about to be made
         first = self.patterns.row(scene, m, BRTD_REFLECTION)
         second = self.patterns.row(scene, m, BRTD_TRANSMISSION)
         assert second == first + 1
@@ -867,7 +868,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             ttrans[i], ttspec[i] = reals[6], reals[7]
         if k == MAT_BRTDF:                      # m_brdf: front and back diffuse reflectance, diffuse transmittance
             color2[i], color3[i] = reals[3:6], reals[6:9]
-            ttrans[i] = float(any(str(a) != "0" for a in table.scenes[i].sargs[mobj][3:6]))    # otspecial.h
+            ttrans[i] = float(i in table.istransp)
             funcrow[i] = table.funcrow[i]
         if k == MAT_GLASS:                      # spec holds glass's index of refraction
             spec[i] = reals[3] if len(reals) == 4 else 1.52

@@ -296,16 +296,17 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 dd = dist + scene.mat_flen[sm]
                 dom = dom * dist * dist / (dd * dd)
         coef = wp.vec3(0.0)
+        own = int(0)                                        # a material with a coefficient of its own
         if wp.static(has_aniso):
             if nd.aniso != 0:
                 coef = diraniso(nd, rdir, d, dom)            # plastic2, metal2, trans2
-            else:
-                coef = dirnorm(nd, rdir, d, dom)
-        else:
-            coef = dirnorm(nd, rdir, d, dom)
+                own = 1
         if wp.static(has_brdf):
             if nd.brdf != 0:
                 coef = dirbrdf(nd, d, dom)                  # BRTDfunc
+                own = 1
+        if own == 0:
+            coef = dirnorm(nd, rdir, d, dom)                 # plastic, metal, trans
         if wp.max(coef) <= 0.0:
             return wp.vec4(0.0)
         o = org

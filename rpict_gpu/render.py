@@ -44,7 +44,7 @@ from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
-from .materials.normal import gaussamp_dir, gaussamp_trans, normal_setup, raynormal
+from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
 from .patterns.apply import make_brtd_func, make_orientation_func, make_pattern_funcs
@@ -414,6 +414,9 @@ def make_kernel(features: frozenset) -> list:
             is_aniso = int(0)
             if wp.static(has_aniso):
                 is_aniso = int(kind == MAT_PLASTIC2 or kind == MAT_METAL2 or kind == MAT_TRANS2)
+            is_brdf = int(0)
+            if wp.static(has_brdf):
+                is_brdf = int(kind == MAT_BRTDF)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -425,6 +428,7 @@ def make_kernel(features: frozenset) -> list:
                 rough = 0.0
                 is_metal = 0
                 is_aniso = 0
+                is_brdf = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -442,16 +446,14 @@ def make_kernel(features: frozenset) -> list:
                 if kind == MAT_TRANS or (kind == MAT_TRANS2 and is_aniso != 0):
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
-            # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
-            nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st, a6,
-                              a7, pn, pert)
+            nd = NormDat()
             if wp.static(has_aniso):
                 if is_aniso != 0:                       # m_aniso, its orientation from the flipped surface
                     uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
                     nd = aniso_setup(int(kind == MAT_METAL2), mcolor, spec, rough, scene.mat_vrough[m], a6, a7,
                                      snorm, sdot, d, pn, pert, h.flat, opts.st, uvec)
             if wp.static(has_brdf):
-                if kind == MAT_BRTDF and opts.irrad * int(rlvl == 0) == 0:
+                if is_brdf != 0:
                     # m_brdf: the side's diffuse reflectance and the diffuse transmittance times the patterns;
                     # the expressions see the surface as hit (N, Rdot) and the perturbed normal turned to the ray
                     rdc = scene.mat_color[m]
@@ -469,7 +471,11 @@ def make_kernel(features: frozenset) -> list:
                         tdir = wp.normalize(d - pert)
                     nd = brdf_setup(wp.cw_mul(rdc, pcol), wp.cw_mul(scene.mat_color3[m], pcol), refl, trn, snorm,
                                     sdot, d, pn, tdir)
-            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and nd.brdf == 0:
+            if is_aniso == 0 and is_brdf == 0:
+                # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
+                nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st,
+                                  a6, a7, pn, pert)
+            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
@@ -549,10 +555,13 @@ def make_kernel(features: frozenset) -> list:
                 for trial in range(ntries):
                     r0 = wp.randf(rng)
                     r1 = wp.randf(rng)
-                    child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                     if wp.static(has_aniso):
                         if is_aniso != 0:
                             child = agaussamp_dir(nd, d, pn, r0, r1, opts.ss)
+                        else:
+                            child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
+                    else:
+                        child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                     if wp.length_sq(child) > 0.0:
                         break
                 if nstarget > 1 and wp.length_sq(child) > 0.0:
@@ -573,10 +582,13 @@ def make_kernel(features: frozenset) -> list:
                         for trial in range(10):
                             r0 = wp.randf(rngt)
                             r1 = wp.randf(rngt)
-                            tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
                             if wp.static(has_aniso):
                                 if is_aniso != 0:
                                     tchild = agaussamp_trans(nd, pn, r0, r1, opts.ss)
+                                else:
+                                    tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
+                            else:
+                                tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
                             if wp.length_sq(tchild) > 0.0:
                                 break
                         tinc = 1

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .normal import FTINY, PI, NormDat, perpendicular, perturbed_transmission
+from .normal import FTINY, PI, NormDat, diffuse_coef, perpendicular, perturbed_transmission, wrong_side
 
 
 @wp.func
@@ -89,17 +89,10 @@ def aniso_setup(is_metal: int, mcolor: wp.vec3, rspec: float, u_alpha: float, v_
 @wp.func
 def diraniso(nd: NormDat, rdir: wp.vec3, ldir: wp.vec3, omega: float) -> wp.vec3:
     """Coefficient of one source sample (aniso.c diraniso)."""
-    cval = wp.vec3(0.0)
     ldot = wp.dot(nd.pnorm, ldir)
-    if ldot < 0.0:
-        if nd.trans <= FTINY:
-            return cval                           # wrong side
-    elif nd.trans >= 1.0 - FTINY:
-        return cval
-    if ldot > FTINY and nd.rdiff > FTINY:
-        cval = cval + nd.mcolor * (ldot * omega * nd.rdiff * (1.0 / PI))
-    if ldot < -FTINY and nd.tdiff > FTINY:        # diffuse transmission
-        cval = cval + nd.mcolor * (-ldot * omega * nd.tdiff * (1.0 / PI))
+    if wrong_side(nd, ldot) != 0:
+        return wp.vec3(0.0)
+    cval = diffuse_coef(nd, ldot, omega, nd.rdiff, nd.tdiff)     # no Fresnel term here
     if ldot > FTINY and nd.refl != 0:
         au2 = nd.alpha2
         av2 = nd.valpha2

@@ -129,25 +129,37 @@ def normal_setup(is_metal: int, color: wp.vec3, spec: float, rough: float, pnorm
 
 
 @wp.func
+def wrong_side(nd: NormDat, ldot: float) -> int:
+    """A source the surface neither reflects (ldot > 0) nor transmits (dirnorm's and diraniso's test)."""
+    if ldot < 0.0:
+        return int(nd.trans <= FTINY)
+    return int(nd.trans >= 1.0 - FTINY)
+
+
+@wp.func
+def diffuse_coef(nd: NormDat, ldot: float, omega: float, rdiff: float, tdiff: float) -> wp.vec3:
+    """A source sample's diffuse reflection and transmission, both in the material's colour."""
+    cval = wp.vec3(0.0)
+    if ldot > FTINY and rdiff > FTINY:
+        cval = cval + nd.mcolor * (ldot * omega * rdiff * (1.0 / PI))
+    if ldot < -FTINY and tdiff > FTINY:           # diffuse transmission
+        cval = cval + nd.mcolor * (-ldot * omega * tdiff * (1.0 / PI))
+    return cval
+
+
+@wp.func
 def dirnorm(nd: NormDat, rdir: wp.vec3, ldir: wp.vec3, omega: float) -> wp.vec3:
     """Coefficient of one source sample (normal.c dirnorm)."""
-    cval = wp.vec3(0.0)
     ldot = wp.dot(nd.pnorm, ldir)
-    if ldot < 0.0:
-        if nd.trans <= FTINY:
-            return cval                           # wrong side
-    elif nd.trans >= 1.0 - FTINY:
-        return cval
+    if wrong_side(nd, ldot) != 0:
+        return wp.vec3(0.0)
     lrdiff = nd.rdiff
     ltdiff = nd.tdiff
     if nd.pure != 0 and nd.rspec >= FRESTHRESH and (lrdiff > FTINY or ltdiff > FTINY):
         f = 1.0 - fresne(wp.abs(ldot))
         lrdiff = lrdiff * f
         ltdiff = ltdiff * f
-    if ldot > FTINY and lrdiff > FTINY:
-        cval = cval + nd.mcolor * (ldot * omega * lrdiff * (1.0 / PI))
-    if ldot < -FTINY and ltdiff > FTINY:          # diffuse transmission
-        cval = cval + nd.mcolor * (-ldot * omega * ltdiff * (1.0 / PI))
+    cval = diffuse_coef(nd, ldot, omega, lrdiff, ltdiff)
     if ldot > FTINY and nd.refl != 0 and nd.pure == 0:
         dtmp = nd.alpha2
         if nd.flat != 0:

@@ -120,7 +120,7 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             setbrdfunc's NxP, RdotP and CrP from ``pnorm``, ``pdot`` and ``mcol``); 0 where not finite (rpict:
             a "compute error" warning, no ray)."""
             pr = pattern_ray(scene, r, inst, uv, d, n, p, t, rod)
-            pr.pn = pattern_ray(scene, r, inst, uv, d, pnorm, p, t, rod).n     # in function space, as N
+            pr.pn = pr.i * pnorm[0] + pr.j * pnorm[1] + pr.k * pnorm[2]      # in function space, as N (M v / sca)
             pr.pdot = wp.clamp(pdot, -1.0, 1.0)
             pr.mcol = mcol
             v = program(scene.pat_prog[r], pr, scene.pat_args, scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
