@@ -34,3 +34,13 @@ def check(a, b, rel_floor=0.007, rms=0.1, max_err=1.5) -> tuple[bool, str]:
 
 def mean_radiance(img) -> np.ndarray:
     return np.asarray(img, np.float64).reshape(-1, 3).mean(axis=0)
+
+
+def assert_matches(ours, theirs, mean_tol=0.01, per_pixel=True) -> None:
+    """Mean radiance within ``mean_tol`` in every channel and, with ``per_pixel``, radcompare's test."""
+    assert ours.shape == theirs.shape, f"sizes differ: {ours.shape} vs {theirs.shape}"
+    m1, m2 = mean_radiance(ours), mean_radiance(theirs)
+    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
+    if per_pixel:
+        ok, msg = check(ours, theirs)
+        assert ok, msg

@@ -38,3 +38,20 @@ def run(cmd, cwd=None, input: bytes | None = None, raypath=None, check: bool = T
     if check and proc.returncode != 0:
         raise RuntimeError(f"{cmd!r} failed ({proc.returncode}): {proc.stderr.decode(errors='replace')}")
     return proc.stdout
+
+
+def rpict_and_ours(args, octree, cwd, raypath=None):
+    """(rpict-gpu's picture, real rpict's) of ``octree`` with the same ``args``, both run in ``cwd`` (rpict with
+    -dt 0: the expectation rpict-gpu computes; rpict-gpu with RAYPATH as the test process has it)."""
+    from rpict_gpu.cli import run as rpict_gpu
+    from rpict_gpu.picture import read_picture
+    cwd = Path(cwd)
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(octree)], cwd=cwd, raypath=raypath)).pixels
+    out = cwd / f"ours{len(list(cwd.glob('ours*.hdr')))}.hdr"
+    here = os.getcwd()
+    os.chdir(cwd)
+    try:
+        assert rpict_gpu([*args, "-o", str(out), str(octree)]) == 0
+    finally:
+        os.chdir(here)
+    return read_picture(out).pixels, theirs

@@ -10,11 +10,10 @@ within the noise of a 96 x 96 picture (2%)."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import run
+from radiance_tools import rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
@@ -55,28 +54,23 @@ def room(tmp_path_factory):
     return d
 
 
-def _both(room, args, monkeypatch):
+def _ours(args, room, monkeypatch):
+    """rpict-gpu's picture alone, in the room's folder (its function file is found there)."""
     monkeypatch.chdir(room)
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", "room.oct"], cwd=room)).pixels
-    out = room / f"ours{len(list(room.glob('ours*')))}.hdr"
-    assert rpict_gpu([*args, "-o", str(out), "room.oct"]) == 0
-    return read_picture(out).pixels, theirs
+    out = room / "alone.hdr"
+    assert rpict_gpu([*args, "-o", str(out), str(room / "room.oct")]) == 0
+    return out
 
 
-def test_anisotropic_highlights_and_transmission_match_rpict(room, monkeypatch):
-    ours, theirs = _both(room, COMMON + VIEW + ["-x", "60", "-y", "60", "-st", "1"], monkeypatch)
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+def test_anisotropic_highlights_and_transmission_match_rpict(room):
+    radcompare.assert_matches(*rpict_and_ours(COMMON + VIEW + ["-x", "60", "-y", "60", "-st", "1"], "room.oct", room))
 
 
 def test_sampled_anisotropic_reflection_matches_rpict_in_the_mean(room, monkeypatch):
-    ours, theirs = _both(room, COMMON + VIEW + ["-x", "96", "-y", "96"], monkeypatch)
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.02 * m2), f"mean {m1} vs rpict {m2}"
+    ours, theirs = rpict_and_ours(COMMON + VIEW + ["-x", "96", "-y", "96"], "room.oct", room)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
     # the reflections are there: the floor patches are brighter than with specular folded into ambient
-    folded, _ = _both(room, COMMON + VIEW + ["-x", "96", "-y", "96", "-st", "1"], monkeypatch)
+    folded = read_picture(_ours(COMMON + VIEW + ["-x", "96", "-y", "96", "-st", "1"], room, monkeypatch)).pixels
     floor = slice(-ours.shape[0] // 4, None)      # the picture's bottom rows
     assert ours[floor].mean() > 1.05 * folded[floor].mean()
 
@@ -115,7 +109,7 @@ void instance b 9 object.oct -rz 30 -s 1.2 -t 4.4 3 .01
 """
 
 
-def test_anisotropic_materials_inside_instances_match_rpict(tmp_path, monkeypatch):
+def test_anisotropic_materials_inside_instances_match_rpict(tmp_path):
     """In an instance the orientation's expressions see the object's coordinates (setfunc), and the vector is
     not turned back by the placement (getacoords applies only the material's own transform): rotating the
     placement 90 degrees leaves a constant orientation along the world's x, as in rpict."""
@@ -124,8 +118,5 @@ def test_anisotropic_materials_inside_instances_match_rpict(tmp_path, monkeypatc
     (tmp_path / "object.oct").write_bytes(run(["oconv", "-f", "object.rad"], cwd=tmp_path))
     (tmp_path / "room.rad").write_text(PLACED)
     (tmp_path / "room.oct").write_bytes(run(["oconv", "room.rad"], cwd=tmp_path))
-    ours, theirs = _both(tmp_path, COMMON + VIEW + ["-x", "60", "-y", "60", "-st", "1"], monkeypatch)
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+    radcompare.assert_matches(*rpict_and_ours(COMMON + VIEW + ["-x", "60", "-y", "60", "-st", "1"], "room.oct",
+                                              tmp_path))

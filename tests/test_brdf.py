@@ -9,13 +9,11 @@ passes a BRTDfunc whose transmission is not "0"), and by mean at -ab 1 (ambient 
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import run
+from radiance_tools import rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
-from rpict_gpu.picture import read_picture
 
 SCENE = """
 void plastic white 0 0 5 .7 .7 .7 0 0
@@ -53,27 +51,14 @@ def room(tmp_path_factory):
     return d
 
 
-def _both(room, args):
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", "room.oct"], cwd=room)).pixels
-    out = room / f"ours{len(list(room.glob('ours*')))}.hdr"
-    assert rpict_gpu([*args, "-o", str(out), str(room / "room.oct")]) == 0
-    return read_picture(out).pixels, theirs
-
-
 @pytest.mark.parametrize("extra", [[], ["-i"]], ids=["picture", "irradiance"])
 def test_brtdfunc_matches_rpict(room, extra):
-    ours, theirs = _both(room, COMMON + VIEW + ["-x", "60", "-y", "60", *extra])
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+    radcompare.assert_matches(*rpict_and_ours(COMMON + VIEW + ["-x", "60", "-y", "60", *extra], "room.oct", room))
 
 
 def test_brtdfunc_ambient_from_both_sides_matches_rpict(room):
-    ours, theirs = _both(room, COMMON + VIEW + ["-x", "32", "-y", "32", "-ab", "1", "-aa", "0", "-ad", "128",
-                                                "-as", "0"])
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.03 * m2), f"mean {m1} vs rpict {m2}"
+    args = COMMON + VIEW + ["-x", "32", "-y", "32", "-ab", "1", "-aa", "0", "-ad", "128", "-as", "0"]
+    radcompare.assert_matches(*rpict_and_ours(args, "room.oct", room), mean_tol=0.03, per_pixel=False)
 
 
 def test_brtdfunc_directional_functions_are_named(tmp_path, capsys):

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import LIB, SCENES as SCENE_DIR, run
+from radiance_tools import LIB, SCENES as SCENE_DIR, rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
@@ -424,11 +424,4 @@ def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):
     (tmp_path / "p.oct").write_bytes(run(["oconv", "-f", *files], cwd=test_dir))
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "96", "-y", "96", "-vta", "-vp", "-0.2", "3.07", "2.78",
             "-vd", "-2.64", "-0.48", "-1.25", "-vh", "66.6667", "-vv", "37.5"]
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", "p.oct"], cwd=tmp_path,
-                              raypath=[test_dir, SCENE_DIR / "fonts"])).pixels
-    assert rpict_gpu([*args, "-o", "ours.hdr", "p.oct"]) == 0
-    ours = read_picture(tmp_path / "ours.hdr").pixels
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+    radcompare.assert_matches(*rpict_and_ours(args, "p.oct", tmp_path, raypath=[test_dir, SCENE_DIR / "fonts"]))

@@ -13,9 +13,7 @@ import math
 import numpy as np
 
 import radcompare
-from radiance_tools import run
-from rpict_gpu.cli import run as rpict_gpu
-from rpict_gpu.picture import read_picture
+from radiance_tools import rpict_and_ours, run
 
 SCENE = """
 void light bright 0 0 3 60 60 60
@@ -59,11 +57,8 @@ def test_mirror_and_glass_on_smooth_meshes_match_rpict(tmp_path, monkeypatch):
     (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "120", "-y", "84", "-vp", ".75", "-3", ".3", "-vd", "0",
             "1", "0", "-vu", "0", "0", "1", "-vh", "50", "-vv", "35", "-dr", "0"]
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", "s.oct"], cwd=tmp_path)).pixels
-    assert rpict_gpu([*args, "-o", "ours.hdr", "s.oct"]) == 0
-    ours = read_picture(tmp_path / "ours.hdr").pixels
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
+    ours, theirs = rpict_and_ours(args, "s.oct", tmp_path)
+    radcompare.assert_matches(ours, theirs, per_pixel=False)
     err = radcompare.errors(ours, theirs)
     assert np.sqrt((err ** 2).mean()) <= 0.1                 # radcompare's rms
     assert (err > 0.5).mean() <= 0.01, f"{(err > 0.5).sum()} pixels beyond 0.5"

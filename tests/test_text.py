@@ -8,12 +8,8 @@ within 1%: the glyphs' outlines and every spacing rule decide which pixels are f
 
 from __future__ import annotations
 
-import numpy as np
-
 import radcompare
-from radiance_tools import LIB, SCENES, run
-from rpict_gpu.cli import run as rpict_gpu
-from rpict_gpu.picture import read_picture
+from radiance_tools import LIB, SCENES, rpict_and_ours, run
 
 FONTS = SCENES / "fonts"
 
@@ -65,12 +61,7 @@ def test_text_patterns_match_rpict(tmp_path, monkeypatch):
     (tmp_path / "text.oct").write_bytes(run(["oconv", "-f", "text.rad"], cwd=tmp_path, raypath=[FONTS]))
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "200", "-y", "160", "-vp", "0", "-3", "1.6", "-vd", "0", "1",
             "0", "-vu", "0", "0", "1", "-vh", "75", "-vv", "60"]
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", "text.oct"], cwd=tmp_path, raypath=[FONTS])).pixels
-    assert rpict_gpu([*args, "-o", "ours.hdr", "text.oct"]) == 0
-    ours = read_picture(tmp_path / "ours.hdr").pixels
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= 0.01 * m2), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+    ours, theirs = rpict_and_ours(args, "text.oct", tmp_path, raypath=[FONTS])
+    radcompare.assert_matches(ours, theirs)
     # the text is there: the colortext panel has red and blue pixels
     assert (ours[..., 0] > 2 * ours[..., 2]).sum() > 50 and (ours[..., 2] > 2 * ours[..., 0]).sum() > 50
