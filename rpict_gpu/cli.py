@@ -42,6 +42,18 @@ HONOURED = {
 EVERY_PIXEL = {"-ps", "-pt"}
 
 
+def _ambfile_writable(path: str) -> bool:
+    """Whether -af's file can be appended to; an OSError where it can be
+    neither read nor created (setambient's "cannot open ambient file")."""
+    try:
+        os.close(os.open(path, os.O_RDWR | os.O_CREAT, 0o666))
+        return True
+    except PermissionError:
+        if os.path.isfile(path) and os.access(path, os.R_OK):
+            return False
+        raise
+
+
 def _fatal(msg: str) -> int:
     sys.stderr.write(f"{PROGNAME}: fatal - {msg}\n")
     return 1
@@ -163,16 +175,26 @@ def run(argv: list[str]) -> int:
         t_read = time.time()
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
         ambfile = None
+        if opts.af and opts.ab > 0 and opts.aa <= 0:
+            _warn(opts, f'zero ambient accuracy so "{opts.af}" not opened')      # setambient
         if opts.af and opts.ab > 0 and opts.aa > 0 and opts.ad > 0:
             from .ambient.ambfile import read_records
-            recs = read_records(opts.af) if os.path.exists(opts.af) else None
+            amb_notes: list[str] = []
+            recs = read_records(opts.af, amb_notes) if os.path.exists(opts.af) else None
+            for text in amb_notes:
+                _warn(opts, text)
+            amb_notes.clear()
+            if not _ambfile_writable(opts.af):   # setambient: loaded from a read-only file, nothing written
+                _warn(opts, f'loaded {0 if recs is None else len(recs["val"])} values from read-only ambient '
+                            f'file "{opts.af}"')
+                amb_notes = None
             if recs is not None:                 # positions in the device frame
                 recs["pos"] = (recs["pos"] - compiled.origin).astype(np.float32)
             line = (f"{PROGNAME} -av {opts.av[0]:g} {opts.av[1]:g} {opts.av[2]:g} -aw {opts.aw} -ab {opts.ab} "
                     f"-aa {opts.aa:g} -ad {opts.ad} -as {opts.as_} -ar {opts.ar} -dr {opts.dr} -ds {opts.ds:g} "
                     f"-dt {opts.dt:g} -dc {opts.dc:g} -ss {opts.ss:g} -st {opts.st:g} -lr {opts.lr} -lw {opts.lw:g} "
                     f"-cw 380 780 -cs 3 {octree or ''}".rstrip())
-            ambfile = (opts.af, recs, line)
+            ambfile = (opts.af, recs, line, amb_notes)
     except RadError as e:
         return _fatal(str(e))
     except OSError as e:
@@ -224,6 +246,8 @@ def run(argv: list[str]) -> int:
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
                     ambfile=ambfile)
     pixels = result.pixels
+    for text in (ambfile[3] or []) if ambfile else []:
+        _warn(opts, text)
     if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources

@@ -696,7 +696,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
     (``view``, the radparse View, decides the records' placement).
-    ``ambfile`` = (path, its records or None, the header's option line):
+    ``ambfile`` = (path, its records or None, the header's option line, a
+    list for append_records' notes or None where the file is read-only):
     -af, whose records are used and to which the new ones are appended."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
@@ -708,11 +709,11 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
         from .ambient.irradiance import build_cache
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
                                    view=view, preload=None if ambfile is None else ambfile[1])
-        if ambfile is not None:                 # -af: the records made here go to the file
+        if ambfile is not None and ambfile[3] is not None:     # -af: the records made here go to the file
             from .ambient.ambfile import append_records
             rec = store.numpy()
             rec["pos"] = rec["pos"] + compiled.origin       # world positions in the file
-            append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()})
+            append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()}, ambfile[3])
         cache = store.cache
     else:
         store = None

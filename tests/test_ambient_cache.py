@@ -391,6 +391,62 @@ def test_ambient_file_round_trips_with_radiance(tmp_path):
         [f"rpict-gpu: fatal - {tmp_path / 'bad.amb'}: not a Radiance ambient file (no FORMAT=Radiance_ambval)"]
 
 
+def test_damaged_ambient_files(tmp_path):
+    """Bad -af files (the issue's list): records failing ambvalOK and a partial record left by an
+    interrupted writer are left out with a warning each, the render goes on with the good records, and
+    the partial tail is cut off before our records are appended, so real lookamb reads the whole file
+    and the bytes before it are untouched; a wrong magic number or an unopenable path stops before
+    rendering with one line, nothing on stdout and the file unchanged."""
+    from rpict_gpu.ambient.ambfile import RECSIZE, pack, read_records, records_start
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "16", "-y", "16", "-ab", "1", *VIEW]
+    amb = tmp_path / "real.amb"
+    run(["rpict", *args, "-af", str(amb), str(oct_path)])          # real rpict's records
+    good = read_records(str(amb))
+    n_good = len(good["val"])
+    assert n_good > 20
+    bad = {k: v[:3].copy() for k, v in good.items()}
+    bad["weight"][0] = 0.0                         # ambvalOK: weight in (0, 1]
+    bad["rad"][1] = (-1.0, 0.5)                    # radii positive
+    bad["val"][2] = (1e12, 0, 0)                   # value below FHUGE
+    damaged = amb.read_bytes() + pack(bad) + pack({k: v[:1] for k, v in good.items()}) + b"\x01" * 30
+    amb.write_bytes(damaged)
+    other_view = ["-vd", "0", "-1", "-.1"]            # looking back: records the file does not have
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, *other_view, "-af", str(amb),
+                        "-o", str(tmp_path / "a.hdr"), str(oct_path)], capture_output=True)
+    err = p.stderr.decode()
+    assert p.returncode == 0, err[-1500:]
+    assert f'ignoring 3 bad values in ambient file "{amb}" (corrupted)' in err
+    assert f'ignoring a partial record (30 bytes) at the end of ambient file "{amb}"' in err
+    assert f"{n_good + 1} records from the ambient file" in err
+    assert f'cut off a partial record (30 bytes) at the end of ambient file "{amb}"' in err
+    after = amb.read_bytes()
+    assert after[:len(damaged) - 30] == damaged[:-30]           # nothing before the tail changed
+    assert (len(after) - records_start(after)) % RECSIZE == 0
+    notes = []
+    assert len(read_records(str(amb), notes)["val"]) > n_good + 1      # this view's records, after the cut
+    assert notes == [f'ignoring 3 bad values in ambient file "{amb}" (corrupted)']
+    assert len(_lookamb(amb)) == n_good         # real lookamb, as readambval, stops at the first bad record
+    assert np.isfinite(read_picture(tmp_path / "a.hdr").pixels).all()
+    # a wrong magic number: fatal before rendering, the file as it was
+    wrong = tmp_path / "wrong.amb"
+    text = amb.read_bytes()
+    start = records_start(text)
+    wrong.write_bytes(text[:start - 2] + b"\x02\x30" + text[start:])
+    before = wrong.read_bytes()
+    for path, msg in ((wrong, f"rpict-gpu: fatal - {wrong}: bad magic number in ambient file"),
+                      (tmp_path / "no" / "such.amb", f'rpict-gpu: fatal - cannot open ambient file '
+                                                     f'"{tmp_path / "no" / "such.amb"}"')):
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-w-", *args, "-af", str(path), str(oct_path)],
+                           capture_output=True)
+        lines = [ln for ln in p.stderr.decode().splitlines() if ln.startswith("rpict-gpu:")]
+        assert p.returncode == 1 and p.stdout == b"" and "Traceback" not in p.stderr.decode()
+        assert len(lines) == 1 and lines[0].startswith(msg), lines
+    assert wrong.read_bytes() == before
+
+
 def test_coverage_picture(tmp_path):
     """-ao: a Radiance picture, per pixel the final-gather hemispheres its own paths needed (where no
     record covered the first bounce); it sums to the count -t reports and shrinks with refinement."""

@@ -5,7 +5,15 @@ records: level (1 byte), weight, position (3), the normal and u axis as
 common/dircode.c codes (4 bytes each), radii (2), position and rotation
 gradients (2 + 2), the leak flags (4) and the value as RGBE, every real a
 portable 5-byte float (common/portio.c).  Appends hold an exclusive lock on
-the file, as Radiance's do, so concurrent writers do not interleave."""
+the file, as Radiance's do, so concurrent writers do not interleave.
+
+Damaged files, as ambient.c setambient and ambio.c ambvalOK: a foreign
+header or a wrong magic number stops the render before anything is written;
+a partial record at the end is left out and cut off before the next append
+(as setambient's ftruncate, so appended records stay aligned); records that
+fail ambvalOK are left out with a warning.  Radiance stops reading at the
+first bad record and truncates the rest; we keep reading past it and never
+remove whole records, so a file shared with Radiance loses nothing."""
 
 from __future__ import annotations
 
@@ -21,7 +29,9 @@ from ..picture import float_to_rgbe, rgbe_to_float
 
 AMBMAGIC = 561
 RECSIZE = 1 + FLTSIZE + 3 * FLTSIZE + 4 + 4 + 6 * FLTSIZE + 4 + 4       # 67
+FHUGE = 1e10                      # rtmath.h
 DCSCALE = 11584.5                 # dircode.c: ((1<<13)-.5)*sqrt(2)
+FHUGE = 1e10                      # rtmath.h
 FXNEG, FYNEG, FZNEG, F1X, F2Z, F1SFT, F2SFT, FMASK = 0o1, 0o2, 0o4, 0o10, 0o20, 5, 18, 0x1fff
 
 
@@ -93,14 +103,32 @@ def pack(rec: dict) -> bytes:
     return bytes(out)
 
 
-def append_records(path: str, options_line: str, rec: dict) -> None:
+def records_start(data: bytes) -> int:
+    """Offset of the first record in an ambient file's bytes (after its header
+    and magic number), or -1 where there is no complete header."""
+    end = data.find(b"\n\n")
+    return -1 if end < 0 else end + 4
+
+
+def append_records(path: str, options_line: str, rec: dict, notes: list | None = None) -> None:
     """Append records to ambient file ``path`` (written with its header if new or empty),
-    under an exclusive lock."""
+    under an exclusive lock.  A partial record left at the end by an
+    interrupted writer is cut off first (setambient), so the new ones stay
+    readable; ``notes`` gets a line saying so."""
     fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_APPEND, 0o666)
     try:
         fcntl.lockf(fd, fcntl.LOCK_EX)
-        if os.fstat(fd).st_size == 0:
+        size = os.fstat(fd).st_size
+        if size == 0:
             os.write(fd, header(options_line))
+        else:
+            with open(path, "rb") as f:          # the header's end: 64 kB is more than any header
+                start = records_start(f.read(1 << 16))
+            tail = (size - start) % RECSIZE if start >= 0 else 0
+            if tail:
+                os.ftruncate(fd, size - tail)
+                if notes is not None:
+                    notes.append(f'cut off a partial record ({tail} bytes) at the end of ambient file "{path}"')
         data = pack(rec)
         if data:
             os.write(fd, data)
@@ -111,10 +139,10 @@ def append_records(path: str, options_line: str, rec: dict) -> None:
             os.close(fd)
 
 
-def read_records(path: str) -> dict:
+def read_records(path: str, notes: list | None = None) -> dict:
     """The records of ambient file ``path`` (as RecordStore arrays).  A
-    truncated last record is left out, as Radiance's reader stops there;
-    a foreign file is a RadError."""
+    truncated last record and records that fail ambvalOK are left out,
+    each with a line in ``notes``; a foreign file is a RadError."""
     with open(path, "rb") as f:
         data = f.read()
     if not data:
@@ -132,6 +160,9 @@ def read_records(path: str) -> dict:
         raise RadError("bad magic number in ambient file", path)
     body = body[2:]
     n = len(body) // RECSIZE
+    if len(body) % RECSIZE and notes is not None:
+        notes.append(f'ignoring a partial record ({len(body) % RECSIZE} bytes) at the end of ambient file '
+                     f'"{path}" (corrupted)')
     b = np.frombuffer(body[:n * RECSIZE], np.uint8).reshape(n, RECSIZE)
     o = 0
 
@@ -154,9 +185,22 @@ def read_records(path: str) -> dict:
            "val": val.astype(np.float32).reshape(n, 3), "lvl": lvl, "weight": weight.astype(np.float32),
            "rad": rest[:, 0:2].astype(np.float32), "gpos": rest[:, 2:4].astype(np.float32),
            "gdir": rest[:, 4:6].astype(np.float32)}
-    good = np.all(np.isfinite(np.c_[pos, rest, weight, rec["val"]]), axis=1) & (rec["rad"][:, 0] > 0) & \
-        (np.linalg.norm(ndir, axis=1) > 0.5)
+    good = values_ok(pos, ndir, udir, weight, rest[:, 0:2], rest[:, 2:6], val.reshape(n, 3))
+    if not good.all() and notes is not None:
+        notes.append(f'ignoring {int((~good).sum())} bad values in ambient file "{path}" (corrupted)')
     return {k: v[good] for k, v in rec.items()}
+
+
+def values_ok(pos, ndir, udir, weight, rad, grads, val) -> np.ndarray:
+    """ambio.c ambvalOK for arrays of records: which are consistent."""
+    with np.errstate(invalid="ignore"):
+        ok = np.all(np.abs(pos) <= FHUGE, axis=1)               # badvec: NaN fails every comparison
+        ok &= np.any(ndir != 0, axis=1) & np.any(udir != 0, axis=1)
+        ok &= (weight > 0) & (weight <= 1)
+        ok &= np.all((rad > 0) & (rad < FHUGE), axis=1) & (rad[:, 0] <= rad[:, 1] + 1e-6)
+        ok &= np.all(np.abs(grads) <= FHUGE, axis=1)
+        ok &= np.all((val >= 0) & (val < FHUGE), axis=1)
+    return ok
 
 
 def _empty() -> dict:
