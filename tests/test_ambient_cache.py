@@ -391,6 +391,42 @@ def test_ambient_file_round_trips_with_radiance(tmp_path):
         [f"rpict-gpu: fatal - {tmp_path / 'bad.amb'}: not a Radiance ambient file (no FORMAT=Radiance_ambval)"]
 
 
+def test_ambient_file_second_view_builds_what_it_adds(tmp_path):
+    """-af shared by two views: the second view builds records, at every level, only where the first
+    view's file leaves its seeds uncovered, and its picture agrees with a render of it without a file;
+    the first view again adds few."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-x", "24", "-y", "24", "-ab", "2", "-ac", "256", *VIEW]
+    view_b = ["-vd", "-.5", ".87", "-.1"]               # turned 30 degrees: partly what view A saw
+    amb = tmp_path / "shared.amb"
+
+    def ours(*extra):
+        out = tmp_path / f"p{len(list(tmp_path.glob('p*.hdr')))}.hdr"
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, *extra, "-o", str(out),
+                            str(oct_path)], capture_output=True)
+        assert p.returncode == 0, p.stderr.decode()[-1500:]
+        err = p.stderr.decode()
+        new = [int(n) for n in re.findall(r"level \d: \d+ candidates, \d+ locations \(\d+ k-means iterations\), "
+                                          r"(\d+) records", err)]
+        return read_picture(out).pixels, new, err
+
+    _, first, _ = ours("-af", str(amb))
+    _, second, err = ours(*view_b, "-af", str(amb))
+    m = re.search(r"(\d+) records from the ambient file \(leaving ([0-9.]+)% of the seeds uncovered\)", err)
+    assert m and int(m.group(1)) == sum(first) and 5 < float(m.group(2)) < 95, err[-1500:]
+    assert all(0 < n < f for n, f in zip(second, first)), (first, second)    # some, fewer, at both levels
+    with_file = read_picture(tmp_path / "p1.hdr").pixels
+    alone, _, _ = ours(*view_b)
+    _means_within(with_file, alone, 0.05)
+    # view A again: only what its first render left to the final gather (the first render's level-0
+    # refinement covers the half of the seeds it places records among, see _refine)
+    _, third, err = ours("-af", str(amb))
+    assert f"{sum(first) + sum(second)} records from the ambient file" in err, err[-1500:]
+    assert sum(third) < 0.1 * sum(first), (first, second, third)
+
+
 def test_damaged_ambient_files(tmp_path):
     """Bad -af files (the issue's list): records failing ambvalOK and a partial record left by an
     interrupted writer are left out with a warning each, the render goes on with the good records, and

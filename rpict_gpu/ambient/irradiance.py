@@ -50,13 +50,15 @@ class CacheStats:
     escape_fraction: float = 0.0
     in_view: float = 0.0
     loaded: int = 0                                     # records read from the ambient file
+    loaded_uncovered: float = 0.0                       # the fraction of seeds they leave uncovered
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     seconds: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
         out = [f"irradiance cache: {self.levels} levels"]
         if self.loaded:
-            out[0] += f", {self.loaded} records from the ambient file"
+            out[0] += (f", {self.loaded} records from the ambient file (leaving {100 * self.loaded_uncovered:.2f}% "
+                       "of the seeds uncovered)")
         if self.levels > 1:
             out[0] += (f", {self.placement} placement (of the first bounce's hits {100 * self.in_view:.0f}% in "
                        f"view, {100 * self.escape_fraction:.0f}% leave the scene)")
@@ -260,7 +262,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     levels = max_levels(int(ropts.ab), int(ropts.lr), float(ropts.lw))
     stats.levels = levels
     k = int(ropts.ac)
-    store = RecordStore(max(1, levels * k * (2 + 8 * REFINE_PASSES)), aa, minarad, device)
+    store = RecordStore(max(1, levels * k * (2 + 8 * REFINE_PASSES)) + (0 if preload is None else len(preload["val"])),
+                        aa, minarad, device)
     if levels == 0:
         return store, stats
     alpha = float(ropts.ax) / (aa * maxarad)                # Accelerad: the position's weight in k-means
@@ -287,31 +290,30 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         cap = 2 * nseeds
     stats.seconds["seeds"] = time.perf_counter() - t0
     hemis = None
-    if preload is not None and len(preload["val"]):
-        # records from an ambient file: used as they are (as Accelerad does), with records added only
-        # where this view's first bounce finds none (-au)
-        n = min(len(preload["val"]), store.capacity // 2)
-        for name, arr in preload.items():
-            getattr(store.cache, name).assign(np.concatenate([arr[:n], np.zeros((store.capacity - n,) + arr.shape[1:],
-                                                                                 arr.dtype)]))
-        store.rebuild(n)
-        stats.loaded = n
-        opts.ambmode = AMB_LOOKUP
-        ns = record_divisions(ropts.ad, 1.0)
-        hemis, unc = _refine(compiled, opts, ropts, store, hemis,
-                             _subset(q.pos.numpy()[:nseeds], q.onrm.numpy()[:nseeds], COVERAGE_SAMPLE, 100), 0, 1.0,
-                             ns, n, k, alpha, minarad, maxarad, kernels, counter, device)
-        stats.uncovered = [[] for _ in range(levels - 1)] + [unc]
-        stats.records = [0] * levels
-        stats.records[0] = store.count - n
-        stats.seeds, stats.locations, stats.kmeans_iterations = [0] * levels, [0] * levels, [0] * levels
-        opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
-        stats.seconds["total"] = time.perf_counter() - t0
-        return store, stats
-    locs = []                   # per level: (pos, normal) arrays of the record locations
-    queries = []                # per level: points its lookups will be made at (the candidates), for -au
     pos = q.pos.numpy()[:nseeds]
     nrm = q.onrm.numpy()[:nseeds]
+    if preload is not None and len(preload["val"]):
+        # records from an ambient file: used as they are, and the build below goes on only from the
+        # seeds they leave uncovered, with -ac scaled down to those, each level making records only where
+        # the file has none (a second view of a scene builds only what it adds)
+        n = len(preload["val"])
+        for name, arr in preload.items():
+            getattr(store.cache, name).assign(np.concatenate([arr, np.zeros((store.capacity - n,) + arr.shape[1:],
+                                                                            arr.dtype)]))
+        store.rebuild(n)
+        stats.loaded = n
+        cov = _covered(store, pos, nrm, 1.0, 0, device) if len(pos) else np.zeros(0, int)
+        stats.loaded_uncovered = float(1.0 - cov.mean()) if len(cov) else 0.0
+        pos, nrm = pos[cov == 0], nrm[cov == 0]
+        k = max(1, math.ceil(k * stats.loaded_uncovered))
+        if stats.loaded_uncovered <= float(ropts.au) or len(pos) == 0:
+            stats.records, stats.seeds, stats.locations, stats.kmeans_iterations = ([0] * levels for _ in range(4))
+            stats.uncovered = [[] for _ in range(levels - 1)] + [[stats.loaded_uncovered]]
+            opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
+            stats.seconds["total"] = time.perf_counter() - t0
+            return store, stats
+    locs = []                   # per level: (pos, normal) arrays of the record locations
+    queries = []                # per level: points its lookups will be made at (the candidates), for -au
     for lv in range(levels):
         t1 = time.perf_counter()
         if lv > 1 and stats.placement == "enclosed":
@@ -355,10 +357,13 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     for lv in range(levels - 1, -1, -1):
         t1 = time.perf_counter()
         lpos, lnrm = locs[lv]
+        wt = AVGREFL ** lv
+        if stats.loaded and len(lpos):          # only where the ambient file's records do not reach
+            c = _covered(store, lpos, lnrm, 1.0 if lv == 0 else wt, lv, device)
+            lpos, lnrm = lpos[c == 0], lnrm[c == 0]
         if len(lpos) == 0:
             stats.uncovered.append([])
             continue
-        wt = AVGREFL ** lv
         ns = record_divisions(ropts.ad, wt)
         if hemis is None or hemis.capacity < max(len(lpos), k):
             hemis = Hemispheres(kernels[1:], device, max(len(lpos), k, 64), 1 << 22)
