@@ -173,7 +173,7 @@ def run(argv: list[str]) -> int:
         from .compile import compile_scene
         from .render import OptsGPU, make_kernel, render, render_features
         t_read = time.time()
-        compiled = compile_scene(oct_.scene, device, float(oct_.cusize))
+        compiled = compile_scene(oct_.scene, device, float(oct_.cusize), dr=int(opts.dr))
         ambfile = None
         if opts.af and opts.ab > 0 and opts.aa <= 0:
             _warn(opts, f'zero ambient accuracy so "{opts.af}" not opened')      # setambient
@@ -232,9 +232,6 @@ def run(argv: list[str]) -> int:
         _warn(opts, "no light sources found")        # marksources
     for text in compiled.notices:
         _warn(opts, text)
-    if "mirror" in compiled.features and opts.dr > 0 and compiled.sources is not None and len(compiled.sources.kind):
-        _warn(opts, f"-dr {opts.dr}: light sources reflected in mirrors do not yet light other surfaces "
-                    "(virtual sources); as rpict -dr 0")
     if opts.ss > 1.5 and compiled.features & {"plastic", "metal", "trans", "plastic2", "metal2", "trans2"}:
         _warn(opts, f"-ss {opts.ss:g}: one sample per rough specular reflection or transmission, weighted to "
                     "rpict's expectation (rpict takes -ss times the ray weight of them): more noise")

@@ -489,7 +489,10 @@ class SceneGPU:
     src_maxrad: wp.array(dtype=float)
     src_circ: wp.array(dtype=wp.int32)
     src_mat: wp.array(dtype=wp.int32)
-    nsrc: int
+    src_next: wp.array(dtype=wp.int32)         # virtual sources (virtuals.py): the source relayed to (-1 real)
+    src_relay_mat: wp.array(dtype=wp.int32)    # the relaying mirror's material row (src_obj is the mirror)
+    src_aim: wp.array(dtype=wp.vec3)           # a spotlight's aim (reflected for a virtual source)
+    nsrc: int                                  # real and virtual sources (the real ones first)
     ndsrc: int
     eps: float                                 # ray offset, relative to the cube
 
@@ -503,6 +506,7 @@ class CompiledScene:
     unsupported: set = field(default_factory=set)
     cube_size: float = 1.0
     sources: Sources | None = None             # host copy, for srcdraw
+    virtual_sources: Sources | None = None     # and of the virtual ones (their obj: the mirror), or None
     material_kinds: list = field(default_factory=list)
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
@@ -684,8 +688,10 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
             geo.add_triangles(v, idx, mats, np.full(len(mats), -1), corner, inst=place, uv=uv)
 
 
-def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None) -> CompiledScene:
-    """The scene on ``device``: triangles, primitives, materials, sources."""
+def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str | None = None,
+                  dr: int = 0) -> CompiledScene:
+    """The scene on ``device``: triangles, primitives, materials, sources, and the virtual sources
+    of ``dr`` relays through mirrors (rpict's -dr; virtuals.py)."""
     from .patterns.table import PatternSet
     unsupported: set[str] = set()
     patterns = PatternSet(cwd=cwd)
@@ -706,6 +712,16 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     mat_of = {int(o): int(m) for o, m in zip(objs, mat) if m >= 0}
     notices: list[str] = []
     srcs = light_sources(scene, tris, ana, mat_of, table.rows, notices)
+    vsrcs, relay_list = [], []
+    if dr > 0 and len(srcs.kind):
+        from .virtuals import relays, virtual_sources
+        relay_list = relays(scene, tris, mat_of, table.rows, notices)
+        aims = np.zeros((len(srcs.kind), 3))
+        for i, m in enumerate(srcs.mat):
+            k, reals, _ = table.rows[m]
+            if k == MAT_SPOT and np.linalg.norm(reals[4:7]) > 0:
+                aims[i] = np.asarray(reals[4:7], np.float64) / np.linalg.norm(reals[4:7])
+        vsrcs = virtual_sources(srcs, relay_list, dr, SRC_DISTANT, {SRC_FLAT}, aims)
     # everything in world space: top-level surfaces, then instances and meshes
     geo = Geometry()
     geo.add_triangles(tris.vertices, tris.indices, obj_mat[tris.obj], tris.obj)
@@ -784,6 +800,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF, MAT_GLASS, MAT_MIRROR}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
                            "their anisotropic types, BRTDfunc, glass and mirror here)")
+    if vsrcs:
+        features.add("virtual_sources")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -907,25 +925,48 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     for r, a in table.alt.items():
         alt[r] = a
     g.mat_alt = i1(alt)
-    ns = len(srcs.kind)
+    # the real sources, then the virtual ones (each a reflected copy of the source it relays to)
+    nreal = len(srcs.kind)
+    root = [v.of for v in vsrcs]
+    for k in range(len(root)):
+        while root[k] >= nreal:
+            root[k] = vsrcs[root[k] - nreal].of
+    kinds = np.r_[srcs.kind, [v.kind for v in vsrcs]].astype(np.int32)
+    ns = len(kinds)
+    sloc = np.concatenate([srcs.sloc.reshape(-1, 3), np.array([v.sloc for v in vsrcs]).reshape(-1, 3)])
+    ss = np.concatenate([srcs.ss.reshape(-1, 3, 3), np.array([v.ss for v in vsrcs]).reshape(-1, 3, 3)])
+    pick = lambda a: np.r_[a, np.asarray(a)[root]] if vsrcs else a      # noqa: E731 - the root's value
     g.nsrc = ns
-    g.src_kind = i1(srcs.kind)
-    g.src_obj = i1(srcs.obj)
-    g.src_loc = f3(np.where((srcs.kind == SRC_DISTANT)[:, None], srcs.sloc, srcs.sloc - origin) if ns else srcs.sloc)
-    g.src_norm = f3(srcs.snorm)
-    g.src_su = f3(srcs.ss[:, 0] if ns else np.zeros((0, 3)))
-    g.src_sv = f3(srcs.ss[:, 1] if ns else np.zeros((0, 3)))
-    g.src_sw = f3(srcs.ss[:, 2] if ns else np.zeros((0, 3)))
-    g.src_ss2 = f1(srcs.ss2)
-    g.src_rad = f1(srcs.srad)
-    g.src_color = f3(srcs.color)
-    g.src_maxrad = f1(srcs.maxrad)
-    g.src_circ = i1(srcs.circ)
-    g.src_mat = i1(srcs.mat)
+    g.src_kind = i1(kinds)
+    g.src_obj = i1(np.r_[srcs.obj, [relay_list[v.relay].obj for v in vsrcs]])
+    g.src_loc = f3(np.where((kinds == SRC_DISTANT)[:, None], sloc, sloc - origin) if ns else sloc)
+    g.src_norm = f3(np.concatenate([srcs.snorm.reshape(-1, 3), np.array([v.snorm for v in vsrcs]).reshape(-1, 3)]))
+    g.src_su = f3(ss[:, 0])
+    g.src_sv = f3(ss[:, 1])
+    g.src_sw = f3(ss[:, 2])
+    g.src_ss2 = f1(pick(srcs.ss2))
+    g.src_rad = f1(pick(srcs.srad))
+    g.src_color = f3(pick(srcs.color).reshape(-1, 3))
+    g.src_maxrad = f1(pick(srcs.maxrad))
+    g.src_circ = i1(pick(srcs.circ))
+    g.src_mat = i1(pick(srcs.mat))
+    # a virtual source's relay: the source it relays to, the mirror's material row (its colour), and a
+    # spotlight's aim, reflected (real sources: -1, -1, their own material's aim)
+    g.src_next = i1(np.r_[np.full(nreal, -1), [v.of for v in vsrcs]])
+    g.src_relay_mat = i1(np.r_[np.full(nreal, -1), [relay_list[v.relay].mat for v in vsrcs]])
+    aim = np.concatenate([spot[srcs.mat, :3].reshape(-1, 3) if nreal else np.zeros((0, 3)),
+                          np.array([v.spot_aim for v in vsrcs]).reshape(-1, 3)])
+    g.src_aim = f3(aim)
     g.eps = float(cube_size) * 1e-6
     notices += sorted(table.notes)
+    vgeo = None
+    if vsrcs:
+        vgeo = Sources(kinds[nreal:], np.array([relay_list[v.relay].obj for v in vsrcs], np.int32), sloc[nreal:],
+                       np.array([v.snorm for v in vsrcs]), ss[nreal:], np.asarray(srcs.ss2)[root],
+                       np.asarray(srcs.srad)[root], np.asarray(srcs.color)[root], np.asarray(srcs.maxrad)[root],
+                       np.asarray(srcs.circ)[root], np.asarray(srcs.mat)[root])
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
-                         unsupported=unsupported, cube_size=float(cube_size), sources=srcs,
+                         unsupported=unsupported, cube_size=float(cube_size), sources=srcs, virtual_sources=vgeo,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
                          modifier_names=list(table.modnames), origin=origin)
 

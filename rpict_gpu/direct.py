@@ -30,6 +30,16 @@ from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .trace import FHUGE, Hit
 
 MAXSPART = 64
+MAXRELAY = 8        # mirrors a virtual source's shadow ray is relayed by, at most (-dr)
+
+
+@wp.struct
+class ShadowPath:
+    trans: wp.vec3  # what of the target is left (0: blocked or missed)
+    p: wp.vec3      # where the ray reached it
+    n: wp.vec3      # its normal there
+    t: float        # the last segment's length (FHUGE: a distant source)
+    d: wp.vec3      # the ray's direction there (dielectrics bend it)
 
 
 @wp.struct
@@ -158,37 +168,40 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
-                has_smooth: bool = False):
+                has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
-    ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays)."""
+    ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays);
+    ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``."""
     has_brdf = brtd_value is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth)
 
     @wp.func
-    def shadow_trans(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
-                     bv: int, s: int) -> wp.vec3:
-        """What of the source a shadow ray sees: 0 if blocked, else the
-        product of the transmissions of what it passes.  A dielectric
-        refracts it (m_dielectric), so it may then miss its source."""
+    def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
+                    bv: int, s: int) -> ShadowPath:
+        """Where a shadow ray reaches object ``src_obj`` (or, ``distant``, leaves the scene within source
+        s's solid angle), and what of it is left: 0 if blocked, else the product of the transmissions of
+        what it passes.  A dielectric refracts it (m_dielectric), so it may then miss its source."""
+        sp = ShadowPath()
+        sp.trans = wp.vec3(0.0)
         o = org
         d = d_in
         t = wp.vec3(1.0)
         cext = wp.vec3(0.0)
         bent = int(0)
         reached = int(0)                     # the source, and where (for its patterns)
-        hn = -d_in
-        hp = org
-        ht = FHUGE
+        sp.n = -d_in
+        sp.p = org
+        sp.t = FHUGE
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
                 if distant != 0 and wp.max(cext) <= 0.0:
                     if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
                         reached = 1
-                        hn = -d
-                        hp = o
+                        sp.n = -d
+                        sp.p = o
                 break
             if wp.static(has_dielectric):
                 if wp.max(cext) > 0.0:
@@ -196,15 +209,15 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                                              wp.exp(-cext[2] * h.t)))
             if h.obj == src_obj:
                 reached = 1
-                hn = h.normal
-                hp = o + d * h.t
-                ht = h.t
+                sp.n = h.normal
+                sp.p = o + d * h.t
+                sp.t = h.t
                 break
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
                     if dsp.trans <= 0.0:
-                        return wp.vec3(0.0)
+                        return sp
                     dpat = wp.vec3(1.0)
                     if wp.static(has_transmit_patterns):
                         dpat = material_pattern(scene, h.mat, h.inst, d, h.normal, o + d * h.t, h.t,
@@ -219,18 +232,51 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     continue
             f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:
-                return wp.vec3(0.0)          # opaque
+                return sp                    # opaque
             t = wp.cw_mul(t, wp.vec3(f[0], f[1], f[2]))
             if wp.max(t) <= 0.0:
-                return t
+                return sp
             o = o + d * h.t
-        if reached == 0:
-            return wp.vec3(0.0)
+        sp.d = d
+        if reached != 0:
+            sp.trans = t
+        return sp
+
+    @wp.func
+    def source_seen(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, s: int, bv: int) -> wp.vec3:
+        """What of source s a shadow ray from org in direction d_in sees.  A virtual source's ray must
+        reach the mirror that made it, where it is reflected (srcvalue, m_mirror: the mirror's colour and
+        patterns, its textures ignored) toward the source that one relays, to -dr mirrors."""
+        o = org
+        d = d_in
+        f = wp.vec3(1.0)
+        src = s
+        if wp.static(has_virtual):
+            for _ in range(MAXRELAY):
+                if scene.src_next[src] < 0:
+                    break
+                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src)
+                if wp.max(seg.trans) <= 0.0:
+                    return wp.vec3(0.0)
+                rod = -wp.dot(seg.d, seg.n)
+                if rod <= 0.0:
+                    return wp.vec3(0.0)          # the mirror's back is black
+                m = scene.src_relay_mat[src]
+                mc = scene.mat_color[m]
+                if wp.static(has_mirror_patterns):
+                    mc = wp.cw_mul(mc, material_pattern(scene, m, -1, seg.d, seg.n, seg.p, seg.t, rod))
+                f = wp.cw_mul(f, wp.cw_mul(seg.trans, mc))
+                d = wp.normalize(seg.d + seg.n * (2.0 * rod))
+                o = seg.p
+                src = scene.src_next[src]
+        sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src)
+        t = wp.cw_mul(f, sp.trans)
         if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
-            rod = float(1.0)
-            if ht < FHUGE:
-                rod = -wp.dot(d, hn)
-            t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[s], -1, d, hn, hp, ht, rod))
+            if wp.max(t) > 0.0:
+                rod = float(1.0)
+                if sp.t < FHUGE:
+                    rod = -wp.dot(sp.d, sp.n)
+                t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[src], -1, sp.d, sp.n, sp.p, sp.t, rod))
         return t
 
     @wp.func
@@ -290,8 +336,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 return wp.vec4(0.0)          # glow: beyond its reach
             sm = scene.src_mat[s]
             if scene.mat_kind[sm] == MAT_SPOT:   # srcray: spotout, then the focal distance
-                sp = scene.mat_spot[sm]
-                if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), d)):
+                if scene.mat_spot[sm][3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(scene.src_aim[s], d)):
                     return wp.vec4(0.0)
                 dd = dist + scene.mat_flen[sm]
                 dom = dom * dist * dist / (dd * dd)
@@ -312,7 +357,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
             o = org - nd.ron * (scene.eps * 20.0)
-        vis = shadow_trans(scene, o, d, scene.src_obj[s], int(kind == SRC_DISTANT), bv, s)
+        vis = source_seen(scene, o, d, s, bv)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 

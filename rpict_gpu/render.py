@@ -94,7 +94,8 @@ def make_source_ray_kernel(features: frozenset):
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
                                  "smooth_normals" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
-                                           pattern, "pattern_sources" in features)
+                                           pattern, "pattern_sources" in features, "virtual_sources" in features,
+                                           "pattern_surfaces" in features)
     return _kernels[key]
 
 
@@ -137,7 +138,8 @@ def make_kernel(features: frozenset) -> list:
     intersect = _intersect_for(features)
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
-                         brtd_value if has_brdf else None, has_smooth)
+                         brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
+                         has_patterns)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,

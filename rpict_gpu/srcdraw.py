@@ -162,9 +162,12 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
     return out
 
 
-def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool):
+def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool,
+                       has_virtual: bool = False, has_mirror_patterns: bool = False):
     """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
-    (some light source has patterns: rayvalue's shadow ray shades the source with them)."""
+    (some light source has patterns: rayvalue's shadow ray shades the source with them); ``has_virtual``:
+    virtual sources, whose rays are relayed by their mirrors (m_mirror, with its patterns where
+    ``has_mirror_patterns``) toward the sources they relay."""
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):
@@ -176,41 +179,55 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
             return
         s = src[k]
         o = r.org
+        d = r.dir
         tr = wp.vec3(1.0)
         tmax = FHUGE
         if r.rmax > 0.0:
             tmax = r.rmax
-        for _ in range(16):
-            h = intersect(scene, o, r.dir, scene.eps, tmax)
+        for _ in range(24):
+            h = intersect(scene, o, d, scene.eps, tmax)
             if h.hit == 0:
                 if wp.static(has_distant):
-                    if scene.src_kind[s] == SRC_DISTANT and r.rmax <= 0.0:
-                        i = distant_hit(scene, r.dir)
+                    if scene.src_kind[s] == SRC_DISTANT and tmax >= FHUGE and scene.src_next[s] < 0:
+                        i = distant_hit(scene, d)
                         if i >= 0 and scene.dsrc_obj[i] == scene.src_obj[s]:
                             c = scene.src_color[s]
                             if wp.static(has_patterns):
-                                c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, r.dir, -r.dir, o,
+                                c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, d, -d, o,
                                                                   FHUGE, 1.0))
                             out[k] = wp.cw_mul(tr, c)
                 return
             if h.obj == scene.src_obj[s]:
-                if wp.dot(r.dir, h.normal) < 0.0:      # the front of the source
-                    c = scene.src_color[s]
-                    if wp.static(has_patterns):
-                        c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, r.dir, h.normal, o + r.dir * h.t,
-                                                          h.t, -wp.dot(r.dir, h.normal)))
-                    out[k] = wp.cw_mul(tr, c)
-                    sm = scene.src_mat[s]
-                    if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
-                        sp = scene.mat_spot[sm]
-                        if sp[3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), r.dir)):
-                            out[k] = wp.vec3(0.0)
+                if wp.dot(d, h.normal) >= 0.0:
+                    return                                   # the back of the source or mirror
+                if wp.static(has_virtual):
+                    if scene.src_next[s] >= 0:              # the mirror of a virtual source: relayed
+                        rod = -wp.dot(d, h.normal)
+                        m = scene.src_relay_mat[s]
+                        mc = scene.mat_color[m]
+                        if wp.static(has_mirror_patterns):
+                            mc = wp.cw_mul(mc, material_pattern(scene, m, -1, d, h.normal, o + d * h.t, h.t, rod))
+                        tr = wp.cw_mul(tr, mc)
+                        o = o + d * h.t
+                        d = wp.normalize(d + h.normal * (2.0 * rod))
+                        tmax = FHUGE
+                        s = scene.src_next[s]
+                        continue
+                c = scene.src_color[s]                   # the front of the source
+                if wp.static(has_patterns):
+                    c = wp.cw_mul(c, material_pattern(scene, scene.src_mat[s], -1, d, h.normal, o + d * h.t,
+                                                      h.t, -wp.dot(d, h.normal)))
+                out[k] = wp.cw_mul(tr, c)
+                sm = scene.src_mat[s]
+                if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
+                    if scene.mat_spot[sm][3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(scene.src_aim[s], d)):
+                        out[k] = wp.vec3(0.0)
                 return
-            f = transmit(scene, h, o, r.dir, bv)
+            f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:
                 return                                   # blocked
             tr = wp.cw_mul(tr, wp.vec3(f[0], f[1], f[2]))
-            o = o + r.dir * h.t
+            o = o + d * h.t
             tmax = tmax - h.t
     return source_rays
 
@@ -227,7 +244,13 @@ def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: V
     todo = []               # (row, col, w, source, cx, cy)
     from .compile import MAT_ILLUM
     illum = [compiled.material_kinds[m] == MAT_ILLUM for m in compiled.sources.mat]
-    for sn, poly in small_sources(view, compiled.sources, hres, psample, illum):
+    listed = small_sources(view, compiled.sources, hres, psample, illum)
+    if compiled.virtual_sources is not None:             # and the virtual ones (all sources, as Radiance)
+        nreal = len(compiled.sources.kind)
+        illum = [compiled.material_kinds[m] == MAT_ILLUM for m in compiled.virtual_sources.mat]
+        listed += [(nreal + i, poly) for i, poly in small_sources(view, compiled.virtual_sources, hres, psample,
+                                                                  illum)]
+    for sn, poly in listed:
         xs = [p[0] for p in poly]
         ys = [p[1] for p in poly]
         xmin = max(0, int(min(xs) * hres + FTINY))

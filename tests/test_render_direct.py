@@ -370,17 +370,14 @@ def test_mirror_matches_rpict_dr0(extra, tmp_path):
     _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
 
 
-def test_mirror_warns_about_virtual_sources(tmp_path):
-    import subprocess
-    import sys
+def test_mirror_with_virtual_sources_matches_rpict(tmp_path):
+    """The same mirrors at rpict's default -dr 1: each mirror polygon relays the panel's light (the one
+    whose alternate is void too: a shadow ray aimed through a mirror sees the mirror itself)."""
     (tmp_path / "m.rad").write_text(MIRRORS)
-    (tmp_path / "m.oct").write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
-    view = ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-x", "8", "-y", "8"]
-    p = subprocess.run([sys.executable, "-m", "rpict_gpu", *view, "m.oct"], cwd=tmp_path, capture_output=True)
-    assert p.returncode == 0 and p.stderr.count(b"(virtual sources)") == 1
-    p = subprocess.run([sys.executable, "-m", "rpict_gpu", *view, "-dr", "0", "m.oct"], cwd=tmp_path,
-                       capture_output=True)
-    assert p.returncode == 0 and b"virtual sources" not in p.stderr
+    oct_path = tmp_path / "m.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
+    args = COMMON + ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-vh", "90", "-vv", "60"]
+    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
 
 
 INTERFACE = ROOM + """
