@@ -34,20 +34,23 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF = range(16)
+    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP = range(17)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
          "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE,
-         "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF}
+         "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
+         "antimatter": MAT_CLIP}
+MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
           "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,),
-          "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None}     # None: checked by its type
+          "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
+          "antimatter": (0,)}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
-           "BRTDfunc": 10 ** 6}
+           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6}
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -75,6 +78,8 @@ class MaterialTable:
                                                 # metal2's, trans2's orientation; BRTDfunc's reflection (its
                                                 # transmission is the next row)
         self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
+        self.clips: dict[int, list[int]] = {}   # antimatter row -> the rows it clips (m_clip's modset); its
+                                                # first argument's row, shaded on exit, is in alt
         self.notes: set[str] = set()            # differences from rpict to warn about
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
@@ -133,6 +138,8 @@ class MaterialTable:
                     self._cache[key] = idx
                     if _KIND[name] in ANISOTROPIC or _KIND[name] == MAT_BRTDF:
                         self.funcrow[idx] = funcrow
+                    if _KIND[name] == MAT_CLIP:
+                        self._antimatter(scene, src_obj, idx)
                     if _KIND[name] in (MAT_ILLUM, MAT_MIRROR):
                         # the alternate material rays see (m_light passillum; m_mirror for all but
                         # virtual-source rays): -1 void; a mirror without one reflects (NO_ALT)
@@ -166,6 +173,33 @@ class MaterialTable:
             raise RadError(f"modifier loop at {scene.describe(start)}", scene.where(start))
         self._cache[key] = idx
         return idx
+
+    def _antimatter(self, scene: Scene, m: int, idx: int) -> None:
+        """m_clip's set of clipped modifiers (by name, as lastmod finds them; void skipped), as the rows of
+        those direct modifiers, and its first argument's row, which shades the surface where a ray leaves the
+        clipped region inside a clipped object (-1 for void)."""
+        sargs = [str(a) for a in scene.sargs[m]]
+        if not 1 <= len(sargs) <= 512:
+            raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
+        rows: list[int] = []
+        first = -1
+        for k, name in enumerate(sargs):
+            if name == "void":
+                continue
+            mod = scene.lastmod(m, name)
+            if mod == ot.OVOID:
+                self.notes.add(f'{scene.describe(m)}: unknown modifier "{name}"')
+                continue
+            row = self.of_modifier(scene, mod)
+            if k == 0:
+                first = row
+            if row < 0 or row in rows:
+                if row in rows:
+                    self.notes.add(f"{scene.describe(m)}: duplicate modifier")
+                continue
+            rows.append(row)
+        self.clips[idx] = rows
+        self.alt[idx] = first
 
     def _orientation(self, scene: Scene, m: int, reals) -> int:
         """The pattern row that evaluates an anisotropic material's ux uy uz (aniso.c getacoords: getfunc's
@@ -446,7 +480,10 @@ class SceneGPU:
     mat_maxrad: wp.array(dtype=float)
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
     mat_flen: wp.array(dtype=float)            # spotlight: focal distance
-    mat_alt: wp.array(dtype=wp.int32)          # illum: alternate material (-1 none)
+    mat_alt: wp.array(dtype=wp.int32)          # illum, mirror: alternate material (-1 none); antimatter: the
+                                               # material shaded where a ray leaves it inside a clipped object
+    mat_clip: wp.array(dtype=wp.int32)         # a material's bit where some antimatter clips it (else 0)
+    mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
                                                # BRTDfunc: 1 where istransp (a transmission not "0"), for -i
     mat_tspec: wp.array(dtype=float)
@@ -874,6 +911,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     color3 = np.zeros((nm, 3), np.float32)
     for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
+        if k == MAT_CLIP:
+            continue                            # antimatter: no reals (its arrays are made below)
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL, MAT_TRANS):
             spec[i], rough[i] = reals[3], reals[4]
@@ -925,6 +964,18 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     for r, a in table.alt.items():
         alt[r] = a
     g.mat_alt = i1(alt)
+    # antimatter (m_clip.c): a bit for each clipped material row, and each antimatter row's bits
+    clipbit = np.zeros(nm, np.int32)
+    clipmask = np.zeros(nm, np.int32)
+    clipped = sorted({r for rows in table.clips.values() for r in rows})
+    if len(clipped) > MAXCLIP:
+        raise RadError(f"antimatter clips {len(clipped)} materials: at most {MAXCLIP} are supported", None)
+    for k, r in enumerate(clipped):
+        clipbit[r] = 1 << k
+    for a, rows in table.clips.items():
+        clipmask[a] = int(np.bitwise_or.reduce(clipbit[rows])) if rows else 0
+    g.mat_clip = i1(clipbit)
+    g.mat_clipmask = i1(clipmask)
     # the real sources, then the virtual ones (each a reflected copy of the source it relays to)
     nreal = len(srcs.kind)
     root = [v.of for v in vsrcs]

@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import NO_ALT, MAT_BRTDF, MAT_CLIP, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
+from .materials.antimatter import antimatter
 from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .trace import FHUGE, Hit
@@ -40,6 +41,8 @@ class ShadowPath:
     n: wp.vec3      # its normal there
     t: float        # the last segment's length (FHUGE: a distant source)
     d: wp.vec3      # the ray's direction there (dielectrics bend it)
+    clip: int       # its antimatter state there (materials/antimatter.py)
+    inside: int
 
 
 @wp.struct
@@ -168,18 +171,20 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
-                has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False):
+                has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
+                has_clip: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
     ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays);
-    ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``."""
+    ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``;
+    ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py)."""
     has_brdf = brtd_value is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
-                    bv: int, s: int) -> ShadowPath:
+                    bv: int, s: int, clip0: int, inside0: int) -> ShadowPath:
         """Where a shadow ray reaches object ``src_obj`` (or, ``distant``, leaves the scene within source
         s's solid angle), and what of it is left: 0 if blocked, else the product of the transmissions of
         what it passes.  A dielectric refracts it (m_dielectric), so it may then miss its source."""
@@ -194,6 +199,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         sp.n = -d_in
         sp.p = org
         sp.t = FHUGE
+        clip = clip0
+        inside = inside0
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if h.hit == 0:
@@ -213,6 +220,16 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 sp.p = o + d * h.t
                 sp.t = h.t
                 break
+            if wp.static(has_clip):
+                if h.mat >= 0:
+                    ac = antimatter(scene, h.mat, scene.mat_kind[h.mat], -wp.dot(d, h.normal), clip, inside)
+                    clip = ac[0]
+                    inside = ac[1]
+                    if ac[2] == 0:
+                        o = o + d * h.t                 # a clipped surface or antimatter: passed
+                        continue
+                    if scene.mat_kind[h.mat] == MAT_CLIP:
+                        return sp                       # the cut's face: opaque here
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
@@ -238,12 +255,15 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 return sp
             o = o + d * h.t
         sp.d = d
+        sp.clip = clip
+        sp.inside = inside
         if reached != 0:
             sp.trans = t
         return sp
 
     @wp.func
-    def source_seen(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, s: int, bv: int) -> wp.vec3:
+    def source_seen(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, s: int, bv: int, clip0: int,
+                    inside0: int) -> wp.vec3:
         """What of source s a shadow ray from org in direction d_in sees.  A virtual source's ray must
         reach the mirror that made it, where it is reflected (srcvalue, m_mirror: the mirror's colour and
         patterns, its textures ignored) toward the source that one relays, to -dr mirrors."""
@@ -251,11 +271,13 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         d = d_in
         f = wp.vec3(1.0)
         src = s
+        clip = clip0
+        inside = inside0
         if wp.static(has_virtual):
             for _ in range(MAXRELAY):
                 if scene.src_next[src] < 0:
                     break
-                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src)
+                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside)
                 if wp.max(seg.trans) <= 0.0:
                     return wp.vec3(0.0)
                 rod = -wp.dot(seg.d, seg.n)
@@ -268,8 +290,11 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 f = wp.cw_mul(f, wp.cw_mul(seg.trans, mc))
                 d = wp.normalize(seg.d + seg.n * (2.0 * rod))
                 o = seg.p
+                clip = seg.clip
+                inside = seg.inside
                 src = scene.src_next[src]
-        sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src)
+        sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src,
+                         clip, inside)
         t = wp.cw_mul(f, sp.trans)
         if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
             if wp.max(t) > 0.0:
@@ -282,7 +307,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32, bv: int) -> wp.vec4:
+                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
         (value, number of shadow rays traced)."""
         kind = scene.src_kind[s]
@@ -357,14 +382,14 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
             o = org - nd.ron * (scene.eps * 20.0)
-        vis = source_seen(scene, o, d, s, bv)
+        vis = source_seen(scene, o, d, s, bv, clip, inside)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
-               ds: float, dj: float, seed: int, tid: int, bv: int) -> wp.vec4:
-        """Direct light at org: (value, number of shadow rays)."""
+               ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int) -> wp.vec4:
+        """Direct light at org: (value, number of shadow rays), for a ray of antimatter state (clip, inside)."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
@@ -401,7 +426,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv)
+                                             MAXSPART, 1, dj, rng, bv, clip, inside)
                 continue
             path = int(0)
             depth = int(0)
@@ -418,7 +443,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

@@ -2,11 +2,13 @@
 level rules of a new ray (raytrace.c ``rayorigin``), and the rows of the
 explicit stack that holds the rays still to trace.
 
-A ray's state on the stack is one row of 16 floats: origin, direction,
+A ray's state on the stack is one row of 18 floats: origin, direction,
 coefficient (the product of ``rcoef`` down the tree), the medium's
 extinction, weight (``rweight``), level (``rlvl``), whether light sources are
 black to it (an ambient or rough-specular ancestor: source.c
-``badcomponent``) and its ambient depth (ambient.c's ``rdepth``).
+``badcomponent``), its ambient depth (ambient.c's ``rdepth``), and its
+antimatter state (m_clip.c: the clipped materials' bits, ``clipset``, and the
+clipped surfaces it passed into less those it passed out of, ``inside``).
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ STACK = 8                                               # pending rays per path
 AMB_LOOKUP = 0                                          # ambmode: diffuse hits read the cache
 AMB_SEEDS = 1                                           # ambmode: diffuse hits at the first bounce are seeds
 
-row16 = wp.types.vector(length=16, dtype=float)
-stack_rows = wp.types.matrix(shape=(STACK, 16), dtype=float)
+ROWLEN = 18
+RayRow = wp.types.vector(length=ROWLEN, dtype=float)
+stack_rows = wp.types.matrix(shape=(STACK, ROWLEN), dtype=float)
 
 
 @wp.struct
@@ -82,9 +85,9 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 
 @wp.func
 def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
-            adepth: int) -> row16:
+            adepth: int, clip: int, inside: int) -> RayRow:
     """A pending ray as a stack row."""
-    r = row16()
+    r = RayRow()
     for j in range(3):
         r[j] = org[j]
         r[3 + j] = d[j]
@@ -94,26 +97,28 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lv
     r[13] = float(lvl)
     r[14] = float(black_src)
     r[15] = float(adepth)
+    r[16] = float(clip)             # (at most 23 bits: exact in a float)
+    r[17] = float(inside)
     return r
 
 
 @wp.func
-def row_org(r: row16) -> wp.vec3:
+def row_org(r: RayRow) -> wp.vec3:
     return wp.vec3(r[0], r[1], r[2])
 
 
 @wp.func
-def row_dir(r: row16) -> wp.vec3:
+def row_dir(r: RayRow) -> wp.vec3:
     return wp.vec3(r[3], r[4], r[5])
 
 
 @wp.func
-def row_coef(r: row16) -> wp.vec3:
+def row_coef(r: RayRow) -> wp.vec3:
     return wp.vec3(r[6], r[7], r[8])
 
 
 @wp.func
-def row_cext(r: row16) -> wp.vec3:
+def row_cext(r: RayRow) -> wp.vec3:
     return wp.vec3(r[9], r[10], r[11])
 
 

@@ -37,10 +37,11 @@ from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
-                      MAT_BRTDF, MAT_METAL2, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
+                      MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
                       SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, media, reabsorb
+from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
@@ -95,7 +96,7 @@ def make_source_ray_kernel(features: frozenset):
                                  "smooth_normals" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
-                                           "pattern_surfaces" in features)
+                                           "pattern_surfaces" in features, "antimatter" in features)
     return _kernels[key]
 
 
@@ -120,6 +121,7 @@ def make_kernel(features: frozenset) -> list:
     has_dielectric = "dielectric" in features or "interface" in features
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
+    has_clip = "antimatter" in features
     has_cache = "ambcache" in features
     has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
     has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
@@ -139,7 +141,7 @@ def make_kernel(features: frozenset) -> list:
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
-                         has_patterns)
+                         has_patterns, has_clip)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -175,6 +177,8 @@ def make_kernel(features: frozenset) -> list:
         rlvl = lvl0
         black_src = black0         # light sources are black (an ambient or rough-specular ancestor)
         adepth = adepth0           # ambient depth (ambient.c rdepth)
+        clip = int(0)              # antimatter (m_clip.c): the clipped materials' bits (clipset) and how many
+        inside = int(0)            # clipped surfaces the ray passed into less those it passed out of
         color = wp.vec3(0.0)
         nrays = int(0)
         # -z: raydistance of the ray: the distance to the first surface that
@@ -205,6 +209,8 @@ def make_kernel(features: frozenset) -> list:
                 rlvl = int(row[13])
                 black_src = int(row[14])
                 adepth = int(row[15])
+                clip = int(row[16])
+                inside = int(row[17])
                 tmax = FHUGE
                 limited = 0
                 end_path = 0
@@ -240,6 +246,21 @@ def make_kernel(features: frozenset) -> list:
             passes = int(m < 0)                         # void: raytrans
             if m >= 0:
                 kind = scene.mat_kind[m]
+            if wp.static(has_clip):
+                if m >= 0:
+                    clipped = antimatter(scene, m, kind, rod, clip, inside)
+                    clip = clipped[0]
+                    inside = clipped[1]
+                    if clipped[2] == 0:                      # raycont: a clipped surface or antimatter, passed
+                        org = p
+                        tmax = tmax - h.t
+                        tacc = tacc + h.t
+                        continue
+                    if kind == MAT_CLIP:                # leaving the clipped region inside a clipped object:
+                        m = scene.mat_alt[m]            # its surface, facing the ray (flipsurface)
+                        kind = scene.mat_kind[m]
+                        h.normal = -h.normal
+                        rod = -rod
             if wp.static(has_illum):
                 if kind == MAT_ILLUM:
                     if black_src != 0 and rod > 0.0:
@@ -337,7 +358,7 @@ def make_kernel(features: frozenset) -> list:
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = ray_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
-                                         cext, o.w, rlvl + 1, black_src, adepth)
+                                         cext, o.w, rlvl + 1, black_src, adepth, clip, inside)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
                     if dsp.trans <= 0.0 or o.ok == 0:   # total internal reflection
@@ -378,7 +399,8 @@ def make_kernel(features: frozenset) -> list:
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
                         st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
-                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth)
+                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
+                                         clip, inside)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
                     o = rayorigin(gc.trans, rweight, rlvl, opts, rand_at(opts, 23, step, tid))
@@ -523,7 +545,8 @@ def make_kernel(features: frozenset) -> list:
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
                                         st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir,
-                                                         wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1)
+                                                         wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1,
+                                                         clip, inside)
                                         sp = sp + 1
                                         sampled = 1
                     if sampled == 0:                    # dumbamb: the constant -av
@@ -531,7 +554,7 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY) and opts.ambmode != AMB_SEEDS:
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv)
+                                  opts.bv, clip, inside)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
@@ -608,7 +631,7 @@ def make_kernel(features: frozenset) -> list:
                         o = rayorigin(tcoef, rweight, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
                         if sp < STACK and o.ok != 0:
                             st[sp] = ray_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
-                                             rlvl + tinc, tblack, adepth)
+                                             rlvl + tinc, tblack, adepth, clip, inside)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
                 end_path = 1

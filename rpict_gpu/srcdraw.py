@@ -22,7 +22,8 @@ import warp as wp
 from radparse.view import VL_GOOD, View, viewloc
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
+from .compile import MAT_CLIP, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
+from .materials.antimatter import antimatter
 from .trace import FHUGE, distant_hit
 
 FTINY = 1e-6
@@ -163,11 +164,11 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
 
 
 def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool,
-                       has_virtual: bool = False, has_mirror_patterns: bool = False):
+                       has_virtual: bool = False, has_mirror_patterns: bool = False, has_clip: bool = False):
     """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
     (some light source has patterns: rayvalue's shadow ray shades the source with them); ``has_virtual``:
     virtual sources, whose rays are relayed by their mirrors (m_mirror, with its patterns where
-    ``has_mirror_patterns``) toward the sources they relay."""
+    ``has_mirror_patterns``) toward the sources they relay; ``has_clip``: antimatter (materials/antimatter.py)."""
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):
@@ -184,6 +185,8 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
         tmax = FHUGE
         if r.rmax > 0.0:
             tmax = r.rmax
+        clip = int(0)
+        inside = int(0)
         for _ in range(24):
             h = intersect(scene, o, d, scene.eps, tmax)
             if h.hit == 0:
@@ -223,6 +226,17 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                     if scene.mat_spot[sm][3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(scene.src_aim[s], d)):
                         out[k] = wp.vec3(0.0)
                 return
+            if wp.static(has_clip):
+                if h.mat >= 0:
+                    ac = antimatter(scene, h.mat, scene.mat_kind[h.mat], -wp.dot(d, h.normal), clip, inside)
+                    clip = ac[0]
+                    inside = ac[1]
+                    if ac[2] == 0:
+                        o = o + d * h.t                  # a clipped surface or antimatter: passed
+                        tmax = tmax - h.t
+                        continue
+                    if scene.mat_kind[h.mat] == MAT_CLIP:
+                        return                           # the cut's face: opaque here
             f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:
                 return                                   # blocked
