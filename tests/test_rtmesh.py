@@ -302,3 +302,33 @@ def test_random_damage_raises_raderror_only(data, tiny_bytes):
         assert e.where is None or e.where.startswith("fuzz.rtm")
     else:
         assert m.triangles.min() >= 0 and m.triangles.max() < len(m.vertices)
+
+
+@pytest.mark.parametrize("view", [
+    ["-vf", "inside.vf"],                                                         # mesh.rif's views
+    ["-vtc", "-vp", "-5", "2.5", ".5", "-vd", "1", "0", "0", "-vh", "360", "-vv", "65"],
+    ["-vtc", "-vp", "-6", "2.5", "2.1", "-vd", "1", "0", "-1.7", "-vh", "120", "-vv", "70"]])
+def test_radiance_test_mesh_scene(tmp_path, view):
+    """Radiance's own test of triangle-mesh instances (test/renders mesh.rif: two circles of nine women
+    from woman.rtm, one in chrome, under the IES fixture) in its three views, per pixel against real rpict
+    at -ab 0 (-st 1: chrome's highlights are not sampled).  A pixel or two may differ where a mirror ray
+    between two chrome women's smooth normals hops 2 mm (float32 against Radiance's double): at most 0.5%
+    of the pixels beyond radcompare's 1.5."""
+    import shutil
+    import radcompare
+    from radiance_tools import rpict_and_ours
+    rt = SCENES / "radiance-test"
+    files = ["basic.mat", "chrome.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "rect_fixture.rad"]
+    for f in files + ["woman.rad", "woman.rtm", "rect_fixture.dat", "inside.vf"]:
+        shutil.copy(rt / f, tmp_path / f)
+    (tmp_path / "women.rad").write_text(
+        "!xform -n plainclothes -s 1.5 -rx 90 -rz -80 -t 1 0 0 -a 9 -rz 40 -i 1 -t -5 2.5 0 ./woman.rad\n"
+        "!xform -m chrome -n shiny -s 1.5 -rx 90 -rz -105 -t 1 0 0 -rz 20 -a 9 -rz 40 -i 1 -t -5 2.5 0 "
+        "./woman.rad\n")
+    (tmp_path / "mesh.oct").write_bytes(run(["oconv", "-f", *files[:5], "women.rad", files[5]], cwd=tmp_path))
+    args = [*view, "-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-ab", "0", "-st", "1", "-w-"]
+    ours, theirs = rpict_and_ours(args, tmp_path / "mesh.oct", tmp_path)
+    radcompare.assert_matches(ours, theirs, per_pixel=False)
+    err = radcompare.errors(ours, theirs)
+    assert np.sqrt((err ** 2).mean()) <= 0.1                 # radcompare's rms
+    assert (err > 1.5).mean() <= 0.005, f"{(err > 1.5).sum()} pixels beyond 1.5"

@@ -96,3 +96,32 @@ def test_virtual_sources_compiled_only_with_mirrors_and_dr(tmp_path):
     assert with_dr.gpu.nsrc == 2 and len(with_dr.sources.kind) == 1
     assert any("ball" in n and "secondary sources not supported" in n for n in with_dr.notices)
     assert "virtual_sources" not in compile_scene(oc.scene, "cpu", float(oc.cusize), dr=0).features
+
+
+def test_radiance_test_mirror_scene(tmp_path):
+    """Radiance's own test of mirrors, virtual sources and antimatter (test/renders mirror.rif: the
+    diorama, its end wall cut by antimatter_portal.rad behind blue glass, the water cube with its ruby
+    bubble, the wall mirror whose pink alternate material the eye sees), with a gensky sky of the sunset's sun
+    position in place of its photograph (sunset.hdr is not in ../shared), its sun, and mirror.rif's fisheye view, at -ab 0 (-st 1:
+    the pink alternate's highlight is not sampled, so both renders are deterministic)."""
+    import shutil
+    from radiance_tools import SCENES as SCENE_DIR
+    rt = SCENE_DIR / "radiance-test"
+    files = ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "glass_pane.rad",
+             "antimatter_portal.rad", "bubble_in_cube.rad", "mirror.rad", "fish.vf"]
+    for f in files:
+        shutil.copy(rt / f, tmp_path / f)
+    (tmp_path / "sky.rad").write_text("""
+!gensky -ang 1 69.5 -s
+skyfunc glow sky_glow 0 0 4 1 1 1 0
+sky_glow source sky 0 0 4 0 0 1 180
+void light sol_light 0 0 3 2.5e4 2.5e4 2.5e4
+sol_light source bigsun 0 0 4 -9.338e-01 -3.5e-01 1e-03 1
+""")
+    (tmp_path / "m.oct").write_bytes(run(["oconv", "-f", *files[:-1], "sky.rad"], cwd=tmp_path))
+    args = ["-vf", "fish.vf", "-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-ab", "0", "-st", "1", "-w-"]
+    ours, theirs = rpict_and_ours(args, tmp_path / "m.oct", tmp_path)
+    radcompare.assert_matches(ours, theirs)
+    from rpict_gpu.picture import read_picture
+    without = read_picture(run(["rpict", *args, "-dr", "0", "-dt", "0", "m.oct"], cwd=tmp_path)).pixels
+    assert np.all(radcompare.mean_radiance(theirs) > 1.1 * radcompare.mean_radiance(without))
