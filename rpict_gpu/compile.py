@@ -34,14 +34,14 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP = range(17)
+    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX = range(18)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
          "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE,
          "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
-         "antimatter": MAT_CLIP}
+         "antimatter": MAT_CLIP, "mixture": MAT_MIX}
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
@@ -78,6 +78,7 @@ class MaterialTable:
                                                 # metal2's, trans2's orientation; BRTDfunc's reflection (its
                                                 # transmission is the next row)
         self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
+        self.alt2: dict[int, int] = {}          # a mixture of materials' background row (alt: its foreground's)
         self.clips: dict[int, list[int]] = {}   # antimatter row -> the rows it clips (m_clip's modset); its
                                                 # first argument's row, shaded on exit, is in alt
         self.notes: set[str] = set()            # differences from rpict to warn about
@@ -156,10 +157,10 @@ class MaterialTable:
                     self.unsupported.add(name)
                 break
             if self._is_mix(scene, m):
-                rows, material = self._mix(scene, m)
-                if material is not None:         # raymixture would shade a material: we take one side's
-                    m = material
-                    continue
+                rows, mixrow = self._mix(scene, m, start, pre)
+                if mixrow is not None:           # raymixture shades both sides: a row of its own (MAT_MIX)
+                    idx = mixrow
+                    break
                 pre += rows
                 m = int(omod[m])
                 continue
@@ -237,35 +238,45 @@ class MaterialTable:
         from .patterns.table import PATTERN_TYPES
         return self.patterns is not None and PATTERN_TYPES.get(ot.OTYPES[int(scene.otype[m])], {}).get("mix", False)
 
-    def _mix(self, scene: Scene, m: int) -> tuple[list[int], int | None]:
-        """A mixture (mx_func.c, mx_data.c) as pattern rows: its own row (the coefficient), then its foreground's
-        and its background's chains (raymixture mixes their colour factors and perturbations by it; the row's
-        ``mixlen`` says how long each is).  Where a side reaches a material, raymixture shades both sides; we
-        cannot yet, so the result is ([], the modifier to follow instead: the foreground's if it reaches a
-        material, else the background's), said in ``notes``."""
+    def _mix(self, scene: Scene, m: int, start: int = -1, pre: list | None = None) -> tuple[list[int], int | None]:
+        """A mixture (mx_func.c, mx_data.c).  Between patterns and textures: pattern rows, its own row (the
+        coefficient), then its foreground's and its background's chains (raymixture mixes their colour factors
+        and perturbations by it; the row's ``mixlen`` says how long each is), returned as (rows, None).  Where a
+        side reaches a material, raymixture shades both sides: a material row of kind MAT_MIX of its own (for
+        surfaces whose direct modifier is ``start``), with the coefficient's pattern row (funcrow) and the two
+        sides' rows (alt, alt2; -1 for a side that reaches no material, which the ray passes), returned as
+        ([], that row)."""
         what, where = scene.describe(m), scene.where(m)
-        sides, material = [], None
+        sides, mods = [], []
         for name in [str(a) for a in scene.sargs[m][:2]]:
             if name == "void":
                 sides.append([])
+                mods.append(ot.OVOID)
                 continue
             mm = scene.lastmod(m, name)
             if mm == ot.OVOID:
                 raise RadError(f'{what}: undefined modifier "{name}"', where)
-            rows = self._pattern_only_chain(scene, mm)
-            if rows is None:
-                material = mm if material is None else material
-                rows = []
-            sides.append(rows)
+            sides.append(self._pattern_only_chain(scene, mm))
+            mods.append(mm)
         if len(sides) < 2:
             raise RadError(f"{what}: bad # arguments", where)
-        if material is not None:
-            self.notes.add(f"{what} mixes materials, which rpict-gpu cannot yet: it uses "
-                           f"{scene.describe(material)} alone")
-            return [], material
-        row = self.patterns.row(scene, m)
-        self.patterns.rows[row]["mixlen"] = (len(sides[0]), len(sides[1]))
-        return [row] + sides[0] + sides[1], None
+        if all(side is not None for side in sides):
+            row = self.patterns.row(scene, m)
+            self.patterns.rows[row]["mixlen"] = (len(sides[0]), len(sides[1]))
+            return [row] + sides[0] + sides[1], None
+        if pre:
+            self.notes.add(f"{what}: the patterns between a surface and this mixture of materials are not applied")
+        coef = self.patterns.row(scene, m)
+        self.patterns.rows[coef]["mixlen"] = (0, 0)
+        idx = len(self.rows)
+        self.rows.append((MAT_MIX, np.zeros(0), m))
+        self.chains.append([])
+        self.modnames.append(scene.names[start] if start >= 0 else scene.names[m])
+        self._cache[(id(scene), start)] = idx
+        self.funcrow[idx] = coef
+        sides_rows = [self.of_modifier(scene, mm) if side is None else -1 for side, mm in zip(sides, mods)]
+        self.alt[idx], self.alt2[idx] = sides_rows
+        return [], idx
 
     def _pattern_only_chain(self, scene: Scene, m: int) -> list[int] | None:
         """rayshade's walk from modifier ``m`` when it meets only patterns and textures: their rows (a nested
@@ -278,6 +289,10 @@ class MaterialTable:
             if t == ot.MOD_ALIAS or ot.ismaterial(t):
                 return None
             if self._is_mix(scene, m):
+                for name in [str(a) for a in scene.sargs[m][:2]]:       # one of materials: a material itself
+                    side = scene.lastmod(m, name) if name != "void" else ot.OVOID
+                    if side != ot.OVOID and self._pattern_only_chain(scene, side) is None:
+                        return None
                 self.unsupported.add("a mixture inside a mixture")
             else:
                 row = self._pattern(scene, m)
@@ -296,9 +311,9 @@ class MaterialTable:
             if m == ot.OVOID:
                 return rows
             if self._is_mix(scene, m):
-                got, material = self._mix(scene, m)
+                got, mixrow = self._mix(scene, m)
                 rows += got
-                if material is not None:
+                if mixrow is not None:
                     self.unsupported.add("a mixture of materials modifying a material")
                 m = int(scene.omod[m])
                 continue
@@ -482,6 +497,8 @@ class SceneGPU:
     mat_flen: wp.array(dtype=float)            # spotlight: focal distance
     mat_alt: wp.array(dtype=wp.int32)          # illum, mirror: alternate material (-1 none); antimatter: the
                                                # material shaded where a ray leaves it inside a clipped object
+    mat_alt2: wp.array(dtype=wp.int32)         # a mixture of materials: its background (mat_alt its foreground,
+                                               # mat_funcrow its coefficient's pattern row; -1: a side rays pass)
     mat_clip: wp.array(dtype=wp.int32)         # a material's bit where some antimatter clips it (else 0)
     mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
@@ -913,6 +930,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         kind[i] = k
         if k == MAT_CLIP:
             continue                            # antimatter: no reals (its arrays are made below)
+        if k == MAT_MIX:                        # a mixture of materials: its coefficient's pattern row
+            funcrow[i] = table.funcrow[i]
+            continue
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL, MAT_TRANS):
             spec[i], rough[i] = reals[3], reals[4]
@@ -964,6 +984,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     for r, a in table.alt.items():
         alt[r] = a
     g.mat_alt = i1(alt)
+    alt2 = np.full(nm, -1, np.int32)
+    for r, a in table.alt2.items():
+        alt2[r] = a
+    g.mat_alt2 = i1(alt2)
     # antimatter (m_clip.c): a bit for each clipped material row, and each antimatter row's bits
     clipbit = np.zeros(nm, np.int32)
     clipmask = np.zeros(nm, np.int32)

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_BRTDF, MAT_CLIP, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import NO_ALT, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
@@ -98,20 +98,23 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
     return c
 
 
-def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False):
+def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
+                  mix_coefficient=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
     expressions give what shadow rays keep; ``has_smooth``: meshes with normals, whose interpolated normal
-    sets glass's coefficients (o_mesh's perturbation; a texture's is not applied to shadow rays here)."""
+    sets glass's coefficients (o_mesh's perturbation; a texture's is not applied to shadow rays here);
+    ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are mixed."""
     has_brdf = brtd_value is not None
+    has_mixmat = mix_coefficient is not None
 
     @wp.func
-    def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
-        """What a shadow ray keeps passing surface ``h`` that is not its
+    def transmit_row(scene: SceneGPU, h: Hit, m0: int, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
+        """What a shadow ray keeps passing surface ``h`` of material row m0 that is not its
         source: (factor, 1) for void, another source's illum, or glass
         (m_glass's transmission, unrefracted); (0, 0) if it is opaque."""
-        m = h.mat
+        m = m0
         if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
             m = scene.mat_alt[m]             # passillum: another source's illum is its alternate
         if m >= 0 and scene.mat_kind[m] == MAT_MIRROR and scene.mat_alt[m] != NO_ALT:
@@ -166,21 +169,43 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
                 return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
 
+    @wp.func
+    def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
+        """transmit_row for the surface's material; a mixture of materials (raymixture) keeps its sides'
+        transmissions mixed by its coefficient (a side that is itself a mixture: opaque here)."""
+        m = h.mat
+        if wp.static(has_mixmat):
+            if m >= 0 and scene.mat_kind[m] == MAT_MIX:
+                uv = wp.vec2(0.0)
+                c = mix_coefficient(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, o + d * h.t, h.t,
+                                    -wp.dot(d, h.normal))
+                f = wp.vec4(0.0)
+                b = wp.vec4(0.0)
+                if c > 1.0e-6:
+                    f = transmit_row(scene, h, scene.mat_alt[m], o, d, bv)
+                if c < 1.0 - 1.0e-6:
+                    b = transmit_row(scene, h, scene.mat_alt2[m], o, d, bv)
+                t = f * c + b * (1.0 - c)
+                return wp.vec4(t[0], t[1], t[2], wp.max(f[3], b[3]))
+        return transmit_row(scene, h, m, o, d, bv)
+
     return transmit
 
 
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
-                has_clip: bool = False):
+                has_clip: bool = False, mix_coefficient=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
     ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays);
     ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``;
-    ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py)."""
+    ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py);
+    ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them."""
     has_brdf = brtd_value is not None
-    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth)
+    transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
+                             mix_coefficient)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

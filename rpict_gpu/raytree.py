@@ -6,9 +6,11 @@ A ray's state on the stack is one row of 18 floats: origin, direction,
 coefficient (the product of ``rcoef`` down the tree), the medium's
 extinction, weight (``rweight``), level (``rlvl``), whether light sources are
 black to it (an ambient or rough-specular ancestor: source.c
-``badcomponent``), its ambient depth (ambient.c's ``rdepth``), and its
+``badcomponent``), its ambient depth (ambient.c's ``rdepth``), its
 antimatter state (m_clip.c: the clipped materials' bits, ``clipset``, and the
-clipped surfaces it passed into less those it passed out of, ``inside``).
+clipped surfaces it passed into less those it passed out of, ``inside``), and
+which sides of the mixtures of materials at its first hit it takes
+(``mixsel``: raymixture's background side is this ray traced again).
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ STACK = 8                                               # pending rays per path
 AMB_LOOKUP = 0                                          # ambmode: diffuse hits read the cache
 AMB_SEEDS = 1                                           # ambmode: diffuse hits at the first bounce are seeds
 
-ROWLEN = 18
+ROWLEN = 19
 RayRow = wp.types.vector(length=ROWLEN, dtype=float)
 stack_rows = wp.types.matrix(shape=(STACK, ROWLEN), dtype=float)
 
@@ -85,7 +87,7 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 
 @wp.func
 def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
-            adepth: int, clip: int, inside: int) -> RayRow:
+            adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
     """A pending ray as a stack row."""
     r = RayRow()
     for j in range(3):
@@ -99,6 +101,7 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lv
     r[15] = float(adepth)
     r[16] = float(clip)             # (at most 23 bits: exact in a float)
     r[17] = float(inside)
+    r[18] = float(mixsel)
     return r
 
 

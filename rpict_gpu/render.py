@@ -37,7 +37,7 @@ from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
-                      MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
+                      MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
                       SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, media, reabsorb
@@ -48,13 +48,14 @@ from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
                       stack_rows)
-from .patterns.apply import make_brtd_func, make_orientation_func, make_pattern_funcs
+from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
 
 __all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
 
 FTINY = 1.0e-6
+MIXDEPTH = 4                # mixtures of materials inside mixtures of materials, at most
 PI = 3.14159265358979323846
 
 
@@ -93,7 +94,8 @@ def make_source_ray_kernel(features: frozenset):
         pattern = _pattern_funcs_for(features)[0]
         brtd = make_brtd_func(*_pattern_flags(features)) if "BRTDfunc" in features else None
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
-                                 "smooth_normals" in features)
+                                 "smooth_normals" in features,
+                                 make_mix_func(*_pattern_flags(features)) if "mixture" in features else None)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features)
@@ -122,6 +124,7 @@ def make_kernel(features: frozenset) -> list:
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
     has_clip = "antimatter" in features
+    has_mixmat = "mixture" in features                 # mixtures of materials (raymixture)
     has_cache = "ambcache" in features
     has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
     has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
@@ -130,6 +133,7 @@ def make_kernel(features: frozenset) -> list:
     material_pattern, raytexture = _pattern_funcs_for(features)
     orientation = make_orientation_func(*_pattern_flags(features))
     brtd_value = make_brtd_func(*_pattern_flags(features))
+    mix_coefficient = make_mix_func(*_pattern_flags(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -141,7 +145,7 @@ def make_kernel(features: frozenset) -> list:
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
-                         has_patterns, has_clip)
+                         has_patterns, has_clip, mix_coefficient if has_mixmat else None)
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -179,6 +183,7 @@ def make_kernel(features: frozenset) -> list:
         adepth = adepth0           # ambient depth (ambient.c rdepth)
         clip = int(0)              # antimatter (m_clip.c): the clipped materials' bits (clipset) and how many
         inside = int(0)            # clipped surfaces the ray passed into less those it passed out of
+        mixsel = int(0)            # mixtures of materials: the sides this ray takes at its first hit (MIXSEL)
         color = wp.vec3(0.0)
         nrays = int(0)
         # -z: raydistance of the ray: the distance to the first surface that
@@ -211,10 +216,12 @@ def make_kernel(features: frozenset) -> list:
                 adepth = int(row[15])
                 clip = int(row[16])
                 inside = int(row[17])
+                mixsel = int(row[18])
                 tmax = FHUGE
                 limited = 0
                 end_path = 0
-            h = intersect(scene, org, d, scene.eps, tmax)
+            coef_in = coef                              # (before this segment's absorption: a mixture's
+            h = intersect(scene, org, d, scene.eps, tmax)  # background side traces it again)
             nrays = nrays + 1
             if wp.static(has_dielectric):
                 if wp.max(cext) > 0.0:                  # rayparticipate: absorption on the way
@@ -261,6 +268,46 @@ def make_kernel(features: frozenset) -> list:
                         kind = scene.mat_kind[m]
                         h.normal = -h.normal
                         rod = -rod
+            if wp.static(has_mixmat):
+                # raymixture: the foreground shaded by this ray (its coefficient and weight times c), the
+                # background by the same ray traced again (1 - c), pushed with the sides it is to take
+                # (mixsel: the levels decided << 8 | a bit per level, 1 for the background)
+                bits = int(0)
+                for level in range(MIXDEPTH):
+                    if kind != MAT_MIX:
+                        break
+                    back = int(0)
+                    if level < (mixsel >> 8):
+                        back = (mixsel >> level) & 1
+                    else:
+                        muv = wp.vec2(0.0)
+                        if wp.static(has_mesh_uv):
+                            if h.face >= 0 and h.inst >= 0:
+                                muv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
+                                       + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
+                        c = mix_coefficient(scene, scene.mat_funcrow[m], h.inst, muv, d, h.normal, p, tacc + h.t,
+                                            rod)
+                        if c <= FTINY:
+                            back = 1
+                        elif c < 1.0 - FTINY:
+                            if sp < STACK:
+                                st[sp] = ray_row(org, d, coef_in * (1.0 - c), cext, rweight * (1.0 - c), rlvl,
+                                                 black_src, adepth, clip, inside,
+                                                 ((level + 1) << 8) | bits | (1 << level))
+                                sp = sp + 1
+                            coef = coef * c
+                            coef_in = coef_in * c
+                            rweight = rweight * c
+                    bits = bits | (back << level)
+                    if back != 0:
+                        m = scene.mat_alt2[m]
+                    else:
+                        m = scene.mat_alt[m]
+                    kind = int(-1)
+                    passes = int(m < 0)
+                    if m >= 0:
+                        kind = scene.mat_kind[m]
+                mixsel = 0
             if wp.static(has_illum):
                 if kind == MAT_ILLUM:
                     if black_src != 0 and rod > 0.0:
@@ -358,7 +405,7 @@ def make_kernel(features: frozenset) -> list:
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = ray_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
-                                         cext, o.w, rlvl + 1, black_src, adepth, clip, inside)
+                                         cext, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
                     if dsp.trans <= 0.0 or o.ok == 0:   # total internal reflection
@@ -400,7 +447,7 @@ def make_kernel(features: frozenset) -> list:
                     if sp < STACK and o.ok != 0:
                         st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
                                          wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
-                                         clip, inside)
+                                         clip, inside, 0)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
                     o = rayorigin(gc.trans, rweight, rlvl, opts, rand_at(opts, 23, step, tid))
@@ -546,7 +593,7 @@ def make_kernel(features: frozenset) -> list:
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
                                         st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir,
                                                          wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1,
-                                                         clip, inside)
+                                                         clip, inside, 0)
                                         sp = sp + 1
                                         sampled = 1
                     if sampled == 0:                    # dumbamb: the constant -av
@@ -631,7 +678,7 @@ def make_kernel(features: frozenset) -> list:
                         o = rayorigin(tcoef, rweight, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
                         if sp < STACK and o.ok != 0:
                             st[sp] = ray_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
-                                             rlvl + tinc, tblack, adepth, clip, inside)
+                                             rlvl + tinc, tblack, adepth, clip, inside, 0)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
                 end_path = 1

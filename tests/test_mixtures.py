@@ -3,7 +3,8 @@
 rt/mx_func.c and mx_data.c compute a coefficient and call raymixture, which mixes the foreground's and the
 background's pattern colours and normal perturbations by it (bounded to [0, 1]).  Pictures are -ab 0 with every
 pixel traced, compared per pixel with radcompare's tolerances and by mean radiance within 1%, as the other
-pattern tests do.  A mixture of materials (raymixture shading both) is not built yet: it must say so."""
+pattern tests do.  Between materials, raymixture shades both sides: the foreground by the ray, the background
+by the same ray traced again (render.py's mixsel), and a shadow ray keeps both sides' transmissions mixed."""
 
 from __future__ import annotations
 
@@ -110,23 +111,40 @@ def test_mixdata_and_mixpict_match_rpict(tmp_path, monkeypatch):
     _compare(ours, theirs)
 
 
-def test_mixture_of_materials_says_what_it_uses(tmp_path, monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    (tmp_path / "mix.cal").write_text(MIX_CAL)
-    scene = """
+MATERIALS = """
 void light bright 0 0 3 30 30 30
 bright sphere lamp 0 0 4 0 0 3 .3
 void plastic red 0 0 5 .8 .1 .1 0 0
-void plastic blue 0 0 5 .1 .1 .8 0 0
-void mixfunc both 4 red blue checker mix.cal
+void plastic blue 0 0 5 .1 .1 .8 .04 .05
+void metal steel 0 0 5 .6 .6 .65 .8 0
+void glass clear 0 0 3 .85 .85 .85
+void mixfunc both 4 red blue smooth mix.cal
 0
-0
+1 .5
 both polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void mixfunc perforated 4 steel void checker mix.cal
+0
+0
+perforated polygon screen 0 0 12 -2 -1 2.2  2 -1 2.2  2 1 2.2  -2 1 2.2
+void mixfunc frit 4 clear both smooth mix.cal
+0
+1 .3
+frit polygon pane 0 0 12 -3.9 2.5 0  3.9 2.5 0  3.9 2.5 2.8  -3.9 2.5 2.8
+void plastic wallpaint 0 0 5 .6 .6 .6 0 0
+wallpaint polygon wall 0 0 12 -4 3 0  4 3 0  4 3 3  -4 3 3
 """
-    from rpict_gpu.cli import run as rpict_gpu
-    from radiance_tools import run
-    (tmp_path / "s.rad").write_text(scene)
-    (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
-    assert rpict_gpu([*COMMON, *VIEW, "-o", str(tmp_path / "o.hdr"), "s.oct"]) == 0
-    err = capsys.readouterr().err
-    assert 'mixfunc "both" mixes materials' in err and 'plastic "red" alone' in err
+
+
+def test_mixtures_of_materials_match_rpict(tmp_path, monkeypatch):
+    """raymixture shading both sides: a smooth mixture of two plastics on the floor (one with a highlight);
+    a perforated steel screen (steel mixed with void) whose holes pass the lamp's light to the floor and
+    whose steel reflects it; a fritted pane (glass mixed with the floor's mixture: a mixture inside a
+    mixture) before a wall, whose glass side passes shadow rays."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "mix.cal").write_text(MIX_CAL)
+    ours, theirs = _pictures(MATERIALS, tmp_path, COMMON + VIEW)
+    _compare(ours, theirs)
+    from rpict_gpu.compile import compile_scene
+    from radparse.reader import read_bytes
+    assert "mixture" in compile_scene(read_bytes(MATERIALS.encode(), "m.rad"), "cpu").features
+    assert "mixture" not in compile_scene(read_bytes(MIXED.encode(), "p.rad"), "cpu").features

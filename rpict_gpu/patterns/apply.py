@@ -63,6 +63,11 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
         def brtd_value(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                        t: float, rod: float, pnorm: wp.vec3, pdot: float, mcol: wp.vec3) -> wp.vec3:
             return wp.vec3(0.0)
+
+        @wp.func
+        def mix_coefficient(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                            t: float, rod: float) -> float:
+            return 1.0
     else:
         @wp.func
         def pattern_ray(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
@@ -129,6 +134,16 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             return wp.vec3(0.0)
 
         @wp.func
+        def mix_coefficient(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                            t: float, rod: float) -> float:
+            """A mixture's coefficient (row r) for this ray, bounded to [0, 1] as raymixture does; 0 (the
+            background) where it is not finite."""
+            v = row_value(scene, r, inst, uv, d, n, p, t, rod)
+            if wp.isfinite(v[0]):
+                return wp.clamp(v[0], 0.0, 1.0)
+            return 0.0
+
+        @wp.func
         def apply_row(scene: SceneGPU, r: int, out: Texture, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
                       p: wp.vec3, t: float, rod: float) -> Texture:
             """One pattern or texture row applied to ``out`` (skipped where its value is not finite)."""
@@ -189,7 +204,8 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
                          rod: float) -> wp.vec3:
         return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
-    _funcs[(id(program), mix, placed, text)] = (program, (material_pattern, raytexture), orientation, brtd_value)
+    _funcs[(id(program), mix, placed, text)] = (program, (material_pattern, raytexture), orientation, brtd_value,
+                                                mix_coefficient)
     return material_pattern, raytexture
 
 
@@ -198,6 +214,13 @@ def make_orientation_func(program, mix: bool = False, placed: bool = False, text
     trans2, from their pattern row r (patterns.table.ORIENTATION), for the same program as make_pattern_funcs."""
     make_pattern_funcs(program, mix, placed, text)
     return _funcs[(id(program), mix, placed, text)][2]
+
+
+def make_mix_func(program, mix: bool = False, placed: bool = False, text: bool = False):
+    """``mix_coefficient(scene, r, inst, uv, d, n, p, t, rod)``: a mixture of materials' coefficient from its
+    pattern row r, for the same program as make_pattern_funcs."""
+    make_pattern_funcs(program, mix, placed, text)
+    return _funcs[(id(program), mix, placed, text)][4]
 
 
 def make_brtd_func(program, mix: bool = False, placed: bool = False, text: bool = False):
