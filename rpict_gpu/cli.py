@@ -76,6 +76,23 @@ def _choose_device(opts):
     return wp.get_device("cpu")
 
 
+def _more_devices(opts, device) -> list:
+    """The devices beside ``device`` that share the picture: -n N takes the first N visible CUDA devices
+    (rtpict's process count; 1 by default); RPICT_GPU_DEVICES, a comma-separated list of Warp devices
+    ("cuda:0,cuda:1", or "cpu,cpu" to split a picture on the CPU for tests), names them all."""
+    import warp as wp
+    names = [d.strip() for d in os.environ.get("RPICT_GPU_DEVICES", "").split(",") if d.strip()]
+    if names:
+        return [wp.get_device(n) for n in names[1:]]
+    n = int(getattr(opts, "n", 1) or 1)
+    if n <= 1 or not device.is_cuda:
+        return []
+    cuda = wp.get_cuda_devices()
+    if n > len(cuda):
+        _warn(opts, f"-n {n}: only {len(cuda)} CUDA devices visible")
+    return [d for d in cuda if d != device][: max(0, n - 1)]
+
+
 # RGB -> XYZ for Radiance's standard primaries (color.c compxyz2rgbmat, inverted)
 def _rgb2xyz_matrix(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 3)) -> np.ndarray:
     rx, ry, gx, gy, bx, by, wx, wy = prims
@@ -169,11 +186,16 @@ def run(argv: list[str]) -> int:
         if xres <= 0 or yres <= 0:
             return _fatal("illegal picture resolution")
         device = _choose_device(opts)
+        if os.environ.get("RPICT_GPU_DEVICES", "").strip():
+            import warp as wp
+            device = wp.get_device(os.environ["RPICT_GPU_DEVICES"].split(",")[0].strip())
+        others = _more_devices(opts, device)
         from .camera import view_to_gpu
         from .compile import compile_scene
         from .render import OptsGPU, make_kernel, render, render_features
         t_read = time.time()
         compiled = compile_scene(oct_.scene, device, float(oct_.cusize), dr=int(opts.dr))
+        others = [(compile_scene(oct_.scene, d, float(oct_.cusize), dr=int(opts.dr)), d) for d in others]
         ambfile = None
         if opts.af and opts.ab > 0 and opts.aa <= 0:
             _warn(opts, f'zero ambient accuracy so "{opts.af}" not opened')      # setambient
@@ -241,7 +263,7 @@ def run(argv: list[str]) -> int:
     view_gpu = view_to_gpu(view, compiled.origin)
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
-                    ambfile=ambfile)
+                    ambfile=ambfile, others=others)
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)

@@ -40,7 +40,8 @@ Extensions (options real rpict refuses):
   lines Accelerad prints for them (``-g``, ``-al``, ``-ag``, ``-az``, ``-ac``,
   ``-an``, ``-at``, ``-ax``; not ``-ay``/``-gv``, as in Accelerad) in a block of
   their own, after a "# Accelerad ..." line, after everything rpict prints.
-* ``-n nproc`` (rxpict's and rtpict's process count; accepted and recorded).
+* ``-n nproc`` (rxpict's and rtpict's process count): the picture split over the first nproc visible
+  CUDA devices (cli._more_devices).
 
 Values are converted as C does: ``atoi`` (wrapping to a 32-bit int, as glibc's
 ``(int)strtol``), ``atof``; colours (``-av``, ``-me``, ``-ma``), primaries and
@@ -265,7 +266,7 @@ class RenderOptions:
     persist: int = 0  # 0, 1 for -P, 2 for -PP
     persist_file: str | None = None  # -P / -PP file
     # -- extensions
-    n: int = 1  # -n: number of processes (rxpict/rtpict; not real rpict)
+    n: int = 1  # -n: number of processes (rxpict/rtpict; not real rpict): CUDA devices to split the picture over
     g: bool = True  # Accelerad -g: GPU acceleration (use_optix = 1u)
     gv: int = 0  # Accelerad -gv: OptiX verbosity
     al: int = 0  # Accelerad -al: ambient sample spacing (0: all pixels)

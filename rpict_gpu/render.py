@@ -763,14 +763,16 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
-           progress=None, cache_opts=None, view=None, ambfile=None) -> RenderResult:
+           progress=None, cache_opts=None, view=None, ambfile=None, others=()) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
     (``view``, the radparse View, decides the records' placement).
     ``ambfile`` = (path, its records or None, the header's option line, a
     list for append_records' notes or None where the file is read-only):
-    -af, whose records are used and to which the new ones are appended."""
+    -af, whose records are used and to which the new ones are appended.
+    ``others``: (compiled scene, device) pairs of further devices: the cache is built on ``device`` and
+    copied to each, and the picture's rows are split evenly among all of them, rendered at once."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -791,21 +793,81 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
         store = None
         cache = empty_cache(device)
     opts.ambmode = AMB_LOOKUP
-    band = max(1, min(height, (1 << 20) // max(width, 1)))
+    parts = [(compiled, device, cache, opts, counter)]
+    if others:                              # the picture split over several devices: the cache copied to each
+        from .ambient.cache import copy_store
+        kept = []                           # the copies' stores own their Bvhs (the caches hold only their ids)
+        for comp_k, dev_k in others:
+            store_k = copy_store(store, dev_k) if store is not None else None
+            kept.append(store_k)
+            cache_k = store_k.cache if store_k is not None else empty_cache(dev_k)
+            opts_k = _opts_on(opts, dev_k)
+            parts.append((comp_k, dev_k, cache_k, opts_k, wp.zeros(1, dtype=wp.int64, device=dev_k)))
+    result = np.empty((height, width, 4), dtype=np.float32)
+    uncovered = np.zeros((height, width), np.float32)
+    bounds = np.linspace(0, height, len(parts) + 1).round().astype(int)
+    # each device its own rows: at once on distinct CUDA devices (a thread each, the modules loaded first;
+    # Warp's launches and copies leave the GIL free), one after another elsewhere (two threads launching
+    # on Warp's CPU device at once crash it)
+    jobs = [(part, int(bounds[k]), int(bounds[k + 1])) for k, part in enumerate(parts)]
+    devices = [part[1] for part in parts]
+    concurrent = len(parts) > 1 and all(d.is_cuda for d in devices) and len(set(map(str, devices))) == len(devices)
+    if concurrent:
+        for d in devices:
+            for k in kernels:
+                wp.load_module(k.module, device=d)
+    gathered = [0] * len(jobs)
+
+    def do(k):
+        (comp_k, dev_k, cache_k, opts_k, counter_k), r0, r1 = jobs[k]
+        gathered[k] = _gather_rows(comp_k, view_gpu, opts_k, cache_k, kernels, ambient, width, height, r0, r1, dev_k,
+                                   counter_k, result, uncovered, progress if k == 0 else None)
+    if not concurrent:
+        for k in range(len(jobs)):
+            do(k)
+    else:
+        from concurrent.futures import ThreadPoolExecutor
+        with ThreadPoolExecutor(len(jobs)) as pool:
+            list(pool.map(do, range(len(jobs))))
+    rays = sum(int(part[4].numpy()[0]) for part in parts)
+    gathered = sum(gathered)
+    seconds = time.perf_counter() - t0
+    del store
+    return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
+                        seconds=seconds, rays=rays, cache_stats=stats, gathered=gathered, uncovered=uncovered)
+
+
+def _opts_on(opts: OptsGPU, device) -> OptsGPU:
+    """A copy of the device options whose arrays are on ``device``."""
+    o = OptsGPU()
+    for name in OptsGPU.vars:
+        v = getattr(opts, name)
+        if isinstance(v, wp.array):
+            v = wp.array(v.numpy(), dtype=v.dtype, device=device)
+        setattr(o, name, v)
+    return o
+
+
+def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width: int, height: int, r0: int, r1: int,
+                 device, counter, result: np.ndarray, uncovered: np.ndarray, progress=None) -> int:
+    """Rows [r0, r1) of the picture on ``device`` (in bands of scanlines), into ``result`` (value and first-hit
+    distance) and ``uncovered``; returns the hemispheres gathered (the final gather's infill, with the cache)."""
+    rows = r1 - r0
+    if rows <= 0:
+        return 0
+    band = max(1, min(rows, (1 << 20) // max(width, 1)))
     if ambient:                              # a band's hemispheres: about 512 strata per pixel
         band = max(1, min(band, (1 << 16 if device.is_cuda else 1 << 12) // max(width, 1)))
     if progress is not None:                 # about 20 reports over the picture
         band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
-    result = np.empty((height, width, 4), dtype=np.float32)
     capacity = 2 * band * width + 64
     hemis = accum = None
     no_queue = None if ambient else new_queue(1, device)       # -ab 0: the kernel's queue argument, unused
     gathered = 0
-    uncovered = np.zeros((height, width), np.float32)
     budget = (1 << 24) if device.is_cuda else (1 << 20)
-    for y0 in range(0, height, band):
-        n = min(band, height - y0)
+    for y0 in range(r0, r1, band):
+        n = min(band, r1 - y0)
         for attempt in range(8):
             if ambient and hemis is None:
                 hemis = Hemispheres(kernels[1:], device, capacity, budget)
@@ -836,8 +898,4 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
         result[y0:y0 + n] = band_px
         if progress is not None:
             progress(y0 + n, height)
-    seconds = time.perf_counter() - t0
-    del store
-    return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
-                        seconds=seconds, rays=int(counter.numpy()[0]), cache_stats=stats, gathered=gathered,
-                        uncovered=uncovered)
+    return gathered

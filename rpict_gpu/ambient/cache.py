@@ -210,6 +210,19 @@ class RecordStore:
                 ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir")}
 
 
+def copy_store(store: RecordStore, device) -> RecordStore:
+    """``store``'s records on another device, their Bvh built there (a picture split over devices reads
+    the one cache built on the first)."""
+    c = store.cache
+    new = RecordStore(max(store.count, 1), c.ambacc, c.minarad, device)
+    for name, arr in store.numpy().items():
+        if len(arr):
+            wp.copy(getattr(new.cache, name), wp.array(arr, dtype=getattr(c, name).dtype, device=device),
+                    count=len(arr))
+    new.rebuild(store.count)
+    return new
+
+
 @wp.kernel(enable_backward=False)
 def _record_bounds(c: AmbCache, lowers: wp.array(dtype=wp.vec3), uppers: wp.array(dtype=wp.vec3)):
     """The box around record i's disc (and its depth along the normal) where

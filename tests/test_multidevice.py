@@ -1,0 +1,41 @@
+"""One picture split over several devices (render.py: the cache built on the first and copied to the others,
+the rows split among them), with Warp's CPU device standing in for each (RPICT_GPU_DEVICES=cpu,cpu,...):
+at -ab 0 the picture is the single device's pixel for pixel (every pixel's random numbers are its own); with the
+cache, the final gather's infill hemispheres draw theirs by their place in a band's queue, so the split picture
+is the same in distribution: its mean within 2%, nearly every pixel within 10%."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from radiance_tools import run
+from rpict_gpu.picture import read_picture
+from test_ambient_cache import ROOM, VIEW
+
+
+@pytest.mark.parametrize("extra", [["-ab", "0"], ["-ab", "1", "-aa", ".1", "-ac", "128"]])
+def test_split_picture_equals_single_device(tmp_path, extra):
+    (tmp_path / "s.rad").write_text(ROOM)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-w-", "-x", "24", "-y", "20", "-ps", "1", *VIEW, *extra]
+    pictures = []
+    for devices in ("cpu", "cpu,cpu,cpu"):
+        out = tmp_path / f"{len(devices)}.hdr"
+        env = dict(os.environ, RPICT_GPU_DEVICES=devices)
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", *args, "-o", str(out), "s.oct"], cwd=tmp_path,
+                           env=env, capture_output=True)
+        assert p.returncode == 0, p.stderr.decode()[-1500:]
+        pictures.append(read_picture(out).pixels)
+    assert pictures[0].max() > 0
+    if extra[1] == "0":
+        np.testing.assert_array_equal(pictures[0], pictures[1])
+    else:
+        m0, m1 = pictures[0].mean(), pictures[1].mean()
+        assert abs(m1 - m0) <= 0.02 * m0, (m0, m1)
+        rel = np.abs(pictures[1] - pictures[0]) / np.maximum(pictures[0], 1e-3)
+        assert (rel > 0.1).mean() < 0.05
