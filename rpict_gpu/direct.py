@@ -21,11 +21,11 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import NO_ALT, MAT_BRTDF, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
-from .materials.antimatter import antimatter
+from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .trace import FHUGE, Hit
@@ -247,13 +247,13 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 break
             if wp.static(has_clip):
                 if h.mat >= 0:
-                    ac = antimatter(scene, h.mat, scene.mat_kind[h.mat], -wp.dot(d, h.normal), clip, inside)
+                    ac = shadow_antimatter(scene, h.mat, -wp.dot(d, h.normal), clip, inside)
                     clip = ac[0]
                     inside = ac[1]
                     if ac[2] == 0:
                         o = o + d * h.t                 # a clipped surface or antimatter: passed
                         continue
-                    if scene.mat_kind[h.mat] == MAT_CLIP:
+                    if ac[2] == 2:
                         return sp                       # the cut's face: opaque here
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):

@@ -22,8 +22,8 @@ import warp as wp
 from radparse.view import VL_GOOD, View, viewloc
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_CLIP, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
-from .materials.antimatter import antimatter
+from .compile import MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
+from .materials.antimatter import shadow_antimatter
 from .trace import FHUGE, distant_hit
 
 FTINY = 1e-6
@@ -228,14 +228,14 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                 return
             if wp.static(has_clip):
                 if h.mat >= 0:
-                    ac = antimatter(scene, h.mat, scene.mat_kind[h.mat], -wp.dot(d, h.normal), clip, inside)
+                    ac = shadow_antimatter(scene, h.mat, -wp.dot(d, h.normal), clip, inside)
                     clip = ac[0]
                     inside = ac[1]
                     if ac[2] == 0:
                         o = o + d * h.t                  # a clipped surface or antimatter: passed
                         tmax = tmax - h.t
                         continue
-                    if scene.mat_kind[h.mat] == MAT_CLIP:
+                    if ac[2] == 2:
                         return                           # the cut's face: opaque here
             f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:

@@ -44,3 +44,14 @@ def antimatter(scene: SceneGPU, m: int, kind: int, rod: float, clip: int, inside
         # which rayorigin gives the set as it was before this surface (RAYREFL: ro->clipset)
         return wp.vec3i(clip, inside, 1)
     return wp.vec3i(c, inside, 0)                   # raytrans: the ray goes on with the new set (newcset)
+
+
+@wp.func
+def shadow_antimatter(scene: SceneGPU, m: int, rod: float, clip: int, inside: int) -> wp.vec3i:
+    """A shadow ray's hit on material row m: (its new clip set, its new count, 0 to pass it, 1 for what the
+    material does to shadow rays, 2 where it meets a cut's face, which is opaque to it)."""
+    kind = scene.mat_kind[m]
+    a = antimatter(scene, m, kind, rod, clip, inside)
+    if a[2] != 0 and kind == MAT_CLIP:
+        return wp.vec3i(a[0], a[1], 2)
+    return a
