@@ -2,7 +2,7 @@
 level rules of a new ray (raytrace.c ``rayorigin``), and the rows of the
 explicit stack that holds the rays still to trace.
 
-A ray's state on the stack is one row of 18 floats: origin, direction,
+A ray's state on the stack is one row of 16 floats (19 in scenes with antimatter or mixtures of materials): origin, direction,
 coefficient (the product of ``rcoef`` down the tree), the medium's
 extinction, weight (``rweight``), level (``rlvl``), whether light sources are
 black to it (an ambient or rough-specular ancestor: source.c
@@ -15,15 +15,20 @@ which sides of the mixtures of materials at its first hit it takes
 
 from __future__ import annotations
 
+from typing import Any
+
 import warp as wp
 
 STACK = 8                                               # pending rays per path
 AMB_LOOKUP = 0                                          # ambmode: diffuse hits read the cache
 AMB_SEEDS = 1                                           # ambmode: diffuse hits at the first bounce are seeds
 
-ROWLEN = 19
+ROWLEN = 16                                             # a ray's state
+ROWLEN_CLIP = 19                                        # and its antimatter and mixture state (scenes with them)
 RayRow = wp.types.vector(length=ROWLEN, dtype=float)
+RayRowClip = wp.types.vector(length=ROWLEN_CLIP, dtype=float)
 stack_rows = wp.types.matrix(shape=(STACK, ROWLEN), dtype=float)
+stack_rows_clip = wp.types.matrix(shape=(STACK, ROWLEN_CLIP), dtype=float)
 
 
 @wp.struct
@@ -88,8 +93,26 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 @wp.func
 def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
             adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
-    """A pending ray as a stack row."""
+    """A pending ray as a stack row (a scene without antimatter or mixtures of materials: the last three
+    are 0 and not kept; the longer row costs compile time, 7 s of 60 for the office's module here)."""
     r = RayRow()
+    for j in range(3):
+        r[j] = org[j]
+        r[3 + j] = d[j]
+        r[6 + j] = coef[j]
+        r[9 + j] = cext[j]
+    r[12] = w
+    r[13] = float(lvl)
+    r[14] = float(black_src)
+    r[15] = float(adepth)
+    return r
+
+
+@wp.func
+def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
+                 adepth: int, clip: int, inside: int, mixsel: int) -> RayRowClip:
+    """A pending ray as a stack row, with its antimatter and mixture state."""
+    r = RayRowClip()
     for j in range(3):
         r[j] = org[j]
         r[3 + j] = d[j]
@@ -106,22 +129,22 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lv
 
 
 @wp.func
-def row_org(r: RayRow) -> wp.vec3:
+def row_org(r: Any) -> wp.vec3:
     return wp.vec3(r[0], r[1], r[2])
 
 
 @wp.func
-def row_dir(r: RayRow) -> wp.vec3:
+def row_dir(r: Any) -> wp.vec3:
     return wp.vec3(r[3], r[4], r[5])
 
 
 @wp.func
-def row_coef(r: RayRow) -> wp.vec3:
+def row_coef(r: Any) -> wp.vec3:
     return wp.vec3(r[6], r[7], r[8])
 
 
 @wp.func
-def row_cext(r: RayRow) -> wp.vec3:
+def row_cext(r: Any) -> wp.vec3:
     return wp.vec3(r[9], r[10], r[11])
 
 

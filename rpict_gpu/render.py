@@ -46,8 +46,8 @@ from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
-from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, rand_at, rayorigin, row_cext, row_coef, row_dir, row_org,
-                      stack_rows)
+from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_cext,
+                      row_coef, row_dir, row_org, stack_rows, stack_rows_clip)
 from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, distant_hit, make_intersect
@@ -125,6 +125,9 @@ def make_kernel(features: frozenset) -> list:
     has_mirror = "mirror" in features
     has_clip = "antimatter" in features
     has_mixmat = "mixture" in features                 # mixtures of materials (raymixture)
+    has_state = has_clip or has_mixmat                 # stack rows with their state (raytree.ray_row_clip)
+    new_row = ray_row_clip if has_state else ray_row
+    new_stack = stack_rows_clip if has_state else stack_rows
     has_cache = "ambcache" in features
     has_patterns = "pattern_surfaces" in features       # patterns on what rays hit,
     has_sky_patterns = "pattern_distant" in features     # on distant sources (a gensky sky),
@@ -196,7 +199,7 @@ def make_kernel(features: frozenset) -> list:
         limited = int(rmax > 0.0)          # -va: distant sources are beyond it
         if limited != 0:
             tmax = rmax
-        st = stack_rows()                  # rays still to trace: an explicit stack
+        st = new_stack()                   # rays still to trace: an explicit stack
         cext = wp.vec3(0.0)                # the medium's extinction along this ray
         sp = int(0)
         end_path = int(0)
@@ -214,9 +217,10 @@ def make_kernel(features: frozenset) -> list:
                 rlvl = int(row[13])
                 black_src = int(row[14])
                 adepth = int(row[15])
-                clip = int(row[16])
-                inside = int(row[17])
-                mixsel = int(row[18])
+                if wp.static(has_state):
+                    clip = int(row[16])
+                    inside = int(row[17])
+                    mixsel = int(row[18])
                 tmax = FHUGE
                 limited = 0
                 end_path = 0
@@ -291,7 +295,7 @@ def make_kernel(features: frozenset) -> list:
                             back = 1
                         elif c < 1.0 - FTINY:
                             if sp < STACK:
-                                st[sp] = ray_row(org, d, coef_in * (1.0 - c), cext, rweight * (1.0 - c), rlvl,
+                                st[sp] = new_row(org, d, coef_in * (1.0 - c), cext, rweight * (1.0 - c), rlvl,
                                                  black_src, adepth, clip, inside,
                                                  ((level + 1) << 8) | bits | (1 << level))
                                 sp = sp + 1
@@ -404,7 +408,7 @@ def make_kernel(features: frozenset) -> list:
                     cext = md.before
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
-                        st[sp] = ray_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
+                        st[sp] = new_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
                                          cext, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
@@ -445,7 +449,7 @@ def make_kernel(features: frozenset) -> list:
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
-                        st[sp] = ray_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
+                        st[sp] = new_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
                                          wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
                                          clip, inside, 0)
                         sp = sp + 1
@@ -591,7 +595,7 @@ def make_kernel(features: frozenset) -> list:
                                         rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
-                                        st[sp] = ray_row(p_hit + onrm * (scene.eps * 10.0), adir,
+                                        st[sp] = new_row(p_hit + onrm * (scene.eps * 10.0), adir,
                                                          wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1,
                                                          clip, inside, 0)
                                         sp = sp + 1
@@ -677,7 +681,7 @@ def make_kernel(features: frozenset) -> list:
                     else:                               # both: the transmitted one waits
                         o = rayorigin(tcoef, rweight, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
                         if sp < STACK and o.ok != 0:
-                            st[sp] = ray_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
+                            st[sp] = new_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
                                              rlvl + tinc, tblack, adepth, clip, inside, 0)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
