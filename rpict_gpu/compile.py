@@ -851,9 +851,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if patterns.texts is not None:
             features.add("pattern_text")          # brighttext, colortext, mixtext
         kind_name = {v: n for n, v in _KIND.items()}
-        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF, MAT_GLASS, MAT_MIRROR}):
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF, MAT_GLASS, MAT_MIRROR,
+                                    MAT_DIELECTRIC, MAT_INTERFACE}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
-                           "their anisotropic types, BRTDfunc, glass and mirror here)")
+                           "their anisotropic types, BRTDfunc, glass, mirror, dielectric and interface here)")
     if vsrcs:
         features.add("virtual_sources")
     if len(srcs.kind):

@@ -40,7 +40,7 @@ from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERF
                       MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
                       SceneGPU)
 from .direct import make_direct
-from .materials.dielectric import dielectric_split, media, reabsorb
+from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.brdf import brdf_setup
@@ -402,6 +402,11 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_dielectric):
                 if kind == MAT_DIELECTRIC or kind == MAT_INTERFACE:     # m_dielectric
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[m])
+                    if wp.static(has_smooth or has_textures):
+                        if wp.length_sq(ptex) > FTINY * FTINY:          # raynormal's perturbed normal
+                            rn = raynormal(h.normal, ptex, d, rod)
+                            dsp = dielectric_split_textured(h.normal, wp.vec3(rn[0], rn[1], rn[2]), rn[3], d,
+                                                            scene.mat_spec[m])
                     md = media(int(kind == MAT_INTERFACE), dsp.entering, wp.cw_mul(scene.mat_color[m], pcol),
                                wp.cw_mul(scene.mat_color2[m], pcol), cext)     # both media's colours x patterns
                     coef = reabsorb(coef, cext, md.before, h.t)

@@ -386,6 +386,24 @@ tinted polygon glass_wall 0 0 12 -3 2 0  3 2 0  3 2 2.5  -3 2 2.5
 void plastic white 0 0 5 .7 .6 .5 0 0
 white polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
 """, ["-vp", "0", "-3", "1.5", "-vd", "0", "1", "-.1", "-vh", "70", "-vv", "55", "-dr", "0"]),
+    # m_dielectric with a texture: Fresnel's terms and both directions from the perturbed normal, each taken
+    # back to the unperturbed one where it would turn through the surface (the lamp lights the room behind the
+    # slab without shadow rays through it: those are not bent by textures here)
+    "textured dielectric": ("""
+void light bright 0 0 3 60 60 60
+bright sphere lamp 0 0 4 0 2.2 2.4 .25
+void texfunc ripple 4 .25*sin(6*Px) .2*cos(5*Pz) 0 .
+0
+0
+ripple dielectric bumpy_glass 0 0 5 .9 .95 .9 1.5 0
+!genbox bumpy_glass slab 2.4 .3 1.6 | xform -t -1.2 1 .2
+void colorfunc smooth 4 .5+.4*sin(3*Px)*sin(3*Pz) .5 .5 .
+0
+0
+smooth plastic wall_mat 0 0 5 .7 .7 .7 0 0
+wall_mat polygon back 0 0 12 -4 3 0  4 3 0  4 3 3  -4 3 3
+wall_mat polygon floor 0 0 12 -4 1.35 0  4 1.35 0  4 3 0  -4 3 0
+""", ["-vp", "0", "-2", "1", "-vd", "0", "1", "0", "-vh", "50", "-vv", "40"]),
     # m_dielectric: each crossing's extinction is -log(colour x pattern) at that point (the inside path's
     # recomputed where it leaves), for the rays that see the ball and the shadow rays through it
     "dielectric absorption": ("""

@@ -72,6 +72,52 @@ def dielectric_split(normal: wp.vec3, d: wp.vec3, n_inside: float) -> Split:
     return s
 
 
+@wp.func
+def dielectric_split_textured(normal: wp.vec3, pnorm: wp.vec3, cos1_in: float, d: wp.vec3, n_inside: float) -> Split:
+    """dielectric_split with a texture (m_dielectric's hastexture): Fresnel's terms, the side and both
+    directions from the perturbed normal ``pnorm`` (cos1_in = -d.pnorm), each direction taken back to the
+    unperturbed normal where the texture would turn it through the surface (accidental reflection or
+    penetration)."""
+    s = Split()
+    cos1 = cos1_in
+    dnorm = pnorm
+    sign = float(1.0)                    # hastexture: 1 outside, -1 inside
+    nratio = n_inside
+    s.entering = 1
+    if cos1 < 0.0:                       # inside
+        cos1 = -cos1
+        dnorm = -pnorm
+        sign = -1.0
+        s.entering = 0
+    else:
+        nratio = 1.0 / nratio
+    s.dnorm = normal * sign
+    rod = -wp.dot(d, normal)
+    s.rdir = d + dnorm * (2.0 * cos1)
+    if wp.dot(s.rdir, normal) * sign <= FTINY:          # accidental penetration: the texture ignored
+        s.rdir = d + normal * (2.0 * rod)
+    s.rdir = wp.normalize(s.rdir)
+    d2 = 1.0 - nratio * nratio * (1.0 - cos1 * cos1)
+    s.trans = 0.0
+    s.tdir = d
+    if d2 < FTINY or cos1 < FTINY:       # total internal reflection (or grazing: all reflected)
+        s.refl = 1.0
+        return s
+    cos2 = wp.sqrt(d2)
+    d1 = (cos1 - nratio * cos2) / (cos1 + nratio * cos2)
+    refl = d1 * d1
+    d1 = (1.0 / cos1 - nratio / cos2) / (1.0 / cos1 + nratio / cos2)
+    refl = 0.5 * (refl + d1 * d1)
+    s.refl = refl
+    s.trans = (1.0 - refl) * nratio * nratio
+    d1 = nratio * cos1 - cos2
+    tdir = nratio * d + d1 * dnorm
+    if wp.dot(tdir, normal) * sign >= -FTINY:           # accidental reflection: the texture ignored
+        tdir = nratio * d + (d1 * sign) * normal
+    s.tdir = wp.normalize(tdir)
+    return s
+
+
 @wp.struct
 class Media:
     before: wp.vec3      # extinction of the medium the ray came through (r->cext as m_dielectric sets it)
