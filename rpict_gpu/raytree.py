@@ -93,8 +93,8 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 @wp.func
 def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
             adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
-    """A pending ray as a stack row (a scene without antimatter or mixtures of materials: the last three
-    are 0 and not kept; the longer row costs compile time, 7 s of 60 for the office's module here)."""
+    """A pending ray as a stack row (for a scene without antimatter or mixtures of materials: the last
+    three are 0 there and not kept)."""
     r = RayRow()
     for j in range(3):
         r[j] = org[j]
@@ -112,16 +112,10 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lv
 def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
                  adepth: int, clip: int, inside: int, mixsel: int) -> RayRowClip:
     """A pending ray as a stack row, with its antimatter and mixture state."""
+    base = ray_row(org, d, coef, cext, w, lvl, black_src, adepth, clip, inside, mixsel)
     r = RayRowClip()
-    for j in range(3):
-        r[j] = org[j]
-        r[3 + j] = d[j]
-        r[6 + j] = coef[j]
-        r[9 + j] = cext[j]
-    r[12] = w
-    r[13] = float(lvl)
-    r[14] = float(black_src)
-    r[15] = float(adepth)
+    for j in range(ROWLEN):
+        r[j] = base[j]
     r[16] = float(clip)             # (at most 23 bits: exact in a float)
     r[17] = float(inside)
     r[18] = float(mixsel)

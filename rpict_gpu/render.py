@@ -50,7 +50,7 @@ from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_cl
                       row_coef, row_dir, row_org, stack_rows, stack_rows_clip)
 from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
-from .trace import FHUGE, distant_hit, make_intersect
+from .trace import FHUGE, Hit, distant_hit, make_intersect
 
 __all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
 
@@ -149,6 +149,16 @@ def make_kernel(features: frozenset) -> list:
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None)
+
+    @wp.func
+    def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:
+        """o_mesh's local coordinates at a mesh hit: its corners' (u, v) interpolated (0 elsewhere)."""
+        uv = wp.vec2(0.0)
+        if wp.static(has_mesh_uv):
+            if h.face >= 0 and h.inst >= 0:
+                uv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
+                      + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
+        return uv
 
     @wp.func
     def light_value(scene: SceneGPU, m: int, rod: float, rot: float, spec_desc: int, dv: int,
@@ -284,13 +294,8 @@ def make_kernel(features: frozenset) -> list:
                     if level < (mixsel >> 8):
                         back = (mixsel >> level) & 1
                     else:
-                        muv = wp.vec2(0.0)
-                        if wp.static(has_mesh_uv):
-                            if h.face >= 0 and h.inst >= 0:
-                                muv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
-                                       + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
-                        c = mix_coefficient(scene, scene.mat_funcrow[m], h.inst, muv, d, h.normal, p, tacc + h.t,
-                                            rod)
+                        c = mix_coefficient(scene, scene.mat_funcrow[m], h.inst, hit_uv(scene, h), d, h.normal, p,
+                                            tacc + h.t, rod)
                         if c <= FTINY:
                             back = 1
                         elif c < 1.0 - FTINY:
@@ -350,10 +355,7 @@ def make_kernel(features: frozenset) -> list:
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
             uv = wp.vec2(0.0)
             if wp.static(has_patterns or has_aniso or has_brdf):
-                if wp.static(has_mesh_uv):              # o_mesh: the corners' (u, v) interpolated
-                    if h.face >= 0 and h.inst >= 0:
-                        uv = (h.u * scene.tri_uv0[h.face] + h.v * scene.tri_uv1[h.face]
-                              + (1.0 - h.u - h.v) * scene.tri_uv2[h.face])
+                uv = hit_uv(scene, h)
             if wp.static(has_patterns):
                 tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
                 pcol = tx.col

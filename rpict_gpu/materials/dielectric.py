@@ -55,21 +55,29 @@ def dielectric_split(normal: wp.vec3, d: wp.vec3, n_inside: float) -> Split:
         nratio = 1.0 / nratio
     s.dnorm = dnorm
     s.rdir = wp.normalize(d + dnorm * (2.0 * cos1))
-    d2 = 1.0 - nratio * nratio * (1.0 - cos1 * cos1)
-    s.trans = 0.0
+    f = fresnel(cos1, nratio)
+    s.refl = f[0]
+    s.trans = f[1]
     s.tdir = d
-    if d2 < FTINY or cos1 < FTINY:       # total internal reflection (or grazing: all reflected)
-        s.refl = 1.0
-        return s
+    if f[1] > 0.0:
+        s.tdir = wp.normalize(nratio * d + f[2] * dnorm)
+    return s
+
+
+@wp.func
+def fresnel(cos1: float, nratio: float) -> wp.vec3:
+    """m_dielectric's Fresnel terms for a ray at cos1 to the normal crossing into index ratio nratio:
+    (reflectance, transmittance times nratio^2, the refracted direction's normal factor nratio cos1 -
+    cos2); (1, 0, 0) for total internal reflection (or a grazing ray: all reflected)."""
+    d2 = 1.0 - nratio * nratio * (1.0 - cos1 * cos1)
+    if d2 < FTINY or cos1 < FTINY:
+        return wp.vec3(1.0, 0.0, 0.0)
     cos2 = wp.sqrt(d2)
     d1 = (cos1 - nratio * cos2) / (cos1 + nratio * cos2)
     refl = d1 * d1
     d1 = (1.0 / cos1 - nratio / cos2) / (1.0 / cos1 + nratio / cos2)
     refl = 0.5 * (refl + d1 * d1)
-    s.refl = refl
-    s.trans = (1.0 - refl) * nratio * nratio
-    s.tdir = wp.normalize(nratio * d + (nratio * cos1 - cos2) * dnorm)
-    return s
+    return wp.vec3(refl, (1.0 - refl) * nratio * nratio, nratio * cos1 - cos2)
 
 
 @wp.func
@@ -97,20 +105,13 @@ def dielectric_split_textured(normal: wp.vec3, pnorm: wp.vec3, cos1_in: float, d
     if wp.dot(s.rdir, normal) * sign <= FTINY:          # accidental penetration: the texture ignored
         s.rdir = d + normal * (2.0 * rod)
     s.rdir = wp.normalize(s.rdir)
-    d2 = 1.0 - nratio * nratio * (1.0 - cos1 * cos1)
-    s.trans = 0.0
+    f = fresnel(cos1, nratio)
+    s.refl = f[0]
+    s.trans = f[1]
     s.tdir = d
-    if d2 < FTINY or cos1 < FTINY:       # total internal reflection (or grazing: all reflected)
-        s.refl = 1.0
+    if f[1] <= 0.0:
         return s
-    cos2 = wp.sqrt(d2)
-    d1 = (cos1 - nratio * cos2) / (cos1 + nratio * cos2)
-    refl = d1 * d1
-    d1 = (1.0 / cos1 - nratio / cos2) / (1.0 / cos1 + nratio / cos2)
-    refl = 0.5 * (refl + d1 * d1)
-    s.refl = refl
-    s.trans = (1.0 - refl) * nratio * nratio
-    d1 = nratio * cos1 - cos2
+    d1 = f[2]
     tdir = nratio * d + d1 * dnorm
     if wp.dot(tdir, normal) * sign >= -FTINY:           # accidental reflection: the texture ignored
         tdir = nratio * d + (d1 * sign) * normal
