@@ -85,6 +85,8 @@ def _more_devices(opts, device) -> list:
     if names:
         return [wp.get_device(n) for n in names[1:]]
     n = int(getattr(opts, "n", 1) or 1)
+    if n > 1 and not device.is_cuda:
+        _warn(opts, f"-n {n}: no CUDA device: the picture is rendered on one CPU device")
     if n <= 1 or not device.is_cuda:
         return []
     cuda = wp.get_cuda_devices()
@@ -254,6 +256,8 @@ def run(argv: list[str]) -> int:
         _warn(opts, "no light sources found")        # marksources
     for text in compiled.notices:
         _warn(opts, text)
+    if "-dp" in opts.explicit and "virtual_sources" in compiled.features:
+        _warn(opts, f"-dp {opts.dp}: virtual sources are not pretested: every shadow ray to them is traced")
     if opts.ss > 1.5 and compiled.features & {"plastic", "metal", "trans", "plastic2", "metal2", "trans2"}:
         _warn(opts, f"-ss {opts.ss:g}: one sample per rough specular reflection or transmission, weighted to "
                     "rpict's expectation (rpict takes -ss times the ray weight of them): more noise")

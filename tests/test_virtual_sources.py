@@ -125,3 +125,18 @@ sol_light source bigsun 0 0 4 -9.338e-01 -3.5e-01 1e-03 1
     from rpict_gpu.picture import read_picture
     without = read_picture(run(["rpict", *args, "-dr", "0", "-dt", "0", "m.oct"], cwd=tmp_path)).pixels
     assert np.all(radcompare.mean_radiance(theirs) > 1.1 * radcompare.mean_radiance(without))
+
+
+def test_pretest_option_warns(tmp_path):
+    """-dp sets rpict's pretest of virtual sources, which is not done here: one warning where the scene has
+    virtual sources and -dp is given, none otherwise."""
+    import subprocess
+    import sys
+    rad, view = SCENES["floor_mirror"]
+    (tmp_path / "s.rad").write_text(rad)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    base = [sys.executable, "-m", "rpict_gpu", "-x", "8", "-y", "8", *view]
+    p = subprocess.run([*base, "-dp", "256", "s.oct"], cwd=tmp_path, capture_output=True)
+    assert p.returncode == 0 and p.stderr.count(b"-dp 256: virtual sources are not pretested") == 1
+    p = subprocess.run([*base, "s.oct"], cwd=tmp_path, capture_output=True)
+    assert p.returncode == 0 and b"pretested" not in p.stderr
