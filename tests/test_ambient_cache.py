@@ -393,8 +393,8 @@ def test_ambient_file_round_trips_with_radiance(tmp_path):
 
 def test_ambient_file_second_view_builds_what_it_adds(tmp_path):
     """-af shared by two views: the second view builds records, at every level, only where the first
-    view's file leaves its seeds uncovered, and its picture agrees with a render of it without a file;
-    the first view again adds few."""
+    view's file leaves its seeds uncovered, and its picture agrees with a render of it without a file and
+    with real rpict's; the first view again adds few."""
     (tmp_path / "s.rad").write_text(ROOM)
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
@@ -420,6 +420,9 @@ def test_ambient_file_second_view_builds_what_it_adds(tmp_path):
     with_file = read_picture(tmp_path / "p1.hdr").pixels
     alone, _, _ = ours(*view_b)
     _means_within(with_file, alone, 0.05)
+    rargs = [a for k, a in enumerate(args) if a != "-ac" and args[k - 1] != "-ac"]        # (Accelerad's -ac)
+    theirs = read_picture(run(["rpict", *rargs, *view_b, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
+    _means_within(with_file, theirs, 0.05)                                               # and real rpict
     # view A again: only what its first render left to the final gather (the first render's level-0
     # refinement covers the half of the seeds it places records among, see _refine)
     _, third, err = ours("-af", str(amb))
