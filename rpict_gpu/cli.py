@@ -324,6 +324,7 @@ def run(argv: list[str]) -> int:
                          f"kernels {t_kernel - t_scene:.3f} s, render {t_render - t_kernel:.3f} s, "
                          f"write {t_end - t_render:.3f} s; {result.rays} rays in {result.seconds:.3f} s "
                          f"({result.rays / max(result.seconds, 1e-9) / 1e6:.2f} M rays/s) on {device}\n")
+        sys.stderr.write(f"{PROGNAME}: of the scene, BVH build {compiled.bvh_seconds:.3f} s; {_memory_peaks(device)}\n")
         if result.cache_stats is not None:
             for line in result.cache_stats.lines():
                 sys.stderr.write(f"{PROGNAME}: {line}\n")
@@ -332,6 +333,19 @@ def run(argv: list[str]) -> int:
         elif opts.ab > 0:
             sys.stderr.write(f"{PROGNAME}: {result.gathered} hemispheres sampled at the pixels (-aa 0)\n")
     return 0
+
+
+def _memory_peaks(device) -> str:
+    """Peak memory for -t: the device's memory pool high-water mark (CUDA) and the process's peak resident set."""
+    import resource
+
+    import warp as wp
+    host = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0      # kB on Linux
+    text = f"peak host memory {host:.0f} MiB"
+    dev = wp.get_device(device)
+    if dev.is_cuda and wp.is_mempool_enabled(dev):
+        text += f", peak device memory {wp.get_mempool_used_mem_high(dev) / 2 ** 20:.0f} MiB (Warp's memory pool)"
+    return text
 
 
 def main() -> None:

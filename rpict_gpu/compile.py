@@ -17,6 +17,7 @@ What is here, in the order the renderer needs it:
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -565,6 +566,7 @@ class CompiledScene:
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
+    bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
 
 
 def _arr(a, dtype, device):
@@ -867,13 +869,17 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         cube_size = float(bounding_cube(scene)[1])
     g = SceneGPU()
     keep = []
+    bvh_seconds = 0.0
     f3 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1, 3), wp.vec3, device)  # noqa: E731
     f1 = lambda a: _arr(np.asarray(a, np.float32).reshape(-1), float, device)  # noqa: E731
     i1 = lambda a: _arr(np.asarray(a, np.int32).reshape(-1), wp.int32, device)  # noqa: E731
     if len(indices):
         points = f3(vertices)
         idx = i1(indices)
+        t_bvh = time.perf_counter()
         mesh = wp.Mesh(points=points, indices=idx, bvh_constructor="sah")
+        wp.synchronize_device(device)
+        bvh_seconds += time.perf_counter() - t_bvh
         keep += [points, idx, mesh]
         g.mesh = mesh.id
     else:
@@ -886,7 +892,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.tri_n2 = f3(tn[:, 2])
     if prims is not None:
         lo, hi = f3(prims["lo"]), f3(prims["hi"])
+        t_bvh = time.perf_counter()
         bvh = wp.Bvh(lo, hi)
+        wp.synchronize_device(device)
+        bvh_seconds += time.perf_counter() - t_bvh
         keep += [lo, hi, bvh]
         g.prim_bvh = bvh.id
     else:
@@ -1044,7 +1053,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs, virtual_sources=vgeo,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
-                         modifier_names=list(table.modnames), origin=origin)
+                         modifier_names=list(table.modnames), origin=origin,
+                         bvh_seconds=bvh_seconds)
 
 
 def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
