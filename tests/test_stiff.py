@@ -2,11 +2,15 @@
 
 Every picture must be finite and non-negative; beyond that each case states its own comparison:
 per pixel with radcompare's tolerances where both programs are deterministic (-ab 0, every pixel
-traced), mean radiance where they sample, the analytic value where there is one."""
+traced), mean radiance where they sample, the analytic value where there is one.
+
+RPICT_GPU_STIFF_SCALE=N multiplies every picture's size by N: bench/stiff_gpu.sh runs the suite so on the
+GPU machine (the full-size pass); CI runs it at 1 on the CPU device."""
 
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -16,7 +20,15 @@ from radiance_tools import run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
-COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "40", "-y", "40"]
+SCALE = int(os.environ.get("RPICT_GPU_STIFF_SCALE", "1"))
+
+
+def _size(x, y=None):
+    """-x and -y of a picture of x by y pixels at the suite's scale."""
+    return ["-x", str(x * SCALE), "-y", str((y or x) * SCALE)]
+
+
+COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", *_size(40)]
 ROOM = """
 void plastic white 0 0 5 .7 .7 .7 0 0
 void plastic grey 0 0 5 .4 .45 .5 .03 .1
@@ -101,7 +113,7 @@ def test_sun_of_millions_seen_directly_and_through_glass(tmp_path):
     oct_path = _octree(tmp_path, SUN_AND_GLASS)
     eye = np.array([0.0, -1.0, 1.0])
     at = eye + 5 * np.array(d)
-    args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "48", "-y", "48", "-ab", "0", "-vp", *map(str, eye),
+    args = ["-ps", "1", "-pj", "0", "-dj", "0", *_size(48), "-ab", "0", "-vp", *map(str, eye),
             "-vd", *map(str, at - eye), "-vu", "0", "0", "1", "-vh", "2", "-vv", "2", "-vs", "0"]
     ours = _ours(args, oct_path, tmp_path)
     theirs = _rpict(args, oct_path)
@@ -169,7 +181,7 @@ def test_closed_sphere_of_reflectance_095_at_twenty_bounces(tmp_path):
     phi = 4 * math.pi * r0 ** 2 * math.pi * L
     expected = 179.0 * phi / (4 * math.pi * R ** 2) * (1 - rho ** (ab + 1)) / (1 - rho)
     args = ["-i", "-ab", str(ab), "-aa", "0", "-ad", "128", "-lw", "1e-6", "-lr", "40", "-ps", "1", "-pj", "0",
-            "-x", "12", "-y", "12", "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120", "-vv", "120"]
+            *_size(12), "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120", "-vv", "120"]
     ours = _ours(args, oct_path, tmp_path)
     lum = 179.0 * (ours.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065]))
     assert abs(lum.mean() - expected) <= 0.03 * expected, (lum.mean(), expected)
@@ -183,7 +195,7 @@ def test_extreme_options_stay_finite_and_agree_with_rpict(extra, tmp_path):
     # each must finish, give finite non-negative pixels and a mean within 15% of rpict's (both sample:
     # with -ad 1 or 4 a picture this small is noisy); -aa 1e-3 and 1 are the cache at its extremes
     oct_path = _octree(tmp_path, ROOM)
-    args = ["-ps", "1", "-pj", "0", "-x", "24", "-y", "24", "-ab", "2", "-vp", "3", ".3", "1.6", *VIEW, *extra]
+    args = ["-ps", "1", "-pj", "0", *_size(24), "-ab", "2", "-vp", "3", ".3", "1.6", *VIEW, *extra]
     ours = _ours(args, oct_path, tmp_path)
     theirs = _rpict(args, oct_path)
     _agree(ours, theirs, mean_tol=0.15, per_pixel=False)
