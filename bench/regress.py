@@ -40,6 +40,9 @@ ROOM_SKY = ("!gendaylit 3 21 10 -a 40.78 -o 73.97 -m 75 -W 700 80\n"
             "skyfunc glow sky_glow 0 0 4 1 1 1 0\nsky_glow source sky 0 0 4 0 0 1 180\n"
             "skyfunc glow ground_glow 0 0 4 1 1 1 0\nground_glow source ground 0 0 4 0 0 -1 180\n")
 
+# the tutorial room's room.rad includes these (!xform)
+ROOM_OBJECTS = [f"objects/{n}.rad" for n in ("Ground", "ExteriorWalls", "Floor", "InteriorWall", "Ceiling")]
+
 # name: (folder under ../shared/scenes, files copied, extra files written {name: text}, oconv inputs, view args)
 CASES = {
     # (the view shifted a little: pixel centres on the box's diagonal edges would be ties between two walls)
@@ -48,14 +51,14 @@ CASES = {
     "goldball": ("goldball", ["examp"], {}, ["examp"],
                  ["-vp", "3", "2", "5", "-vd", "-0.268328", "-0.357771", "-0.894427", "-vu", "0", "1", "0",
                   "-vh", "45", "-vv", "45"]),
-    "tutorial-room": ("tutorial-rooms/room", ["materials.rad", "room.rad", "objects/Glazing.rad", "views/south.vf"],
+    "tutorial-room": ("tutorial-rooms/room", ["materials.rad", "room.rad", *ROOM_OBJECTS, "objects/Glazing.rad", "views/south.vf"],
                       {"sky.rad": ROOM_SKY}, ["materials.rad", "room.rad", "objects/Glazing.rad", "sky.rad"],
                       ["-vf", "views/south.vf"]),
     "pv-row": ("pv-row", ["materials/ground.rad", "skies/sky2_35.05_-106.54_2022-01-01_1030.rad",
                           "objects/1axis2022-01-01_1030__C_3.03869_rtr_0.00000_tilt_29.16000_25modsx1rows_origin0,0.rad",
-                          "views/side.vp"], {},
+                          "objects/PVmod.rad", "views/side.vp"], {},
                ["materials/ground.rad", "skies/sky2_35.05_-106.54_2022-01-01_1030.rad",
-                "!xform objects/1axis2022-01-01_1030__C_3.03869_rtr_0.00000_tilt_29.16000_25modsx1rows_origin0,0.rad"],
+                "objects/1axis2022-01-01_1030__C_3.03869_rtr_0.00000_tilt_29.16000_25modsx1rows_origin0,0.rad"],
                ["-vf", "views/side.vp"]),
     # inst.rif's lights (spotlights, the IES fixture's brightdata, glowing bulbs) in its diorama; its porsches'
     # ashik2 material is not supported
@@ -93,8 +96,10 @@ def build(name: str, work: Path) -> Path:
     for f, text in extra.items():
         (work / f).write_text(text)
     oct_path = work / f"{name}.oct"
-    oct_path.write_bytes(subprocess.run(["oconv", "-f", *inputs], cwd=work, env=radiance_env(),
-                                        capture_output=True, check=True).stdout)
+    proc = subprocess.run(["oconv", "-f", *inputs], cwd=work, env=radiance_env(), capture_output=True, check=True)
+    if b"warning" in proc.stderr:           # e.g. a missing file: its objects would be silently left out
+        raise RuntimeError(f"oconv of {name}: {proc.stderr.decode(errors='replace').strip()}")
+    oct_path.write_bytes(proc.stdout)
     return oct_path
 
 

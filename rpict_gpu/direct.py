@@ -28,7 +28,7 @@ from .materials.aniso import diraniso
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
-from .trace import FHUGE, Hit
+from .trace import FHUGE, Hit, surface_offset
 
 MAXSPART = 64
 MAXRELAY = 8        # mirrors a virtual source's shadow ray is relayed by, at most (-dr)
@@ -268,7 +268,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                                wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext)
                     t = reabsorb(t, cext, md.before, h.t) * dsp.trans
                     cext = md.after
-                    o = o + d * h.t - dsp.dnorm * (scene.eps * 10.0)
+                    o = o + d * h.t - dsp.dnorm * surface_offset(scene, o + d * h.t, h.t)
                     d = dsp.tdir
                     bent = 1
                     continue
@@ -332,9 +332,9 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int) -> wp.vec4:
+                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
-        (value, number of shadow rays traced)."""
+        (value, number of shadow rays traced).  org is off the surface by off, on the ray's side."""
         kind = scene.src_kind[s]
         vu = float(cu) / float(MAXSPART)
         vv = float(cv) / float(MAXSPART)
@@ -406,15 +406,16 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             return wp.vec4(0.0)
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
-            o = org - nd.ron * (scene.eps * 20.0)
+            o = org - nd.ron * (2.0 * off)
         vis = source_seen(scene, o, d, s, bv, clip, inside)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
-               ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int) -> wp.vec4:
-        """Direct light at org: (value, number of shadow rays), for a ray of antimatter state (clip, inside)."""
+               ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float) -> wp.vec4:
+        """Direct light at org, a point off the surface by off (trace.surface_offset) on the ray's side:
+        (value, number of shadow rays), for a ray of antimatter state (clip, inside)."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
@@ -451,7 +452,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv, clip, inside)
+                                             MAXSPART, 1, dj, rng, bv, clip, inside, off)
                 continue
             path = int(0)
             depth = int(0)
@@ -468,7 +469,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv, clip, inside)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside, off)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

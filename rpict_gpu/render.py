@@ -50,7 +50,7 @@ from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_cl
                       row_coef, row_dir, row_org, stack_rows, stack_rows_clip)
 from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
-from .trace import FHUGE, Hit, distant_hit, make_intersect
+from .trace import FHUGE, Hit, distant_hit, make_intersect, surface_offset
 
 __all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
 
@@ -389,7 +389,7 @@ def make_kernel(features: frozenset) -> list:
                     coef = wp.cw_mul(coef, mcol) * o.scale
                     rweight = o.w
                     rlvl = rlvl + 1
-                    org = p + h.normal * (scene.eps * 10.0)
+                    org = p + h.normal * surface_offset(scene, p, h.t)
                     mdir = d + h.normal * (2.0 * rod)
                     if wp.static(has_smooth or has_textures):
                         if adepth == 0 and wp.length_sq(ptex) > FTINY * FTINY:      # textures, but not for
@@ -415,7 +415,8 @@ def make_kernel(features: frozenset) -> list:
                     cext = md.before
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
-                        st[sp] = new_row(p + dsp.dnorm * (scene.eps * 10.0), dsp.rdir, coef * (dsp.refl * o.scale),
+                        st[sp] = new_row(p + dsp.dnorm * surface_offset(scene, p, h.t), dsp.rdir,
+                                         coef * (dsp.refl * o.scale),
                                          cext, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
@@ -425,7 +426,7 @@ def make_kernel(features: frozenset) -> list:
                     coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
                     rweight = o.w
                     cext = md.after
-                    org = p - dsp.dnorm * (scene.eps * 10.0)
+                    org = p - dsp.dnorm * surface_offset(scene, p, h.t)
                     d = dsp.tdir
                     tmax = FHUGE
                     limited = 0
@@ -456,7 +457,7 @@ def make_kernel(features: frozenset) -> list:
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
-                        st[sp] = new_row(p + gn * (scene.eps * 10.0), wp.normalize(d + gnorm * (2.0 * gdot)),
+                        st[sp] = new_row(p + gn * surface_offset(scene, p, h.t), wp.normalize(d + gnorm * (2.0 * gdot)),
                                          wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
                                          clip, inside, 0)
                         sp = sp + 1
@@ -467,7 +468,7 @@ def make_kernel(features: frozenset) -> list:
                         continue
                     coef = wp.cw_mul(coef, gc.trans) * o.scale
                     rweight = o.w
-                    org = p - gn * (scene.eps * 10.0)
+                    org = p - gn * surface_offset(scene, p, h.t)
                     d = gtdir
                     tmax = FHUGE
                     limited = 0
@@ -489,7 +490,8 @@ def make_kernel(features: frozenset) -> list:
             # secondary rays leave from just off the surface, on the side the
             # ray came from (float32 cannot repeat Radiance's double hit tests)
             p_hit = p
-            p = p + pn * (scene.eps * 10.0)
+            off = surface_offset(scene, p, h.t)
+            p = p + pn * off
             is_metal = int(0)
             if wp.static(has_metal):
                 is_metal = int(kind == MAT_METAL)
@@ -602,7 +604,7 @@ def make_kernel(features: frozenset) -> list:
                                         rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
-                                        st[sp] = new_row(p_hit + onrm * (scene.eps * 10.0), adir,
+                                        st[sp] = new_row(p_hit + onrm * off, adir,
                                                          wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1,
                                                          clip, inside, 0)
                                         sp = sp + 1
@@ -612,7 +614,7 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY) and opts.ambmode != AMB_SEEDS:
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv, clip, inside)
+                                  opts.bv, clip, inside, off)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
@@ -676,7 +678,7 @@ def make_kernel(features: frozenset) -> list:
                                 break
                         tinc = 1
                 tcoef = nd.tscolor
-                torg = p - pn * (scene.eps * 20.0)
+                torg = p_hit - pn * off
                 if wp.length_sq(tchild) > 0.0:
                     tblack = wp.max(black_src, tinc)
                     if wp.length_sq(child) == 0.0:      # the only child

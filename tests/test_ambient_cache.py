@@ -6,6 +6,7 @@ hand-built records, k-means, and cached pictures against real rpict."""
 from __future__ import annotations
 
 import math
+import os
 import re
 import subprocess
 import sys
@@ -59,14 +60,22 @@ def test_records_match_radiance(table_room):
     """makeambient's record at a point: real rtrace -ab 1 -aa .1 -ad 1024 -as 256 -ar 256 makes one where
     the ray lands; ours at the same point and normal has the same value (3%) and Hessian radii (30%)."""
     opts = ["-ab", "1", "-aa", ".1", "-ad", "1024", "-as", "256", "-ar", "256"]
-    theirs = []
-    for k, (x, y) in enumerate(POINTS):
-        amb = table_room / f"p{k}.amb"
-        run(["rtrace", "-h", *opts, "-af", str(amb), str(table_room / "s.oct")], input=f"{x} {y} .3 0 0 -1\n".encode())
-        rec = _lookamb(amb)
-        assert len(rec) >= 1
-        theirs.append(rec[0])
-    theirs = np.array(theirs)
+    # a record's Hessian radii are one noisy estimate, and Radiance's own draw changes with incidental state
+    # (the environment's size, the ambient file's name: point 0's major radius came out from 0.81 to the
+    # maximum 1.2): the median of seven draws, each rtrace run in a differently padded environment
+    draws = []
+    for rep in range(7):
+        env = dict(os.environ, RPICT_GPU_TEST_PAD="x" * (37 * rep))
+        theirs = []
+        for k, (x, y) in enumerate(POINTS):
+            amb = table_room / f"p{k}_{rep}.amb"
+            subprocess.run(["rtrace", "-h", *opts, "-af", str(amb), str(table_room / "s.oct")], env=env,
+                           input=f"{x} {y} .3 0 0 -1\n".encode(), capture_output=True, check=True)
+            rec = _lookamb(amb)
+            assert len(rec) >= 1
+            theirs.append(rec[0])
+        draws.append(theirs)
+    theirs = np.median(np.array(draws), axis=0)
     assert np.allclose(theirs[:, :2], POINTS, atol=1e-4)
     oc = read_octree(str(table_room / "s.oct"), load_tree=False)
     comp = compile_scene(oc.scene, CPU, float(oc.cusize))
@@ -80,8 +89,6 @@ def test_records_match_radiance(table_room):
                       CPU, kernels)
     assert len(ours["val"]) == len(POINTS)
     np.testing.assert_allclose(ours["val"][:, 0], theirs[:, 13], rtol=0.03)
-    # a record's Hessian radii are one noisy estimate: Radiance's own for point 2 came out 0.588, 0.635 and
-    # 0.702 (major axis) in runs that differed only in the environment rtrace ran in, so 30%, not 20%
     np.testing.assert_allclose(ours["rad"], theirs[:, 11:13], rtol=0.3)
     assert np.all(ours["rad"][:, 0] <= ours["rad"][:, 1]) and np.all(ours["lvl"] == 0)
     assert np.any(theirs[:, 12] < 1.0)                  # some radius below the maximum (1.2): a real test

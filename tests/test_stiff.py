@@ -199,3 +199,26 @@ def test_extreme_options_stay_finite_and_agree_with_rpict(extra, tmp_path):
     ours = _ours(args, oct_path, tmp_path)
     theirs = _rpict(args, oct_path)
     _agree(ours, theirs, mean_tol=0.15, per_pixel=False)
+
+
+def test_shadow_edges_exact_under_a_huge_ground_plane(tmp_path):
+    # a 400 m ground plane makes the scene's cube (and eps) large; a shadow ray from the floor that passes
+    # a wall's top edge 1 mm below it (blocked) or 1 mm above it (lit) must be decided as rpict decides it:
+    # secondary rays once left 10 eps (4 mm here) off the surface, which moved a room's sun patch
+    s = np.array([0.512339, -0.566236, 0.645667])
+    p = np.array([0.0, 0.8, 0.0])
+    z0 = p[2] + (0.0 - p[1]) / s[1] * s[2]          # where the sun ray from p crosses the wall's plane y = 0
+    for k, top in enumerate((z0 + 0.001, z0 - 0.001)):
+        oct_path = _octree(tmp_path, f"""
+void light solar 0 0 3 1e6 1e6 1e6
+solar source sun 0 0 4 {s[0]} {s[1]} {s[2]} 0.533
+void plastic grey 0 0 5 .5 .5 .5 0 0
+grey polygon ground 0 0 12 -200 -200 -.06  200 -200 -.06  200 200 -.06  -200 200 -.06
+grey polygon floor 0 0 12 -2 0 0  2 0 0  2 3 0  -2 3 0
+grey polygon wall 0 0 12 -2 0 0  -2 0 {top}  2 0 {top}  2 0 0
+""", f"edge{k}")
+        args = ["-vp", *map(str, p + [0, 0.05, 0.05]), "-vd", "0", "-1", "-1", "-vu", "0", "0", "1",
+                "-vh", ".001", "-vv", ".001", "-x", "1", "-y", "1", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0"]
+        ours, theirs = _ours(args, oct_path, tmp_path), _rpict(args, oct_path)
+        assert (theirs.max() > 0) == bool(k), theirs          # rpict: blocked below the edge, lit above it
+        _agree(ours, theirs, per_pixel=False)

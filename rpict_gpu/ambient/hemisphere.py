@@ -29,6 +29,7 @@ from ..compile import SceneGPU
 from .cache import AmbCache
 from ..raytree import OptsGPU, rayorigin
 from ..camera import square2disk
+from ..trace import surface_offset
 
 FTINY = 1.0e-6
 FHUGE = 1.0e10
@@ -219,7 +220,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         if o.ok == 0:
             return s
         d = hemi_dir(onrm, ux, i, j, n, s0, s1)
-        org = q.pos[r] + onrm * (scene.eps * 10.0)
+        org = q.pos[r] + onrm * surface_offset(scene, q.pos[r], 0.0)
         res = trace_path(scene, opts, cache, qn, org, d, 0.0, tid, acoef * o.scale, o.w, lvl, 1, q.adepth[r],
                          q.coef[r], q.pix[r], slot)
         s.ok = 1

@@ -361,18 +361,15 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         if stats.loaded and len(lpos):          # only where the ambient file's records do not reach
             c = _covered(store, lpos, lnrm, 1.0 if lv == 0 else wt, lv, device)
             lpos, lnrm = lpos[c == 0], lnrm[c == 0]
-        if len(lpos) == 0:
-            stats.uncovered.append([])
-            continue
         ns = record_divisions(ropts.ad, wt)
-        if hemis is None or hemis.capacity < max(len(lpos), k):
+        if len(lpos) and (hemis is None or hemis.capacity < max(len(lpos), k)):
             hemis = Hemispheres(kernels[1:], device, max(len(lpos), k, 64), 1 << 22)
         before = store.count
         # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
-        for _ in range(passes):
+        for _ in range(passes if len(lpos) else 0):     # (none where the file covers every location)
             store.rebuild(before)
             _add_records(compiled, opts, store, hemis, lpos, lnrm, ns, wt, lv, minarad, maxarad, counter, device)
             if int(ropts.aw) > 0:
