@@ -784,8 +784,9 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     ``ambfile`` = (path, its records or None, the header's option line, a
     list for append_records' notes or None where the file is read-only):
     -af, whose records are used and to which the new ones are appended.
-    ``others``: (compiled scene, device) pairs of further devices: the cache is built on ``device`` and
-    copied to each, and the picture's rows are split evenly among all of them, rendered at once."""
+    ``others``: (compiled scene, device) pairs of further devices: each level's records are made on all of
+    them (ambient.irradiance.DeviceShare) and gathered on ``device``, the finished cache is copied to each, and
+    the picture's rows are split evenly among all of them, rendered at once."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -794,8 +795,10 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     stats = None
     if "ambcache" in features:
         from .ambient.irradiance import build_cache
+        from .ambient.irradiance import DeviceShare
+        share = DeviceShare(others, kernels, _opts_on) if others else None   # each level's records split too
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
-                                   view=view, preload=None if ambfile is None else ambfile[1])
+                                   view=view, preload=None if ambfile is None else ambfile[1], share=share)
         if ambfile is not None and ambfile[3] is not None:     # -af: the records made here go to the file
             from .ambient.ambfile import append_records
             rec = store.numpy()

@@ -1,5 +1,5 @@
-"""One picture split over several devices (render.py: the cache built on the first and copied to the others,
-the rows split among them), with Warp's CPU device standing in for each (RPICT_GPU_DEVICES=cpu,cpu,...):
+"""One picture split over several devices (render.py: each level's records made on all of them and gathered
+on the first, the finished cache copied to the others, the rows split among them), with Warp's CPU device standing in for each (RPICT_GPU_DEVICES=cpu,cpu,...):
 at -ab 0 the picture is the single device's pixel for pixel (every pixel's random numbers are its own); with the
 cache, the final gather's infill hemispheres draw theirs by their place in a band's queue, so the split picture
 is the same in distribution: its mean within 2%, nearly every pixel within 10%."""
@@ -7,6 +7,7 @@ is the same in distribution: its mean within 2%, nearly every pixel within 10%."
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 
@@ -29,10 +30,14 @@ def test_split_picture_equals_single_device(tmp_path, extra):
     for devices in ("cpu", "cpu,cpu,cpu"):
         out = tmp_path / f"{len(devices)}.hdr"
         env = dict(os.environ, RPICT_GPU_DEVICES=devices)
-        p = subprocess.run([sys.executable, "-m", "rpict_gpu", *args, "-o", str(out), "s.oct"], cwd=tmp_path,
-                           env=env, capture_output=True)
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", *args, "-t", "100", "-o", str(out), "s.oct"],
+                           cwd=tmp_path, env=env, capture_output=True)
         assert p.returncode == 0, p.stderr.decode()[-1500:]
         pictures.append(read_picture(out).pixels)
+        made = re.search(r"records made on (\d+) devices: ([\d, ]+)", p.stderr.decode())
+        if extra[1] != "0" and devices != "cpu":        # every device made a share of every level's records
+            assert made and made.group(1) == "3" and all(int(n) > 0 for n in made.group(2).split(",")), \
+                p.stderr.decode()[-1500:]
     assert pictures[0].max() > 0
     rargs = [a for k, a in enumerate(args) if a != "-ac" and (k == 0 or args[k - 1] != "-ac")]  # (Accelerad's)
     theirs = read_picture(run(["rpict", *rargs, "-dt", "0", "s.oct"], cwd=tmp_path)).pixels   # and real rpict

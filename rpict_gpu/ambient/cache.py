@@ -203,18 +203,19 @@ class RecordStore:
         self._bvh = wp.Bvh(self.lowers[:count], self.uppers[:count])
         c.bvh = self._bvh.id
 
-    def numpy(self) -> dict:
+    def numpy(self, count: int | None = None) -> dict:
+        """Records [0, count) (the cache's, by default) as host arrays."""
         c = self.cache
-        n = self.count
+        n = self.count if count is None else count
         return {name: getattr(c, name).numpy()[:n] for name in
                 ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir")}
 
 
-def copy_store(store: RecordStore, device) -> RecordStore:
+def copy_store(store: RecordStore, device, capacity: int = 0) -> RecordStore:
     """``store``'s records on another device, their Bvh built there (a picture split over devices reads
-    the one cache built on the first)."""
+    the one cache built on the first), with room for ``capacity`` records in all."""
     c = store.cache
-    new = RecordStore(max(store.count, 1), c.ambacc, c.minarad, device)
+    new = RecordStore(max(store.count, capacity, 1), c.ambacc, c.minarad, device)
     for name, arr in store.numpy().items():
         if len(arr):
             wp.copy(getattr(new.cache, name), wp.array(arr, dtype=getattr(c, name).dtype, device=device),

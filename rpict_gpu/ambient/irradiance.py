@@ -52,6 +52,7 @@ class CacheStats:
     loaded: int = 0                                     # records read from the ambient file
     loaded_uncovered: float = 0.0                       # the fraction of seeds they leave uncovered
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
+    device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     seconds: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
@@ -69,6 +70,9 @@ class CacheStats:
             if fr:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
                            + f" ({len(fr) - 1} refinement passes)")
+        if len(self.device_records) > 1:
+            out.append(f"  records made on {len(self.device_records)} devices: "
+                       + ", ".join(map(str, self.device_records)))
         out.append("  " + ", ".join(f"{k} {v:.3f} s" for k, v in self.seconds.items()))
         return out
 
@@ -160,17 +164,74 @@ def record_divisions(ad: int, wt: float) -> int:
     return max(MINADIV, int(math.sqrt(ad * wt) + 0.5))
 
 
-def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device):
-    """makeambient's records of level lv at points ``pos`` (normals ``nrm``), appended to ``store``,
-    whose Bvh is rebuilt."""
+class DeviceShare:
+    """Further devices (-n N) among which each level's records are split: every device makes makeambient's
+    records for its share of the level's locations, reading a copy of the records of the levels below, and the
+    new records are gathered into the first device's store before the next level reads them.  The picture
+    is then the same in distribution as one device's (each share draws its own random numbers)."""
+
+    def __init__(self, others, kernels, opts_on):
+        self.others = list(others)          # (compiled scene, device) of each further device
+        self.kernels = kernels
+        self.opts_on = opts_on              # render._opts_on: the device options copied to a device
+        self.hemis = [None] * len(self.others)
+        self.made = [0] * (1 + len(self.others))
+
+
+def _make_into(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device):
+    """makeambient's records at ``pos`` appended to ``store`` (not yet rebuilt): how many."""
+    n0 = store.count
     _fill_queue(hemis.queues[0], pos, nrm, ns, wt, lv, device)
     maker = RecordMaker(store, lv, minarad, maxarad, device)
     hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
-    store.rebuild(maker.stored())
+    return maker.stored() - n0
+
+
+def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device,
+                 share=None):
+    """makeambient's records of level lv at points ``pos`` (normals ``nrm``), appended to ``store``,
+    whose Bvh is rebuilt; split among ``share``'s devices as well where there is one."""
+    if share is None or not share.others or len(pos) < 2 * (1 + len(share.others)):
+        made = _make_into(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device)
+        store.rebuild(store.count + made)
+        if share is not None:
+            share.made[0] += made
+        return
+    from .cache import copy_store
+    parts = np.array_split(np.arange(len(pos)), 1 + len(share.others))
+    n0 = store.count
+    gathered = []
+    # the further devices' shares, each into a copy of the store (one after another: two threads
+    # launching on Warp's CPU device at once crash it, and a CUDA device's launches return at once)
+    for k, ((comp_k, dev_k), idx) in enumerate(zip(share.others, parts[1:])):
+        store_k = copy_store(store, dev_k, capacity=n0 + len(idx))
+        opts_k = share.opts_on(opts, dev_k)
+        opts_k.seed = int(opts.seed) + 1000003 * (k + 1)      # its own random numbers
+        if share.hemis[k] is None or share.hemis[k].capacity < len(idx):
+            share.hemis[k] = Hemispheres(share.kernels[1:], dev_k, max(len(idx), 64), 1 << 22)
+        counter_k = wp.zeros(1, dtype=wp.int64, device=dev_k)
+        made = _make_into(comp_k, opts_k, store_k, share.hemis[k], pos[idx], nrm[idx], ns, wt, lv, minarad,
+                          maxarad, counter_k, dev_k)
+        gathered.append((store_k, made, counter_k))
+    made = _make_into(compiled, opts, store, hemis, pos[parts[0]], nrm[parts[0]], ns, wt, lv, minarad, maxarad,
+                      counter, device)
+    share.made[0] += made
+    end = store.count + made
+    for k, (store_k, made_k, counter_k) in enumerate(gathered):
+        take = min(made_k, store.capacity - end)
+        if take > 0:
+            for name, arr in store_k.numpy(n0 + made_k).items():
+                dst = getattr(store.cache, name)
+                wp.copy(dst, wp.array(arr[n0:n0 + take], dtype=dst.dtype, device=device), dest_offset=end,
+                        count=take)
+        end += max(take, 0)
+        share.made[k + 1] += max(take, 0)
+        counter.assign(counter.numpy() + counter_k.numpy())      # the rays traced there count too
+    store.rebuild(end)
 
 
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
-            counter, device):
+            counter, device, share=None):
     """-au: test the level's lookup points ``query`` against the records, cluster the uncovered ones into
     new locations and make records there, until at most -au of them is uncovered (or REFINE_PASSES).
     Returns the hemisphere sampler and the uncovered fraction before each pass."""
@@ -201,7 +262,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             hemis = Hemispheres(kernels[1:], device, max(len(cl.chosen), 64), 1 << 22)
         n0 = store.count
         _add_records(compiled, opts, store, hemis, upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, minarad, maxarad,
-                     counter, device)
+                     counter, device, share)
         if store.count == n0:
             break                                   # no record could be made there
     return hemis, uncovered
@@ -252,9 +313,9 @@ def _fraction_in_view(view, pts, sample: int = 2000) -> float:
 
 
 def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device, kernels, counter,
-                view=None, preload=None) -> tuple[RecordStore, CacheStats]:
+                view=None, preload=None, share=None) -> tuple[RecordStore, CacheStats]:
     """The records of every level for this view (``opts`` the device options,
-    ``ropts`` the command line's)."""
+    ``ropts`` the command line's); ``share``, a DeviceShare, splits each level's records among devices."""
     stats = CacheStats()
     t0 = time.perf_counter()
     minarad, maxarad = ambient_radii(float(compiled.cube_size), int(ropts.ar))
@@ -371,16 +432,19 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
         for _ in range(passes if len(lpos) else 0):     # (none where the file covers every location)
             store.rebuild(before)
-            _add_records(compiled, opts, store, hemis, lpos, lnrm, ns, wt, lv, minarad, maxarad, counter, device)
+            _add_records(compiled, opts, store, hemis, lpos, lnrm, ns, wt, lv, minarad, maxarad, counter, device,
+                         share)
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
         hemis, uncovered = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k, alpha,
-                                   minarad, maxarad, kernels, counter, device)
+                                   minarad, maxarad, kernels, counter, device, share)
         stats.uncovered.append(uncovered)
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
+    if share is not None:
+        stats.device_records = list(share.made)
     stats.seconds["total"] = time.perf_counter() - t0
     return store, stats
 
