@@ -18,7 +18,7 @@ import time
 import numpy as np
 
 from radparse.errors import RadError
-from radparse.view import normaspect, view_string, viewaspect
+from radparse.view import fprintview, normaspect, view_string, viewaspect
 
 from . import __version__
 from .options import UsageError, parse_args, print_defaults, printargs, warn_unhonoured
@@ -36,7 +36,7 @@ HONOURED = {
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
-    "-af", "-ao",
+    "-af", "-ao", "-S",
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -105,8 +105,8 @@ def _rgb2xyz_matrix(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 
 
 
 def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspect: float,
-                 xyz: bool) -> list[str]:
-    """The header rpict writes (rpmain.c, rpict.c), octree lines first."""
+                 xyz: bool, frame: int = 0) -> list[str]:
+    """The header rpict writes (rpmain.c, rpict.c), octree lines first; FRAME= for a frame of -S."""
     lines = [h.rstrip("\n") for h in octree_header if not h.startswith("FORMAT=")]
     if not lines or not lines[0].startswith("#?"):
         lines.insert(0, "#?RADIANCE")
@@ -114,6 +114,8 @@ def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspec
     import warp as wp
     lines.append(f"SOFTWARE= rpict-gpu {__version__} (RADIANCE {RADIANCE_VERSION} semantics, "
                  f"Warp {wp.__version__})")
+    if frame:
+        lines.append(f"FRAME={frame}")
     lines.append(view_string(view))
     if pixaspect < 0.995 or pixaspect > 1.005:
         lines.append(f"PIXASPECT={pixaspect:f}")
@@ -177,7 +179,7 @@ def run(argv: list[str]) -> int:
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
-    if opts.o is not None and os.path.exists(opts.o):
+    if opts.o is not None and opts.S <= 0 and os.path.exists(opts.o):
         return _fatal(f'cannot open output file "{opts.o}": file exists')
     t0 = time.time()
     try:
@@ -263,6 +265,71 @@ def run(argv: list[str]) -> int:
                     "rpict's expectation (rpict takes -ss times the ray weight of them): more noise")
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
+    frames = 0
+    for view, seq in _frames(opts, view):
+        if view is None:
+            return _fatal(seq)
+        pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
+        out_path = opts.o if (opts.o is None or seq == 0) else _frame_name(opts.o, seq)
+        if seq and out_path is not None and os.path.exists(out_path):
+            if out_path == opts.o:                   # rpict: no %d in the name: every frame the same file
+                return _fatal(f'cannot open output file "{out_path}"')
+            continue                                 # rpict: an existing frame is not clobbered
+        if xres <= 0 or yres <= 0:
+            _warn(opts, "empty output picture")
+            continue
+        code, records = _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path,
+                               ambfile, t0, t_read, t_scene, t_kernel)
+        if code:
+            return code
+        frames += 1
+        if records is not None:     # one cache for the sequence: the next frame starts from this one's records
+            ambfile = (None, records, "", None) if ambfile is None else (ambfile[0], records, *ambfile[2:])
+    if frames == 0:
+        _warn(opts, "no output produced")
+    return 0
+
+
+def _frame_name(pattern: str, seq: int) -> str:
+    """rpict's sprintf(pout, seq): the frame's file name."""
+    try:
+        return pattern % seq
+    except (TypeError, ValueError):
+        return pattern
+
+
+def _frames(opts, view):
+    """The views to render: the command line's, or with -S each view read from the standard input (rpict's
+    nextview: every line that is a view changes the previous view), numbered from -S's value."""
+    if opts.S <= 0:
+        yield view, 0
+        return
+    import copy
+    from radparse.view import isview, setview, sscanview
+    seq = int(opts.S)
+    for line in sys.stdin:
+        if not (isview(line) and sscanview(view, line) > 0):
+            continue
+        try:
+            setview(view)
+        except RadError as e:
+            yield None, e.message
+            return
+        yield copy.deepcopy(view), seq
+        seq += 1
+
+
+def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path, ambfile, t0, t_read,
+           t_scene, t_kernel):
+    """One picture (frame seq of -S, or 0): rendered, written to out_path (or the standard output), with its
+    -z, -ao and -t reports.  Returns the exit code and the cache's records (device frame), or None."""
+    from .camera import view_to_gpu
+    from .render import render
+    t_start = time.time()
+    z_path = _frame_name(opts.z, seq) if (opts.z is not None and seq) else opts.z
+    ao_path = _frame_name(opts.ao, seq) if (opts.ao is not None and seq) else opts.ao
+    if seq and opts.t > 0:                      # rpict.c rpict(): each frame's view, with -t
+        sys.stderr.write(f"FRAME {seq}:{fprintview(view)}\n")
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view, compiled.origin)
     result = render(compiled, view_gpu, g, xres, yres, device,
@@ -284,44 +351,44 @@ def run(argv: list[str]) -> int:
     from .picture import write_picture
     import io
     buf = io.BytesIO()
-    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz)
+    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz, frame=seq)
     write_picture(buf, pixels, header, fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
-    if opts.z is not None:
+    if z_path is not None:
         try:
-            with open(opts.z, "wb") as zf:
+            with open(z_path, "wb") as zf:
                 zf.write(np.ascontiguousarray(result.depth, dtype=np.float32).tobytes())
         except OSError as err:
-            return _fatal(f'cannot open z-file "{opts.z}": {err.strerror}')
+            return _fatal(f'cannot open z-file "{z_path}": {err.strerror}'), None
     from .picture import OIIO_FORMATS, write_oiio
-    if opts.o is not None and os.path.splitext(opts.o)[1].lower() in OIIO_FORMATS:
+    if out_path is not None and os.path.splitext(out_path)[1].lower() in OIIO_FORMATS:
         try:
-            write_oiio(opts.o, pixels, header, view_string(view))
+            write_oiio(out_path, pixels, header, view_string(view))
         except OSError as err:
-            return _fatal(f'cannot write output file "{opts.o}": {err.strerror or err}')
-    elif opts.o is not None:
+            return _fatal(f'cannot write output file "{out_path}": {err.strerror or err}'), None
+    elif out_path is not None:
         try:
-            fd = os.open(opts.o, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            fd = os.open(out_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except OSError as err:
-            return _fatal(f'cannot open output file "{opts.o}": {err.strerror}')
+            return _fatal(f'cannot open output file "{out_path}": {err.strerror}'), None
         with os.fdopen(fd, "wb") as f:
             f.write(buf.getvalue())
     else:
         sys.stdout.buffer.write(buf.getvalue())
         sys.stdout.buffer.flush()
-    if opts.ao is not None and result.cache_stats is not None:
+    if ao_path is not None and result.cache_stats is not None:
         # -ao: where the first bounce found no record (the final gather's infill), as a picture
-        if os.path.exists(opts.ao):
-            _warn(opts, f'coverage picture "{opts.ao}" exists: not written')
+        if os.path.exists(ao_path):
+            _warn(opts, f'coverage picture "{ao_path}" exists: not written')
         else:
             cov = io.BytesIO()
             write_picture(cov, np.repeat(result.uncovered[..., None], 3, axis=2),
                           [*header, "rpict-gpu: pixels' hemispheres where no record covered (-ao)"])
-            with open(opts.ao, "wb") as f:
+            with open(ao_path, "wb") as f:
                 f.write(cov.getvalue())
     if opts.t > 0:
         t_end = time.time()
         sys.stderr.write(f"{PROGNAME}: read {t_read - t0:.3f} s, scene {t_scene - t_read:.3f} s, "
-                         f"kernels {t_kernel - t_scene:.3f} s, render {t_render - t_kernel:.3f} s, "
+                         f"kernels {t_kernel - t_scene:.3f} s, render {t_render - t_start:.3f} s, "
                          f"write {t_end - t_render:.3f} s; {result.rays} rays in {result.seconds:.3f} s "
                          f"({result.rays / max(result.seconds, 1e-9) / 1e6:.2f} M rays/s) on {device}\n")
         sys.stderr.write(f"{PROGNAME}: of the scene, BVH build {compiled.bvh_seconds:.3f} s; {_memory_peaks(device)}\n")
@@ -332,7 +399,7 @@ def run(argv: list[str]) -> int:
                              f"({100 * result.gathered / max(1, xres * yres):.1f}% of the pixels)\n")
         elif opts.ab > 0:
             sys.stderr.write(f"{PROGNAME}: {result.gathered} hemispheres sampled at the pixels (-aa 0)\n")
-    return 0
+    return 0, result.records
 
 
 def _memory_peaks(device) -> str:

@@ -762,6 +762,7 @@ class RenderResult:
     cache_stats: object = None    # ambient.irradiance.CacheStats with -aa > 0
     gathered: int = 0             # hemispheres sampled for the pixels (-aa 0: all; with the cache: the infill)
     uncovered: np.ndarray | None = None   # (height, width): hemispheres the pixel's own paths asked for
+    records: dict | None = None   # with the cache: its records (device frame), for the next frame of -S
 
 
 def render_features(compiled, opts: OptsGPU) -> frozenset:
@@ -804,9 +805,13 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             rec = store.numpy()
             rec["pos"] = rec["pos"] + compiled.origin       # world positions in the file
             append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()}, ambfile[3])
+        if ambfile is not None and ambfile[0] is None:
+            stats.loaded_from = "the frames before"       # -S: one cache for the sequence
         cache = store.cache
+        records = store.numpy()
     else:
         store = None
+        records = None
         cache = empty_cache(device)
     opts.ambmode = AMB_LOOKUP
     parts = [(compiled, device, cache, opts, counter)]
@@ -850,7 +855,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     seconds = time.perf_counter() - t0
     del store
     return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
-                        seconds=seconds, rays=rays, cache_stats=stats, gathered=gathered, uncovered=uncovered)
+                        seconds=seconds, rays=rays, cache_stats=stats, gathered=gathered, uncovered=uncovered,
+                        records=records)
 
 
 def _opts_on(opts: OptsGPU, device) -> OptsGPU:

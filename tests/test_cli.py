@@ -3,6 +3,7 @@ Radiance tools, bad input refused in one line, files never clobbered."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -168,3 +169,50 @@ def test_pattern_on_a_material_warns(tmp_path):
     (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
     p = rpict_gpu(["-x", "8", "-y", "8", "-vp", "0", "-5", "0", "-vd", "0", "1", "0", "s.oct"], cwd=tmp_path)
     assert p.returncode == 0 and b"a mixture inside a mixture is not yet supported" in p.stderr
+
+
+VIEWS = b"rvu -vp 2 1.5 1.2 -vd 1 0 0\nnot a view\nVIEW= -vd 0 1 0\nrpict -vh 40 -vv 30\n"
+
+
+def test_sequence_of_views_from_stdin(tmp_path):
+    """-S: rpict's sequence, one frame per view line of the standard input (each changing the view before:
+    rpict's nextview), files named by -o's %d from -S's number, FRAME= in each header, an existing frame
+    left as it is; at -ab 0 each frame is real rpict's, pixel for pixel (radcompare's tolerances)."""
+    import radcompare
+    oct_path = EXAMPLES / "room.oct"
+    base = ["-x", "24", "-y", "24", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0"]
+    (tmp_path / "fr004.hdr").write_bytes(b"mine")
+    p = rpict_gpu(["-S", "3", "-o", str(tmp_path / "fr%03d.hdr"), *base, str(oct_path)], input=VIEWS)
+    assert p.returncode == 0, p.stderr.decode()[-1500:]
+    assert (tmp_path / "fr004.hdr").read_bytes() == b"mine"              # not clobbered, as rpict
+    run(["rpict", "-S", "3", "-o", str(tmp_path / "rp%03d.hdr"), *base, "-dt", "0", str(oct_path)], input=VIEWS)
+    for n in (3, 5):
+        ours, theirs = tmp_path / f"fr00{n}.hdr", tmp_path / f"rp00{n}.hdr"
+        head = [ln for ln in run(["getinfo", str(ours)]).decode().splitlines() if "FRAME" in ln or "VIEW" in ln]
+        want = [ln for ln in run(["getinfo", str(theirs)]).decode().splitlines() if "FRAME" in ln or "VIEW" in ln]
+        assert head == [ln.replace(str(theirs), str(ours)) for ln in want] and f"FRAME={n}" in head[0]
+        radcompare.assert_matches(read_picture(ours).pixels, read_picture(theirs).pixels)
+    # to the standard output: the frames one after another; no view on the input: a warning
+    p = rpict_gpu(["-S", "1", *base, str(oct_path)], input=VIEWS)
+    assert p.returncode == 0 and p.stdout.count(b"#?RADIANCE") == 3
+    p = rpict_gpu(["-S", "1", *base, str(oct_path)], input=b"")
+    assert p.returncode == 0 and p.stdout == b"" and b"warning - no output produced" in p.stderr
+
+
+def test_sequence_shares_one_cache(tmp_path):
+    """-S with the irradiance cache: later frames start from the records of the frames before (rpict keeps
+    its records in memory across frames) and build only what they add; each frame's mean within the cache's
+    5% of real rpict's frame."""
+    import radcompare
+    oct_path = EXAMPLES / "room.oct"
+    base = ["-x", "24", "-y", "24", "-ab", "1", "-aa", ".1", "-ad", "256", "-as", "64"]
+    p = rpict_gpu(["-S", "1", "-t", "100", "-o", str(tmp_path / "fr%d.hdr"), *base, str(oct_path)], input=VIEWS)
+    assert p.returncode == 0, p.stderr.decode()[-1500:]
+    err = p.stderr.decode()
+    assert err.count("FRAME ") == 3
+    m = re.findall(r"(\d+) records from the frames before", err)
+    assert len(m) == 2 and 0 < int(m[0]) < int(m[1]), err[-2000:]
+    run(["rpict", "-S", "1", "-o", str(tmp_path / "rp%d.hdr"), *base, str(oct_path)], input=VIEWS)
+    for n in (1, 2, 3):
+        radcompare.assert_matches(read_picture(tmp_path / f"fr{n}.hdr").pixels,
+                                  read_picture(tmp_path / f"rp{n}.hdr").pixels, mean_tol=0.05, per_pixel=False)

@@ -51,6 +51,7 @@ class CacheStats:
     in_view: float = 0.0
     loaded: int = 0                                     # records read from the ambient file
     loaded_uncovered: float = 0.0                       # the fraction of seeds they leave uncovered
+    loaded_from: str = "the ambient file"               # (or, with -S, the frames before)
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     seconds: dict = field(default_factory=dict)
@@ -58,7 +59,7 @@ class CacheStats:
     def lines(self) -> list[str]:
         out = [f"irradiance cache: {self.levels} levels"]
         if self.loaded:
-            out[0] += (f", {self.loaded} records from the ambient file (leaving {100 * self.loaded_uncovered:.2f}% "
+            out[0] += (f", {self.loaded} records from {self.loaded_from} (leaving {100 * self.loaded_uncovered:.2f}% "
                        "of the seeds uncovered)")
         if self.levels > 1:
             out[0] += (f", {self.placement} placement (of the first bounce's hits {100 * self.in_view:.0f}% in "
