@@ -90,14 +90,21 @@ def radiance_env() -> dict:
 def build(name: str, work: Path) -> Path:
     """The case's octree, made with real oconv in ``work`` from copies of its files."""
     folder, files, extra, inputs, _ = CASES[name]
+    return octree_of(name, SHARED / folder, files, extra, inputs, work, radiance_env())
+
+
+def octree_of(name: str, src: Path, files, extra: dict, inputs, work: Path, env: dict) -> Path:
+    """work/name.oct, made with real (frozen) oconv of ``inputs`` after copying ``files`` from src and
+    writing ``extra`` ({file: text}) in work.  oconv's warnings stop it: a missing file's objects would
+    otherwise be left out without a word."""
     for f in files:
         (work / f).parent.mkdir(parents=True, exist_ok=True)
-        shutil.copy(SHARED / folder / f, work / f)
+        shutil.copy(src / f, work / f)
     for f, text in extra.items():
         (work / f).write_text(text)
     oct_path = work / f"{name}.oct"
-    proc = subprocess.run(["oconv", "-f", *inputs], cwd=work, env=radiance_env(), capture_output=True, check=True)
-    if b"warning" in proc.stderr:           # e.g. a missing file: its objects would be silently left out
+    proc = subprocess.run(["oconv", "-f", *inputs], cwd=work, env=env, capture_output=True, check=True)
+    if b"warning" in proc.stderr:
         raise RuntimeError(f"oconv of {name}: {proc.stderr.decode(errors='replace').strip()}")
     oct_path.write_bytes(proc.stdout)
     return oct_path
