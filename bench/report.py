@@ -155,7 +155,8 @@ def table(res, name, sc):
             f"| {r['tag']} | {r['size'][0]}x{r['size'][1]} | {f(r['wall_s'], 2)} | {f(st.get('kernels'), 1)} | "
             f"{f(st.get('bvh'), 2)} | {f(st.get('cache'), 2)} | {f(st.get('gather'), 2)} | {f(r.get('speedup'), 1)} | "
             f"{f(r.get('mean_ratio'))} | {f(r.get('rel_rms'))} | {f(r.get('lum_err'))} | "
-            f"{f(r.get('rays_per_s', float('nan')) / 1e6, 0)} | {f(100 * r.get('rays_per_s', float('nan')) / inc, 1)} | "
+            f"{f(r.get('rays_per_s', float('nan')) / 1e6, 0)} | "
+            f"{f(100 * r.get('rays_per_s', float('nan')) / inc, 1)} | "
             f"{r.get('device_mib') or ''} | {r.get('host_mib') or ''} |"
             + (f" DGP {g.get('dgp')}, Ev {g.get('ev')}" if g else ""))
     for key, ref in sc.get("ref", {}).items():
