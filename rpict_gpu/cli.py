@@ -266,9 +266,14 @@ def run(argv: list[str]) -> int:
     for name in sorted(compiled.unsupported):
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     frames = 0
-    for view, seq in _frames(opts, view):
-        if view is None:
-            return _fatal(seq)
+    sequence = _frames(opts, view)
+    while True:
+        try:
+            view, seq = next(sequence)
+        except StopIteration:
+            break
+        except RadError as e:                    # a view line setview refuses
+            return _fatal(str(e))
         pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
         out_path = opts.o if (opts.o is None or seq == 0) else _frame_name(opts.o, seq)
         if seq and out_path is not None and os.path.exists(out_path):
@@ -310,11 +315,7 @@ def _frames(opts, view):
     for line in sys.stdin:
         if not (isview(line) and sscanview(view, line) > 0):
             continue
-        try:
-            setview(view)
-        except RadError as e:
-            yield None, e.message
-            return
+        setview(view)                           # (RadError: the caller stops there)
         yield copy.deepcopy(view), seq
         seq += 1
 

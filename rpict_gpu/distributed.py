@@ -59,10 +59,11 @@ def frame_tasks(argv: list[str]):
         rest.append(argv[i])
         i += 1
     tasks = []
-    for v, seq in _frames(opts, view):
-        if v is None:
-            raise ValueError(seq)
-        tasks.append((seq, "VIEW=" + fprintview(v) + "\n", _frame_name(opts.o, seq)))
+    try:
+        for v, seq in _frames(opts, view):
+            tasks.append((seq, "VIEW=" + fprintview(v) + "\n", _frame_name(opts.o, seq)))
+    except RadError as err:
+        raise ValueError(str(err)) from None
     return tasks, rest
 
 
@@ -104,7 +105,8 @@ def main() -> None:
         if scheduler:
             client = Client(scheduler)
         else:
-            client = Client(LocalCluster(n_workers=local or 1, threads_per_worker=1, processes=True))
+            client = Client(LocalCluster(n_workers=local or 1, threads_per_worker=1, processes=True,
+                                         dashboard_address=":0"))
         with client:
             failed = render_frames(client, argv, devices)
     except ValueError as err:

@@ -197,6 +197,9 @@ def test_sequence_of_views_from_stdin(tmp_path):
     assert p.returncode == 0 and p.stdout.count(b"#?RADIANCE") == 3
     p = rpict_gpu(["-S", "1", *base, str(oct_path)], input=b"")
     assert p.returncode == 0 and p.stdout == b"" and b"warning - no output produced" in p.stderr
+    p = rpict_gpu(["-S", "1", *base, str(oct_path)], input=b"VIEW= -vh 200\n")      # setview refuses it
+    assert p.returncode == 1 and p.stdout == b"" and b"Traceback" not in p.stderr
+    assert p.stderr.decode().strip().splitlines()[-1] == "rpict-gpu: fatal - illegal horizontal view size"
 
 
 def test_sequence_shares_one_cache(tmp_path):
