@@ -6,6 +6,10 @@
 #
 #     bash bench/stiff_gpu.sh OUT        (on the device machine, after source .device/bin/setup.sh)
 #
+# The device machine needs pytest there: put the wheels of pytest, pytest-xdist, execnet, pluggy, iniconfig,
+# packaging, hypothesis, attrs and sortedcontainers for Python 3.12 into .device/whl before the first call
+# (pip download --no-deps --only-binary=:all: --python-version 3.12 -d .device/whl ...).
+#
 # OUT/stiff-S.txt has pytest's report with the slowest cases' durations; a short table is printed last.
 set -u
 cd "$(dirname "$0")/.."
