@@ -335,7 +335,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     view_gpu = view_to_gpu(view, compiled.origin)
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
-                    ambfile=ambfile, others=others)
+                    ambfile=ambfile, others=others, keep_records=opts.S > 0)
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)

@@ -268,7 +268,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                                wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext)
                     t = reabsorb(t, cext, md.before, h.t) * dsp.trans
                     cext = md.after
-                    o = o + d * h.t - dsp.dnorm * surface_offset(scene, o + d * h.t, h.t)
+                    ph = o + d * h.t
+                    o = ph - dsp.dnorm * surface_offset(scene, ph, h.t)
                     d = dsp.tdir
                     bent = 1
                     continue

@@ -261,6 +261,7 @@ def make_kernel(features: frozenset) -> list:
                 end_path = 1
                 continue
             p = org + d * h.t
+            off = surface_offset(scene, p, h.t)         # how far rays leaving this hit start off it
             m = h.mat
             rod = -wp.dot(d, h.normal)
             kind = int(-1)
@@ -389,7 +390,7 @@ def make_kernel(features: frozenset) -> list:
                     coef = wp.cw_mul(coef, mcol) * o.scale
                     rweight = o.w
                     rlvl = rlvl + 1
-                    org = p + h.normal * surface_offset(scene, p, h.t)
+                    org = p + h.normal * off
                     mdir = d + h.normal * (2.0 * rod)
                     if wp.static(has_smooth or has_textures):
                         if adepth == 0 and wp.length_sq(ptex) > FTINY * FTINY:      # textures, but not for
@@ -415,8 +416,7 @@ def make_kernel(features: frozenset) -> list:
                     cext = md.before
                     o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
-                        st[sp] = new_row(p + dsp.dnorm * surface_offset(scene, p, h.t), dsp.rdir,
-                                         coef * (dsp.refl * o.scale),
+                        st[sp] = new_row(p + dsp.dnorm * off, dsp.rdir, coef * (dsp.refl * o.scale),
                                          cext, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
@@ -426,7 +426,7 @@ def make_kernel(features: frozenset) -> list:
                     coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
                     rweight = o.w
                     cext = md.after
-                    org = p - dsp.dnorm * surface_offset(scene, p, h.t)
+                    org = p - dsp.dnorm * off
                     d = dsp.tdir
                     tmax = FHUGE
                     limited = 0
@@ -457,7 +457,7 @@ def make_kernel(features: frozenset) -> list:
                     # the reflected ray waits on the stack (REFLECTED: one more level)
                     o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
-                        st[sp] = new_row(p + gn * surface_offset(scene, p, h.t), wp.normalize(d + gnorm * (2.0 * gdot)),
+                        st[sp] = new_row(p + gn * off, wp.normalize(d + gnorm * (2.0 * gdot)),
                                          wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
                                          clip, inside, 0)
                         sp = sp + 1
@@ -468,7 +468,7 @@ def make_kernel(features: frozenset) -> list:
                         continue
                     coef = wp.cw_mul(coef, gc.trans) * o.scale
                     rweight = o.w
-                    org = p - gn * surface_offset(scene, p, h.t)
+                    org = p - gn * off
                     d = gtdir
                     tmax = FHUGE
                     limited = 0
@@ -490,7 +490,6 @@ def make_kernel(features: frozenset) -> list:
             # secondary rays leave from just off the surface, on the side the
             # ray came from (float32 cannot repeat Radiance's double hit tests)
             p_hit = p
-            off = surface_offset(scene, p, h.t)
             p = p + pn * off
             is_metal = int(0)
             if wp.static(has_metal):
@@ -777,7 +776,7 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
-           progress=None, cache_opts=None, view=None, ambfile=None, others=()) -> RenderResult:
+           progress=None, cache_opts=None, view=None, ambfile=None, others=(), keep_records=False) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
@@ -787,7 +786,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     -af, whose records are used and to which the new ones are appended.
     ``others``: (compiled scene, device) pairs of further devices: each level's records are made on all of
     them (ambient.irradiance.DeviceShare) and gathered on ``device``, the finished cache is copied to each, and
-    the picture's rows are split evenly among all of them, rendered at once."""
+    the picture's rows are split evenly among all of them, rendered at once.  ``keep_records``: the result
+    carries the cache's records (-S: the next frame starts from them)."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -795,20 +795,21 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     counter = wp.zeros(1, dtype=wp.int64, device=device)
     stats = None
     if "ambcache" in features:
-        from .ambient.irradiance import build_cache
-        from .ambient.irradiance import DeviceShare
+        from .ambient.irradiance import DeviceShare, build_cache
         share = DeviceShare(others, kernels, _opts_on) if others else None   # each level's records split too
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
                                    view=view, preload=None if ambfile is None else ambfile[1], share=share)
-        if ambfile is not None and ambfile[3] is not None:     # -af: the records made here go to the file
+        writes = ambfile is not None and ambfile[3] is not None
+        records = store.numpy() if (writes or keep_records) else None
+        if writes:                                      # -af: the records made here go to the file
             from .ambient.ambfile import append_records
-            rec = store.numpy()
-            rec["pos"] = rec["pos"] + compiled.origin       # world positions in the file
+            rec = dict(records, pos=records["pos"] + compiled.origin)     # world positions in the file
             append_records(ambfile[0], ambfile[2], {k: v[stats.loaded:] for k, v in rec.items()}, ambfile[3])
         if ambfile is not None and ambfile[0] is None:
             stats.loaded_from = "the frames before"       # -S: one cache for the sequence
         cache = store.cache
-        records = store.numpy()
+        if not keep_records:
+            records = None
     else:
         store = None
         records = None
