@@ -1,6 +1,7 @@
 """Many views over Dask workers (rpict_gpu/distributed.py), on local worker processes: each frame's picture
 is the one rpict-gpu -S writes for it (pixel for pixel at -ab 0, and so real rpict's), and with -af the frames
-share one ambient file, every task appending its records under the file's lock."""
+share one ambient file, every task appending its records under the file's lock, each frame's mean within the
+cache's 5% of real rpict's."""
 
 from __future__ import annotations
 
@@ -51,8 +52,10 @@ def test_frames_share_one_ambient_file(client, tmp_path, monkeypatch):
     recs = read_records(str(amb))                       # every task's records, whole (the lock)
     listed = run(["lookamb", "-d", str(amb)]).decode().splitlines()
     assert len(recs["val"]) > 0 and len([ln for ln in listed if len(ln.split()) == 21]) == len(recs["val"])
-    for n in (1, 2, 3):
-        assert read_picture(tmp_path / f"f{n}.hdr").pixels.mean() > 0
+    run(["rpict", "-S", "1", "-o", str(tmp_path / "r%d.hdr"), *base[:-3], base[-1]], input=VIEWS)   # no -af
+    for n in (1, 2, 3):                                 # each frame within the cache's 5% of real rpict's
+        radcompare.assert_matches(read_picture(tmp_path / f"f{n}.hdr").pixels,
+                                  read_picture(tmp_path / f"r{n}.hdr").pixels, mean_tol=0.05, per_pixel=False)
 
 
 def test_needs_frames_and_files():
