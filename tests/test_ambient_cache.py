@@ -431,7 +431,7 @@ def test_ambient_file_second_view_builds_what_it_adds(tmp_path):
     theirs = read_picture(run(["rpict", *rargs, *view_b, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
     _means_within(with_file, theirs, 0.05)                                               # and real rpict
     # view A again: only what its first render left to the final gather (the first render's level-0
-    # refinement covers the half of the seeds it places records among, see _refine)
+    # refinement covers the seeds it places records among, all but those it measures, see _lookup_points)
     _, third, err = ours("-af", str(amb))
     assert f"{sum(first) + sum(second)} records from the ambient file" in err, err[-1500:]
     assert sum(third) < 0.1 * sum(first), (first, second, third)

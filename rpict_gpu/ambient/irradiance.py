@@ -35,7 +35,8 @@ from .records import make_records
 
 MAX_CANDIDATES_PER_CLUSTER = 64
 REFINE_PASSES = 8           # -au refinement passes per level at the most
-COVERAGE_SAMPLE = 65536     # query points per level tested for coverage
+COVERAGE_SAMPLE = 65536     # query points per level tested for coverage (half measured)
+PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
 
@@ -233,38 +234,44 @@ def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, ma
 
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
             counter, device, share=None):
-    """-au: test the level's lookup points ``query`` against the records, cluster the uncovered ones into
-    new locations and make records there, until at most -au of them is uncovered (or REFINE_PASSES).
+    """-au: test the level's lookup points ``query`` (measured, placement: _lookup_points) against the
+    records, cluster the uncovered placement points into new locations and make records there, until at
+    most -au of the measured points is uncovered (or REFINE_PASSES).
     Returns the hemisphere sampler and the uncovered fraction before each pass."""
-    # the coverage is measured on half the points and records are placed among the other half: measured
-    # where they were placed, tiny records (a small -aa) would cover the sample and nothing else
-    qpos, qnrm = query
-    ppos, pnrm = qpos[1::2], qnrm[1::2]
-    qpos, qnrm = qpos[0::2], qnrm[0::2]
+    (qpos, qnrm), (ppos, pnrm) = query
+    rweight = 1.0 if lv == 0 else wt
     uncovered = []
+    per_record = None                   # measured points each new record covered in the last pass
     for refine in range(REFINE_PASSES + 1):
         if len(qpos) == 0 or len(ppos) == 0:
             break
-        cov = _covered(store, qpos, qnrm, 1.0 if lv == 0 else wt, lv, device)
+        cov = _covered(store, qpos, qnrm, rweight, lv, device)
         uncovered.append(float(1.0 - cov.mean()))
+        if refine > 0:
+            per_record = max(0.0, uncovered[-2] - uncovered[-1]) * len(qpos) / max(1, made)
         if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
             break
-        pcov = _covered(store, ppos, pnrm, 1.0 if lv == 0 else wt, lv, device)
+        if per_record is None:          # the first pass: as many as the level's records cover each
+            per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
+        pcov = _covered(store, ppos, pnrm, rweight, lv, device)
         upos, unrm = ppos[pcov == 0], pnrm[pcov == 0]
         if len(upos) == 0:
             break
-        # as many new records as the level's records so far covered per point, times the uncovered
-        # points (at least 64, at most 8 x -ac a pass)
-        f = uncovered[-1]
-        kn = int(min(len(upos), 8 * k, max(64, math.ceil((store.count - before) * f / max(1.0 - f, 0.05)))))
-        cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
-                    len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
-        if hemis is None or hemis.capacity < len(cl.chosen):
-            hemis = Hemispheres(kernels[1:], device, max(len(cl.chosen), 64), 1 << 22)
+        # enough new records to cover the uncovered points at the last pass's rate (records made where
+        # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
+        # 8 x -ac a pass and one per uncovered placement point
+        want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
+        kn = int(min(len(upos), 8 * k, max(64, math.ceil(want))))
+        if kn < len(upos):
+            cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
+                        len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
+            upos, unrm = upos[cl.chosen], unrm[cl.chosen]
+        if hemis is None or hemis.capacity < len(upos):
+            hemis = Hemispheres(kernels[1:], device, max(len(upos), 64), 1 << 22)
         n0 = store.count
-        _add_records(compiled, opts, store, hemis, upos[cl.chosen], unrm[cl.chosen], ns, wt, lv, minarad, maxarad,
-                     counter, device, share)
-        if store.count == n0:
+        _add_records(compiled, opts, store, hemis, upos, unrm, ns, wt, lv, minarad, maxarad, counter, device, share)
+        made = store.count - n0
+        if made == 0:
             break                                   # no record could be made there
     return hemis, uncovered
 
@@ -281,12 +288,18 @@ def max_levels(ab: int, lr: int, lw: float) -> int:
     return levels
 
 
-def _subset(pos, nrm, n: int, seed: int):
-    """At most n of the points (a random subset)."""
-    if len(pos) <= n:
-        return pos, nrm
-    pick = np.sort(np.random.default_rng(seed).choice(len(pos), n, replace=False))
-    return pos[pick], nrm[pick]
+def _lookup_points(pos, nrm, seed: int):
+    """A level's lookup points for -au, split in two disjoint random sets: up to COVERAGE_SAMPLE / 2 on
+    which coverage is measured, and up to PLACEMENT_POOL of the rest among which new records are placed.
+    Measured where they were placed, records would cover the sample and little else (a small -aa, or
+    records of minarad at edges and small objects), and the measured coverage would say nothing of the
+    pixels'; placed among a small half, the refinement would run out of places while the sample stays
+    uncovered."""
+    order = np.random.default_rng(seed).permutation(len(pos))
+    nm = min(COVERAGE_SAMPLE // 2, (len(pos) + 1) // 2)
+    meas = np.sort(order[:nm])
+    place = np.sort(order[nm:nm + PLACEMENT_POOL])
+    return (pos[meas], nrm[meas]), (pos[place], nrm[place])
 
 
 def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
@@ -390,7 +403,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                 if stats.in_view < IN_VIEW:
                     stats.placement = "open"
         if len(queries) == lv:                          # the lookups' points: the candidates
-            queries.append(_subset(pos, nrm, COVERAGE_SAMPLE, 100 + lv))
+            queries.append(_lookup_points(pos, nrm, 100 + lv))
         if lv > 0 and stats.placement == "enclosed":
             locs.append(locs[0])                        # the same locations at every level
             stats.seeds.append(len(locs[0][0]))
