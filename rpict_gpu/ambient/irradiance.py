@@ -263,6 +263,8 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
         kn = int(min(len(upos), 8 * k, max(64, math.ceil(want))))
         if kn < len(upos):
+            # k-means is brute force (points x clusters): among a random subset where there are many
+            upos, unrm = _subset(upos, unrm, max(2 * kn, COVERAGE_SAMPLE), 200 + 31 * lv + refine)
             cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
                         len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
             upos, unrm = upos[cl.chosen], unrm[cl.chosen]
@@ -300,6 +302,14 @@ def _lookup_points(pos, nrm, seed: int):
     meas = np.sort(order[:nm])
     place = np.sort(order[nm:nm + PLACEMENT_POOL])
     return (pos[meas], nrm[meas]), (pos[place], nrm[place])
+
+
+def _subset(pos, nrm, n: int, seed: int):
+    """At most n of the points (a random subset)."""
+    if len(pos) <= n:
+        return pos, nrm
+    pick = np.sort(np.random.default_rng(seed).choice(len(pos), n, replace=False))
+    return pos[pick], nrm[pick]
 
 
 def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
