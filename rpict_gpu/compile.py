@@ -35,23 +35,24 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX = range(18)
+    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2 = range(19)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
+ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
 _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow": MAT_GLOW,
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
          "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE,
          "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
-         "antimatter": MAT_CLIP, "mixture": MAT_MIX}
+         "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2}
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
           "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,),
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
-          "antimatter": (0,)}
+          "antimatter": (0,), "ashik2": (8,)}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
-           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6}
+           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6}
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -129,7 +130,7 @@ class MaterialTable:
                     elif len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
-                    if _KIND[name] in ANISOTROPIC:
+                    if _KIND[name] in ORIENTED:
                         funcrow = self._orientation(scene, src_obj, reals)
                     if _KIND[name] == MAT_BRTDF:
                         funcrow = self._brtd(scene, src_obj, reals)
@@ -138,7 +139,7 @@ class MaterialTable:
                     self.modnames.append(scene.names[start])
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
-                    if _KIND[name] in ANISOTROPIC or _KIND[name] == MAT_BRTDF:
+                    if _KIND[name] in ORIENTED or _KIND[name] == MAT_BRTDF:
                         self.funcrow[idx] = funcrow
                     if _KIND[name] == MAT_CLIP:
                         self._antimatter(scene, src_obj, idx)
@@ -205,9 +206,10 @@ class MaterialTable:
 
     def _orientation(self, scene: Scene, m: int, reals) -> int:
         """The pattern row that evaluates an anisotropic material's ux uy uz (aniso.c getacoords: getfunc's
-        three expressions and its forward transform); m_aniso's argument checks."""
+        three expressions and its forward transform; ashikhmin.c getacoords_as the same); m_aniso's argument
+        checks (ashik2 has none beyond its count)."""
         from .patterns.table import ORIENTATION
-        if reals[4] <= FTINY or reals[5] <= FTINY:
+        if ot.OTYPES[int(scene.otype[m])] != "ashik2" and (reals[4] <= FTINY or reals[5] <= FTINY):
             raise RadError(f"{scene.describe(m)}: roughness too small", scene.where(m))
         return self.patterns.row(scene, m, ORIENTATION)
 
@@ -505,13 +507,15 @@ class SceneGPU:
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
                                                # BRTDfunc: 1 where istransp (a transmission not "0"), for -i
     mat_tspec: wp.array(dtype=float)
-    mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u)
+    mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u);
+                                               # ashik2: the v power (mat_rough the u power)
     mat_funcrow: wp.array(dtype=wp.int32)      # the pattern row of the material's own expressions (-1 none):
-                                               # plastic2/metal2/trans2's orientation, BRTDfunc's reflection
+                                               # plastic2/metal2/trans2/ashik2's orientation, BRTDfunc's reflection
                                                # (its transmission the row after)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
-    mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; BRTDfunc: the back's
+    mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; ashik2: the specular
+                                                # colour; BRTDfunc: the back's
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
     mat_pat_count: wp.array(dtype=wp.int32)
     pat_chain: wp.array(dtype=wp.int32)        # pattern rows, per material row in turn
@@ -832,7 +836,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if uses(tri_mat) or (prims is not None and uses(prims["mat"])):
             features.add("pattern_surfaces")
         inside = np.r_[tri_mat[tri_inst >= 0], prims["mat"][prims["inst"] >= 0] if prims is not None else []]
-        own_funcs = np.array([k in ANISOTROPIC or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
+        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
         if uses(inside) or own_funcs[np.asarray(inside, np.int64)].any():
             features.add("pattern_instances")     # patterns in an instance's or mesh's coordinates
             if tri_uv is not None:
@@ -853,10 +857,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if patterns.texts is not None:
             features.add("pattern_text")          # brighttext, colortext, mixtext
         kind_name = {v: n for n, v in _KIND.items()}
-        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ANISOTROPIC, MAT_BRTDF, MAT_GLASS, MAT_MIRROR,
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ORIENTED, MAT_BRTDF, MAT_GLASS, MAT_MIRROR,
                                     MAT_DIELECTRIC, MAT_INTERFACE}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
-                           "their anisotropic types, BRTDfunc, glass, mirror, dielectric and interface here)")
+                           "their anisotropic types, ashik2, BRTDfunc, glass, mirror, dielectric and interface here)")
     if vsrcs:
         features.add("virtual_sources")
     if len(srcs.kind):
@@ -953,6 +957,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             funcrow[i] = table.funcrow[i]
         if k == MAT_TRANS2:
             ttrans[i], ttspec[i] = reals[6], reals[7]
+        if k == MAT_ASHIK2:                     # ashikhmin.c: diffuse colour, specular colour, u and v powers
+            color2[i], rough[i], vrough[i] = reals[3:6], reals[6], reals[7]
+            funcrow[i] = table.funcrow[i]
         if k == MAT_BRTDF:                      # m_brdf: front and back diffuse reflectance, diffuse transmittance
             color2[i], color3[i] = reals[3:6], reals[6:9]
             ttrans[i] = float(i in table.istransp)

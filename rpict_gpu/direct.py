@@ -25,6 +25,7 @@ from .compile import NO_ALT, MAT_BRTDF, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
+from .materials.ashikhmin import dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
@@ -195,14 +196,15 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
-                has_clip: bool = False, mix_coefficient=None):
+                has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
     ``brtd_value``: BRTDfunc's expressions, where the scene has it (dirbrdf, and its shadow rays);
     ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``;
     ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py);
-    ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them."""
+    ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them; ``has_ashik``:
+    ashik2 (dirashik)."""
     has_brdf = brtd_value is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
                              mix_coefficient)
@@ -400,6 +402,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         if wp.static(has_brdf):
             if nd.brdf != 0:
                 coef = dirbrdf(nd, d, dom)                  # BRTDfunc
+                own = 1
+        if wp.static(has_ashik):
+            if nd.ashik != 0:
+                coef = dirashik(nd, rdir, d, dom)           # ashik2
                 own = 1
         if own == 0:
             coef = dirnorm(nd, rdir, d, dom)                 # plastic, metal, trans

@@ -37,12 +37,13 @@ from .ambient.cache import AmbCache, empty_cache
 from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
-                      MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
+                      MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
                       SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
+from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
@@ -120,6 +121,7 @@ def make_kernel(features: frozenset) -> list:
     has_brdf = "BRTDfunc" in features
     has_trans = "trans" in features or "trans2" in features or has_brdf    # a transmitted side and ray
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
+    has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
@@ -148,7 +150,7 @@ def make_kernel(features: frozenset) -> list:
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
-                         has_patterns, has_clip, mix_coefficient if has_mixmat else None)
+                         has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik)
 
     @wp.func
     def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:
@@ -500,6 +502,9 @@ def make_kernel(features: frozenset) -> list:
             is_brdf = int(0)
             if wp.static(has_brdf):
                 is_brdf = int(kind == MAT_BRTDF)
+            is_ashik = int(0)
+            if wp.static(has_ashik):
+                is_ashik = int(kind == MAT_ASHIK2)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -512,6 +517,7 @@ def make_kernel(features: frozenset) -> list:
                 is_metal = 0
                 is_aniso = 0
                 is_brdf = 0
+                is_ashik = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -535,6 +541,11 @@ def make_kernel(features: frozenset) -> list:
                     uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
                     nd = aniso_setup(int(kind == MAT_METAL2), mcolor, spec, rough, scene.mat_vrough[m], a6, a7,
                                      snorm, sdot, d, pn, pert, h.flat, opts.st, uvec)
+            if wp.static(has_ashik):
+                if is_ashik != 0:                       # m_ashikhmin, oriented as m_aniso
+                    uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
+                    nd = ashik_setup(mcolor, scene.mat_color2[m], rough, scene.mat_vrough[m], snorm, sdot, d, pn,
+                                     opts.st, uvec)
             if wp.static(has_brdf):
                 if is_brdf != 0:
                     # m_brdf: the side's diffuse reflectance and the diffuse transmittance times the patterns;
@@ -554,11 +565,11 @@ def make_kernel(features: frozenset) -> list:
                         tdir = wp.normalize(d - pert)
                     nd = brdf_setup(wp.cw_mul(rdc, pcol), wp.cw_mul(scene.mat_color3[m], pcol), refl, trn, snorm,
                                     sdot, d, pn, tdir)
-            if is_aniso == 0 and is_brdf == 0:
+            if is_aniso == 0 and is_brdf == 0 and is_ashik == 0:
                 # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
                 nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st,
                                   a6, a7, pn, pert)
-            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0:
+            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0 and is_ashik == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
@@ -634,12 +645,17 @@ def make_kernel(features: frozenset) -> list:
                     if sw <= opts.lw * float(nstarget):
                         nstarget = int(sw / opts.lw)
                 ntries = 10
-                if nstarget > 1:
+                if nstarget > 1 and is_ashik == 0:
                     ntries = 1
                 for trial in range(ntries):
                     r0 = wp.randf(rng)
                     r1 = wp.randf(rng)
-                    if wp.static(has_aniso):
+                    if is_ashik != 0:
+                        if wp.static(has_ashik):
+                            # ashiksamp: the specular colour is the sample's whole coefficient; its
+                            # nstarget samples (each 1 / nstarget) average to one accepted sample's value
+                            child = ashiksamp_dir(nd, d, pn, r0, r1)
+                    elif wp.static(has_aniso):
                         if is_aniso != 0:
                             child = agaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                         else:
@@ -648,7 +664,7 @@ def make_kernel(features: frozenset) -> list:
                         child = gaussamp_dir(nd, d, pn, r0, r1, opts.ss)
                     if wp.length_sq(child) > 0.0:
                         break
-                if nstarget > 1 and wp.length_sq(child) > 0.0:
+                if nstarget > 1 and wp.length_sq(child) > 0.0 and is_ashik == 0:
                     wgmd = 2.0 / (1.0 + rod / wp.dot(child, pn))
                 child_black = 1
             ccoef = nd.scolor * wgmd

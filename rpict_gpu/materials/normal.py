@@ -49,6 +49,7 @@ class NormDat:
     tcolor: wp.vec3  # the colour of diffuse transmission (mcolor, but BRTDfunc's own) and the coefficient of
     tscolor: wp.vec3  # the specular transmitted ray (mcolor tspec, but BRTDfunc's expressions)
     brdf: int       # BRTDfunc (materials.brdf)
+    ashik: int      # ashik2 (materials.ashikhmin): alpha2 and valpha2 are then the u and v powers
 
 
 @wp.func
