@@ -61,13 +61,14 @@ CASES = {
                ["materials/ground.rad", "skies/sky2_35.05_-106.54_2022-01-01_1030.rad",
                 "objects/1axis2022-01-01_1030__C_3.03869_rtr_0.00000_tilt_29.16000_25modsx1rows_origin0,0.rad"],
                ["-vf", "views/side.vp"]),
-    # inst.rif's lights (spotlights, the IES fixture's brightdata, glowing bulbs) in its diorama; its porsches'
-    # ashik2 material is not supported
-    "radiance-test-lights": ("radiance-test", ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
-                                               "spotlights.rad", "rect_fixture.rad", "rect_fixture.dat",
-                                               "glowbulb.rad", "inside.vf"], {},
-                             ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "spotlights.rad",
-                              "rect_fixture.rad", "glowbulb.rad"], ["-vf", "inside.vf"]),
+    # inst.rif: its lights (spotlights, the IES fixture's brightdata, glowing bulbs) in its diorama and its
+    # porsches (porsche.octf instances: the first car's texfunc-smoothed mixture of metals, the second one's
+    # materials replaced by ashik2)
+    "radiance-test-inst": ("radiance-test", ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
+                                             "porsches.rad", "porsche.octf", "spotlights.rad", "rect_fixture.rad",
+                                             "rect_fixture.dat", "glowbulb.rad", "inside.vf"], {},
+                           ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "porsches.rad",
+                            "spotlights.rad", "rect_fixture.rad", "glowbulb.rad"], ["-vf", "inside.vf"]),
     "radiance-test-mirror": ("radiance-test", ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
                                                "glass_pane.rad", "antimatter_portal.rad", "bubble_in_cube.rad",
                                                "mirror.rad", "fish.vf"], {"sky.rad": SUNSET_SKY},

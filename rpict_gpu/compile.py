@@ -87,16 +87,18 @@ class MaterialTable:
         self.unsupported = unsupported
         self._cache: dict[tuple[int, int], int] = {}
 
-    def of_modifier(self, scene: Scene, m: int) -> int:
-        """The material row of modifier ``m`` of ``scene`` (-1 for void)."""
-        key = (id(scene), m)
+    def of_modifier(self, scene: Scene, m: int, prefix: tuple[int, ...] = ()) -> int:
+        """The material row of modifier ``m`` of ``scene`` (-1 for void); ``prefix``: pattern rows already
+        applied on the way to it (a side of a mixture of materials reached through patterns: raymixture
+        shades each side with the ray's colour and perturbation so far).  Rows are made once per (m, prefix)."""
+        key = (id(scene), m) if not prefix else (id(scene), m, prefix)
         got = self._cache.get(key)
         if got is not None:
             return got
         start = m
         otype, omod = scene.otype, scene.omod
         idx = -1
-        pre: list[int] = []                      # patterns between the surface and its material (rayshade)
+        pre: list[int] = list(prefix)            # patterns between the surface and its material (rayshade)
         alias_mod = None                         # m_alias: the material takes the (outermost) alias's modifier
         for _ in range(10000):
             if m == ot.OVOID:
@@ -159,7 +161,7 @@ class MaterialTable:
                     self.unsupported.add(name)
                 break
             if self._is_mix(scene, m):
-                rows, mixrow = self._mix(scene, m, start, pre)
+                rows, mixrow = self._mix(scene, m, start, pre, key)
                 if mixrow is not None:           # raymixture shades both sides: a row of its own (MAT_MIX)
                     idx = mixrow
                     break
@@ -241,14 +243,16 @@ class MaterialTable:
         from .patterns.table import PATTERN_TYPES
         return self.patterns is not None and PATTERN_TYPES.get(ot.OTYPES[int(scene.otype[m])], {}).get("mix", False)
 
-    def _mix(self, scene: Scene, m: int, start: int = -1, pre: list | None = None) -> tuple[list[int], int | None]:
+    def _mix(self, scene: Scene, m: int, start: int = -1, pre: list | None = None,
+             key: tuple | None = None) -> tuple[list[int], int | None]:
         """A mixture (mx_func.c, mx_data.c).  Between patterns and textures: pattern rows, its own row (the
         coefficient), then its foreground's and its background's chains (raymixture mixes their colour factors
         and perturbations by it; the row's ``mixlen`` says how long each is), returned as (rows, None).  Where a
         side reaches a material, raymixture shades both sides: a material row of kind MAT_MIX of its own (for
         surfaces whose direct modifier is ``start``), with the coefficient's pattern row (funcrow) and the two
         sides' rows (alt, alt2; -1 for a side that reaches no material, which the ray passes), returned as
-        ([], that row)."""
+        ([], that row); the patterns ``pre`` on the way to it (rayshade applied them to the ray) start each
+        side's chain.  ``key``: the cache key of the surface's modifier."""
         what, where = scene.describe(m), scene.where(m)
         sides, mods = [], []
         for name in [str(a) for a in scene.sargs[m][:2]]:
@@ -267,17 +271,18 @@ class MaterialTable:
             row = self.patterns.row(scene, m)
             self.patterns.rows[row]["mixlen"] = (len(sides[0]), len(sides[1]))
             return [row] + sides[0] + sides[1], None
-        if pre:
-            self.notes.add(f"{what}: the patterns between a surface and this mixture of materials are not applied")
+        if int(scene.omod[m]) != ot.OVOID:
+            raise RadError(f"{what}: inappropriate modifier", where)        # mx_func, mx_data
         coef = self.patterns.row(scene, m)
         self.patterns.rows[coef]["mixlen"] = (0, 0)
         idx = len(self.rows)
         self.rows.append((MAT_MIX, np.zeros(0), m))
         self.chains.append([])
         self.modnames.append(scene.names[start] if start >= 0 else scene.names[m])
-        self._cache[(id(scene), start)] = idx
+        self._cache[key if key is not None else (id(scene), start)] = idx
         self.funcrow[idx] = coef
-        sides_rows = [self.of_modifier(scene, mm) if side is None else -1 for side, mm in zip(sides, mods)]
+        sides_rows = [self.of_modifier(scene, mm, tuple(pre or ())) if side is None else -1
+                      for side, mm in zip(sides, mods)]
         self.alt[idx], self.alt2[idx] = sides_rows
         return [], idx
 
@@ -829,6 +834,12 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
+        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
+        for _ in range(len(table.alt2)):        # a mixture of materials shades its sides' rows: theirs count
+            for mix, back in table.alt2.items():
+                fore = table.alt[mix]
+                chained[mix] |= chained[fore] | chained[back]
+                own_funcs[mix] |= own_funcs[fore] | own_funcs[back]
 
         def uses(rows) -> bool:
             rows = np.asarray(rows, np.int64).reshape(-1)
@@ -836,7 +847,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if uses(tri_mat) or (prims is not None and uses(prims["mat"])):
             features.add("pattern_surfaces")
         inside = np.r_[tri_mat[tri_inst >= 0], prims["mat"][prims["inst"] >= 0] if prims is not None else []]
-        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
         if uses(inside) or own_funcs[np.asarray(inside, np.int64)].any():
             features.add("pattern_instances")     # patterns in an instance's or mesh's coordinates
             if tri_uv is not None:

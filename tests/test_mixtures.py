@@ -12,7 +12,9 @@ import shutil
 
 import numpy as np
 
-from radiance_tools import SCENES
+import radcompare
+from radiance_tools import SCENES, run
+from rpict_gpu.cli import run as rpict_gpu
 from test_patterns import COMMON, _compare, _pictures
 
 MIXED = """
@@ -148,3 +150,58 @@ def test_mixtures_of_materials_match_rpict(tmp_path, monkeypatch):
     from radparse.reader import read_bytes
     assert "mixture" in compile_scene(read_bytes(MATERIALS.encode(), "m.rad"), "cpu").features
     assert "mixture" not in compile_scene(read_bytes(MIXED.encode(), "p.rad"), "cpu").features
+
+
+PATTERNED_SIDES = """
+void light bright 0 0 3 50 50 50
+bright sphere lamp 0 0 4 0 0 3 .3
+void colorfunc stripes 4 1 .5+.5*sin(8*Px) 1 .
+0
+0
+stripes plastic striped 0 0 5 .7 .2 .2 0 0
+void plastic blue 0 0 5 .2 .2 .7 0 0
+void mixfunc both 4 striped blue .5+.5*sin(3*Py) .
+0
+0
+both polygon floor 0 0 12 -2 -2 0  2 -2 0  2 2 0  -2 2 0
+void mixfunc half 4 striped blue .5 .
+0
+0
+half texfunc wavy 4 .3*sin(9*Px) 0 0 .
+0
+0
+wavy sphere ball 0 0 4 0 0 .5 .4
+half brightfunc dim 2 .6+.4*sin(7*Pz) .
+0
+0
+dim sphere ball2 0 0 4 1 0 .5 .4
+"""
+
+
+def test_patterns_on_and_before_mixtures_of_materials_match_rpict(tmp_path, monkeypatch, capsys):
+    """A mixture of materials whose side has a pattern of its own (the floor: only the mixture's row is a
+    surface's, the pattern must still be compiled and applied), and patterns between a surface and a mixture
+    of materials (a texture, a brightfunc: rayshade applied them to the ray, so both sides see them), per
+    pixel far closer than radcompare's test (both are deterministic); a mixture of materials with a modifier
+    of its own is rpict's fatal "inappropriate modifier"."""
+    monkeypatch.chdir(tmp_path)
+    args = ["-x", "48", "-y", "48", "-ps", "1", "-pj", "0", "-dj", "0", "-vp", "0", "-3", "2", "-vd", "0", "1", "-.6",
+            "-vu", "0", "0", "1", "-st", "1", "-av", ".05", ".05", ".05"]
+    ours, theirs = _pictures(PATTERNED_SIDES, tmp_path, args)
+    _compare(ours, theirs)
+    ok, why = radcompare.check(ours, theirs, rms=0.01)
+    assert ok, why
+    # the patterns matter: without the stripes, or without the texture and brightfunc, the picture differs
+    for change in (("stripes plastic striped", "void plastic striped"), ("wavy sphere ball", "half sphere ball"),
+                   ("dim sphere ball2", "half sphere ball2")):
+        other = tmp_path / change[1].split()[-1]
+        other.mkdir()
+        alone, _ = _pictures(PATTERNED_SIDES.replace(*change), other, args)
+        assert not radcompare.check(alone, theirs, rms=0.01)[0], change
+    (tmp_path / "bad.rad").write_text("void plastic red 0 0 5 .7 .2 .2 0 0\n"
+                                      "void texfunc wavy 4 .3*sin(9*Px) 0 0 . 0 0\n"
+                                      "wavy mixfunc mx 4 red red .5 . 0 0\nmx sphere b 0 0 4 0 0 .5 .4\n")
+    (tmp_path / "bad.oct").write_bytes(run(["oconv", "bad.rad"], cwd=tmp_path))
+    assert rpict_gpu(["-x", "8", "-y", "8", *args[6:], "-o", str(tmp_path / "bad.hdr"), "bad.oct"]) != 0
+    assert not (tmp_path / "bad.hdr").exists()
+    assert 'bad.rad:3: mixfunc "mx": inappropriate modifier' in capsys.readouterr().err
