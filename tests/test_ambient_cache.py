@@ -265,13 +265,14 @@ def test_cached_cornell_box_matches_rpict(tmp_path):
 
 @pytest.mark.parametrize("ab", [1, 2])
 def test_cached_instances_scene_matches_rpict(ab, tmp_path):
-    """Radiance's own test scene of instances (test/renders inst.rif) lit by its spotlights and glowing
-    bulbs, in its diorama; the porsches (whose materials are ashik2, mixfunc and texfunc, not yet
-    supported) and the light fixture with a brightdata distribution (a pattern) are left out."""
+    """Radiance's own test scene of instances (test/renders inst.rif, all of it): its porsches (frozen
+    octree instances: a texfunc-smoothed mixture of metals, and ashik2 replacing the second car's materials)
+    lit by its spotlights, glowing bulbs and the light fixture with a brightdata distribution, in its
+    diorama."""
     where = SCENE_DIR / "radiance-test"
     oct_path = tmp_path / "inst.oct"
     oct_path.write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
-                              "spotlights.rad", "glowbulb.rad"], cwd=where))
+                              "porsches.rad", "spotlights.rad", "rect_fixture.rad", "glowbulb.rad"], cwd=where))
     args = ["-vf", str(where / "inside.vf"), "-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-ab", str(ab)]
     out = tmp_path / "ours.hdr"
     import os
