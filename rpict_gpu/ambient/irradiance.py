@@ -292,13 +292,16 @@ def max_levels(ab: int, lr: int, lw: float) -> int:
 
 def _lookup_points(pos, nrm, seed: int):
     """A level's lookup points for -au, split in two disjoint random sets: up to COVERAGE_SAMPLE / 2 on
-    which coverage is measured, and up to PLACEMENT_POOL of the rest among which new records are placed.
+    which coverage is measured (half of a few thousand points, a quarter of more), and up to PLACEMENT_POOL
+    of the rest among which new records are placed.
     Measured where they were placed, records would cover the sample and little else (a small -aa, or
     records of minarad at edges and small objects), and the measured coverage would say nothing of the
     pixels'; placed among a small half, the refinement would run out of places while the sample stays
     uncovered."""
     order = np.random.default_rng(seed).permutation(len(pos))
-    nm = min(COVERAGE_SAMPLE // 2, (len(pos) + 1) // 2)
+    n = len(pos)
+    # half of a few points, a quarter of more (at least 4096: an estimate of 0.5% within 0.1%), 32768 at most
+    nm = min(COVERAGE_SAMPLE // 2, max((n + 3) // 4, min((n + 1) // 2, 4096)))
     meas = np.sort(order[:nm])
     place = np.sort(order[nm:nm + PLACEMENT_POOL])
     return (pos[meas], nrm[meas]), (pos[place], nrm[place])
