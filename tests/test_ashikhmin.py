@@ -21,13 +21,9 @@ import radcompare
 from radiance_tools import rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
+from test_aniso import BRUSHED_CAL, COMMON, VIEW
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes" / "radiance-test"
-
-BRUSHED_CAL = """{ brushed in circles about (cx, cy): the tangent }
-cx = 3; cy = 3;
-ux = -(Py - cy); uy = Px - cx; uz = 0;
-"""
 
 SCENE = """
 void plastic white 0 0 5 .7 .7 .7 0 0
@@ -46,10 +42,6 @@ circles polygon floor_patch2 0 0 12 3.1 .5 .001  5.5 .5 .001  5.5 5.5 .001  3.1 
 paint sphere ball 0 0 4 2 3.5 .6 .6
 along sphere ball2 0 0 4 4.2 3.8 .8 .5
 """
-
-VIEW = ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
-COMMON = ["-ps", "1", "-pj", "0", "-dj", "0"]
-
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):

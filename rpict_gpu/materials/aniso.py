@@ -20,6 +20,23 @@ from .normal import FTINY, PI, NormDat, diffuse_coef, perpendicular, perturbed_t
 
 
 @wp.func
+def orientation_axes(pnorm: wp.vec3, uvec: wp.vec3) -> wp.vec4:
+    """getacoords's (and getacoords_as's) u axis: v = pnorm x uvec, u = v x pnorm (then v = pnorm x u);
+    w is 1 where uvec lies along the normal (or could not be computed) and u is a fixed perpendicular instead
+    (Radiance: a random one)."""
+    u = uvec
+    if not (wp.isfinite(u[0]) and wp.isfinite(u[1]) and wp.isfinite(u[2])):
+        u = wp.vec3(0.0)
+    v = wp.cross(pnorm, u)
+    lv = wp.length(v)
+    if lv == 0.0:
+        u = perpendicular(pnorm)
+        return wp.vec4(u[0], u[1], u[2], 1.0)
+    u = wp.cross(v / lv, pnorm)
+    return wp.vec4(u[0], u[1], u[2], 0.0)
+
+
+@wp.func
 def aniso_setup(is_metal: int, mcolor: wp.vec3, rspec: float, u_alpha: float, v_alpha: float, trans_a7: float,
                 tspec_a8: float, pnorm: wp.vec3, pdot: float, rdir: wp.vec3, ron: wp.vec3, pert: wp.vec3,
                 flat: int, specthresh: float, uvec: wp.vec3) -> NormDat:
@@ -62,23 +79,16 @@ def aniso_setup(is_metal: int, mcolor: wp.vec3, rspec: float, u_alpha: float, v_
     nd.rdiff = 1.0 - nd.trans - rspec
     nd.tcolor = mcolor
     nd.tscolor = mcolor * nd.tspec
-    # getacoords: v = pnorm x u, then u = v x pnorm; an orientation along the normal (or one that could not
-    # be computed) falls back to a perpendicular and the mean roughness (rpict also warns, if they differed)
+    # getacoords: an orientation along the normal (or one that could not be computed) falls back to a
+    # perpendicular and the mean roughness (rpict also warns, if they differed)
     ua2 = u_alpha * u_alpha
     va2 = v_alpha * v_alpha
-    u = uvec
-    if not (wp.isfinite(u[0]) and wp.isfinite(u[1]) and wp.isfinite(u[2])):
-        u = wp.vec3(0.0)
+    ax = orientation_axes(pnorm, uvec)
+    u = wp.vec3(ax[0], ax[1], ax[2])
     v = wp.cross(pnorm, u)
-    lv = wp.length(v)
-    if lv == 0.0:
-        u = perpendicular(pnorm)
-        v = wp.cross(pnorm, u)
+    if ax[3] != 0.0:
         ua2 = 0.5 * (ua2 + va2)
         va2 = ua2
-    else:
-        v = v / lv
-        u = wp.cross(v, pnorm)
     nd.u = u
     nd.v = v
     nd.alpha2 = ua2

@@ -18,7 +18,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from .normal import FTINY, PI, NormDat, perpendicular
+from .aniso import orientation_axes
+from .normal import FTINY, PI, NormDat
 
 # Radiance's default RGB primaries' luminance weights (color.h CIE_rf, CIE_gf, CIE_bf): pbright
 CIE_RGB = wp.constant(wp.vec3(0.265074126, 0.670114631, 0.064811243))
@@ -55,23 +56,16 @@ def ashik_setup(mcolor: wp.vec3, scolor_in: wp.vec3, u_power: float, v_power: fl
             nd.rblt = 1                     # below -st: folded into the ambient
         fres = schlick_fres(nd.pdot)
         nd.scolor = scolor_in + (wp.vec3(1.0) - scolor_in) * fres
-    # getacoords_as: v = pnorm x u, u = v x pnorm; an orientation along the normal (or one that could not
-    # be computed) takes a perpendicular and the harmonic mean of the powers (rpict also warns, if they differ)
+    # getacoords_as: along the normal, a perpendicular and the harmonic mean of the powers (rpict also
+    # warns, if they differ)
     up = u_power
     vp = v_power
-    u = uvec
-    if not (wp.isfinite(u[0]) and wp.isfinite(u[1]) and wp.isfinite(u[2])):
-        u = wp.vec3(0.0)
+    ax = orientation_axes(pnorm, uvec)
+    u = wp.vec3(ax[0], ax[1], ax[2])
     v = wp.cross(pnorm, u)
-    lv = wp.length(v)
-    if lv == 0.0:
-        u = perpendicular(pnorm)
-        v = wp.cross(pnorm, u)
+    if ax[3] != 0.0:
         up = 2.0 / (1.0 / (up + 1.0e-5) + 1.0 / (vp + 1.0e-5))
         vp = up
-    else:
-        v = v / lv
-        u = wp.cross(v, pnorm)
     nd.u = u
     nd.v = v
     nd.alpha2 = up
