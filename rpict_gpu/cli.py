@@ -396,8 +396,9 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         if result.cache_stats is not None:
             for line in result.cache_stats.lines():
                 sys.stderr.write(f"{PROGNAME}: {line}\n")
+            infilled = int(np.count_nonzero(result.uncovered)) if result.uncovered is not None else 0
             sys.stderr.write(f"{PROGNAME}: final gather: {result.gathered} hemispheres where no record covers "
-                             f"({100 * result.gathered / max(1, xres * yres):.1f}% of the pixels)\n")
+                             f"({100 * infilled / max(1, xres * yres):.1f}% of the pixels)\n")
         elif opts.ab > 0:
             sys.stderr.write(f"{PROGNAME}: {result.gathered} hemispheres sampled at the pixels (-aa 0)\n")
     return 0, result.records

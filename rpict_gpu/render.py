@@ -921,11 +921,11 @@ def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width:
             accum.zero_()
             try:
                 nq = min(int(q.count.numpy()[0]), q.capacity)
-                gathered += nq
-                if nq:                       # where the pixels' own paths asked (the infill, with the cache)
-                    own = q.parent.numpy()[:nq] < 0
-                    np.add.at(uncovered.reshape(-1), y0 * width + q.pix.numpy()[:nq][own], 1)
+                own_pix = q.pix.numpy()[:nq][q.parent.numpy()[:nq] < 0] if nq else None
                 hemis.run(compiled.gpu, opts, cache, accum, counter, max_waves=opts.ambounce + 1)
+                gathered += nq               # (counted once the band went through: not again on a retry)
+                if nq:                       # where the pixels' own paths asked (the infill, with the cache)
+                    np.add.at(uncovered.reshape(-1), y0 * width + own_pix, 1)
                 break
             except Overflow:                 # more hemispheres than room: again, with more room
                 counter.assign(np.array([rays_before], dtype=np.int64))

@@ -35,6 +35,7 @@ from .records import make_records
 
 MAX_CANDIDATES_PER_CLUSTER = 64
 REFINE_PASSES = 8           # -au refinement passes per level at the most
+REFINE_MIN_PASS = 4096      # records a refinement pass may add: 8 x -ac, and at least this many
 COVERAGE_SAMPLE = 65536     # query points per level tested for coverage (half measured)
 PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
@@ -259,10 +260,13 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             break
         # enough new records to cover the uncovered points at the last pass's rate (records made where
         # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
-        # 8 x -ac a pass and one per uncovered placement point
+        # refine_per_pass(-ac) and one per uncovered placement point
         want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
-        kn = int(min(len(upos), 8 * k, max(64, math.ceil(want))))
-        if kn < len(upos):
+        kn = int(min(len(upos), refine_per_pass(k), max(64, math.ceil(want))))
+        if 4 * kn >= len(upos):
+            # nearly a record per point: a random choice of them does as well as clustering
+            upos, unrm = _subset(upos, unrm, kn, 300 + 31 * lv + refine)
+        elif kn < len(upos):
             # k-means is brute force (points x clusters): among a random subset where there are many
             upos, unrm = _subset(upos, unrm, max(2 * kn, COVERAGE_SAMPLE), 200 + 31 * lv + refine)
             cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
@@ -276,6 +280,12 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if made == 0:
             break                                   # no record could be made there
     return hemis, uncovered
+
+
+def refine_per_pass(k: int) -> int:
+    """The records one -au pass may add to a level: 8 x -ac, at least REFINE_MIN_PASS (a small -ac must not
+    bound the coverage: that is what -au is for)."""
+    return max(8 * k, REFINE_MIN_PASS)
 
 
 def max_levels(ab: int, lr: int, lw: float) -> int:
@@ -350,7 +360,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     levels = max_levels(int(ropts.ab), int(ropts.lr), float(ropts.lw))
     stats.levels = levels
     k = int(ropts.ac)
-    store = RecordStore(max(1, levels * k * (2 + 8 * REFINE_PASSES)) + (0 if preload is None else len(preload["val"])),
+    store = RecordStore(max(1, levels * (2 * k + REFINE_PASSES * refine_per_pass(k)))
+                        + (0 if preload is None else len(preload["val"])),
                         aa, minarad, device)
     if levels == 0:
         return store, stats
