@@ -133,7 +133,7 @@ class MaterialTable:
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
                     if _KIND[name] in ORIENTED:
-                        funcrow = self._orientation(scene, src_obj, reals)
+                        funcrow = self._orientation(scene, src_obj, reals, _KIND[name] in ANISOTROPIC)
                     if _KIND[name] == MAT_BRTDF:
                         funcrow = self._brtd(scene, src_obj, reals)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
@@ -206,12 +206,12 @@ class MaterialTable:
         self.clips[idx] = rows
         self.alt[idx] = first
 
-    def _orientation(self, scene: Scene, m: int, reals) -> int:
+    def _orientation(self, scene: Scene, m: int, reals, rough: bool) -> int:
         """The pattern row that evaluates an anisotropic material's ux uy uz (aniso.c getacoords: getfunc's
         three expressions and its forward transform; ashikhmin.c getacoords_as the same); m_aniso's argument
-        checks (ashik2 has none beyond its count)."""
+        checks where ``rough`` (its two roughnesses; ashik2 has no check beyond its count)."""
         from .patterns.table import ORIENTATION
-        if ot.OTYPES[int(scene.otype[m])] != "ashik2" and (reals[4] <= FTINY or reals[5] <= FTINY):
+        if rough and (reals[4] <= FTINY or reals[5] <= FTINY):
             raise RadError(f"{scene.describe(m)}: roughness too small", scene.where(m))
         return self.patterns.row(scene, m, ORIENTATION)
 

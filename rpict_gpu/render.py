@@ -536,14 +536,16 @@ def make_kernel(features: frozenset) -> list:
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
             nd = NormDat()
-            if wp.static(has_aniso):
-                if is_aniso != 0:                       # m_aniso, its orientation from the flipped surface
+            uvec = wp.vec3(0.0)
+            if wp.static(has_aniso or has_ashik):
+                if is_aniso != 0 or is_ashik != 0:      # the orientation, from the flipped surface (one call site)
                     uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
+            if wp.static(has_aniso):
+                if is_aniso != 0:                       # m_aniso
                     nd = aniso_setup(int(kind == MAT_METAL2), mcolor, spec, rough, scene.mat_vrough[m], a6, a7,
                                      snorm, sdot, d, pn, pert, h.flat, opts.st, uvec)
             if wp.static(has_ashik):
                 if is_ashik != 0:                       # m_ashikhmin, oriented as m_aniso
-                    uvec = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod)
                     nd = ashik_setup(mcolor, scene.mat_color2[m], rough, scene.mat_vrough[m], snorm, sdot, d, pn,
                                      opts.st, uvec)
             if wp.static(has_brdf):

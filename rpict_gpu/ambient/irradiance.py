@@ -36,8 +36,9 @@ from .records import make_records
 MAX_CANDIDATES_PER_CLUSTER = 64
 REFINE_PASSES = 8           # -au refinement passes per level at the most
 REFINE_MIN_PASS = 4096      # records a refinement pass may add: 8 x -ac, and at least this many
-COVERAGE_SAMPLE = 65536     # query points per level tested for coverage (half measured)
+COVERAGE_SAMPLE = 65536     # twice the most lookup points per level on which -au measures coverage
 PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records
+KMEANS_POINTS = 65536       # points a refinement pass clusters at the most (k-means is points x clusters)
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
 
@@ -268,7 +269,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             upos, unrm = _subset(upos, unrm, kn, 300 + 31 * lv + refine)
         elif kn < len(upos):
             # k-means is brute force (points x clusters): among a random subset where there are many
-            upos, unrm = _subset(upos, unrm, max(2 * kn, COVERAGE_SAMPLE), 200 + 31 * lv + refine)
+            upos, unrm = _subset(upos, unrm, max(2 * kn, KMEANS_POINTS), 200 + 31 * lv + refine)
             cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
                         len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
             upos, unrm = upos[cl.chosen], unrm[cl.chosen]
