@@ -37,6 +37,7 @@ HONOURED = {
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
     "-af", "-ao", "-S",
+    "-me", "-ma", "-mg", "-ms",     # a global medium (-mg and -ms act only in mist, which rpict-gpu warns of)
 }
 # accepted with a warning of their own
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -231,6 +232,8 @@ def run(argv: list[str]) -> int:
     g.ds, g.dj, g.dv, g.bv = float(opts.ds), float(opts.dj), int(opts.dv), int(opts.bv)
     g.st, g.ss, g.lr, g.lw = float(opts.st), float(opts.ss), int(opts.lr), float(opts.lw)
     g.av = wp.vec3(*map(float, opts.av))
+    g.me = wp.vec3(*map(float, opts.me))
+    g.ma = wp.vec3(*map(float, opts.ma))
     g.pj = float(opts.pj)
     g.irrad = int(opts.i)
     g.pd = float(opts.pd)
@@ -343,7 +346,8 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
-                     make_source_ray_kernel(compiled.features), bool(opts.bv))
+                     make_source_ray_kernel(compiled.features), bool(opts.bv),
+                     cext=[e * (1.0 - a) for e, a in zip(opts.me, opts.ma)])     # a shadow ray's medium
     t_render = time.time()
     xyz = opts.out_prims == "XYZ"
     if xyz:

@@ -29,6 +29,7 @@ from .materials.ashikhmin import dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
+from .medium import NO_MEDIUM, ShadowMedium, extinction_factor
 from .trace import FHUGE, Hit, surface_offset
 
 MAXSPART = 64
@@ -196,7 +197,7 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
-                has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False):
+                has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -204,23 +205,25 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``;
     ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py);
     ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them; ``has_ashik``:
-    ashik2 (dirashik)."""
+    ashik2 (dirashik); ``has_medium``: the global medium of -me, which absorbs shadow rays (medium.py)."""
+    has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
                              mix_coefficient)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
-                    bv: int, s: int, clip0: int, inside0: int) -> ShadowPath:
+                    bv: int, s: int, clip0: int, inside0: int, smed: ShadowMedium) -> ShadowPath:
         """Where a shadow ray reaches object ``src_obj`` (or, ``distant``, leaves the scene within source
         s's solid angle), and what of it is left: 0 if blocked, else the product of the transmissions of
-        what it passes.  A dielectric refracts it (m_dielectric), so it may then miss its source."""
+        what it passes and of the media it crosses (``smed``).  A dielectric refracts it (m_dielectric), so
+        it may then miss its source."""
         sp = ShadowPath()
         sp.trans = wp.vec3(0.0)
         o = org
         d = d_in
         t = wp.vec3(1.0)
-        cext = wp.vec3(0.0)
+        cext = smed.cext
         bent = int(0)
         reached = int(0)                     # the source, and where (for its patterns)
         sp.n = -d_in
@@ -230,17 +233,19 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         inside = inside0
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
+            if wp.static(has_media):
+                if wp.max(cext) > NO_MEDIUM:            # rayparticipate (all the way out on a miss)
+                    rot = FHUGE
+                    if h.hit != 0:
+                        rot = h.t
+                    t = wp.cw_mul(t, extinction_factor(cext, rot))
             if h.hit == 0:
-                if distant != 0 and wp.max(cext) <= 0.0:
+                if distant != 0 and wp.max(t) > 0.0:
                     if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
                         reached = 1
                         sp.n = -d
                         sp.p = o
                 break
-            if wp.static(has_dielectric):
-                if wp.max(cext) > 0.0:
-                    t = wp.cw_mul(t, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
-                                             wp.exp(-cext[2] * h.t)))
             if h.obj == src_obj:
                 reached = 1
                 sp.n = h.normal
@@ -267,7 +272,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                         dpat = material_pattern(scene, h.mat, h.inst, d, h.normal, o + d * h.t, h.t,
                                                 -wp.dot(d, h.normal))
                     md = media(int(scene.mat_kind[h.mat] == MAT_INTERFACE), dsp.entering,
-                               wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext)
+                               wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext,
+                               smed.outside)
                     t = reabsorb(t, cext, md.before, h.t) * dsp.trans
                     cext = md.after
                     ph = o + d * h.t
@@ -291,7 +297,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
 
     @wp.func
     def source_seen(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, s: int, bv: int, clip0: int,
-                    inside0: int) -> wp.vec3:
+                    inside0: int, smed: ShadowMedium) -> wp.vec3:
         """What of source s a shadow ray from org in direction d_in sees.  A virtual source's ray must
         reach the mirror that made it, where it is reflected (srcvalue, m_mirror: the mirror's colour and
         patterns, its textures ignored) toward the source that one relays, to -dr mirrors."""
@@ -305,7 +311,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             for _ in range(MAXRELAY):
                 if scene.src_next[src] < 0:
                     break
-                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside)
+                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside, smed)
                 if wp.max(seg.trans) <= 0.0:
                     return wp.vec3(0.0)
                 rod = -wp.dot(seg.d, seg.n)
@@ -322,7 +328,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 inside = seg.inside
                 src = scene.src_next[src]
         sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src,
-                         clip, inside)
+                         clip, inside, smed)
         t = wp.cw_mul(f, sp.trans)
         if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
             if wp.max(t) > 0.0:
@@ -335,7 +341,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float) -> wp.vec4:
+                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
+                     smed: ShadowMedium) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
         (value, number of shadow rays traced).  org is off the surface by off, on the ray's side."""
         kind = scene.src_kind[s]
@@ -414,15 +421,16 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
             o = org - nd.ron * (2.0 * off)
-        vis = source_seen(scene, o, d, s, bv, clip, inside)
+        vis = source_seen(scene, o, d, s, bv, clip, inside, smed)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)
 
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
-               ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float) -> wp.vec4:
+               ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float,
+               smed: ShadowMedium) -> wp.vec4:
         """Direct light at org, a point off the surface by off (trace.surface_offset) on the ray's side:
-        (value, number of shadow rays), for a ray of antimatter state (clip, inside)."""
+        (value, number of shadow rays), for a ray of antimatter state (clip, inside) in medium smed."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
@@ -459,7 +467,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv, clip, inside, off)
+                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed)
                 continue
             path = int(0)
             depth = int(0)
@@ -476,7 +484,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv, clip, inside, off)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

@@ -4,7 +4,7 @@ explicit stack that holds the rays still to trace.
 
 A ray's state on the stack is one row of 16 floats (19 in scenes with antimatter or mixtures of materials): origin, direction,
 coefficient (the product of ``rcoef`` down the tree), the medium's
-extinction, weight (``rweight``), level (``rlvl``), whether light sources are
+extinction and whether it scatters (medium.py), weight (``rweight``), level (``rlvl``), whether light sources are
 black to it (an ambient or rough-specular ancestor: source.c
 ``badcomponent``), its ambient depth (ambient.c's ``rdepth``), its
 antimatter state (m_clip.c: the clipped materials' bits, ``clipset``, and the
@@ -42,6 +42,8 @@ class OptsGPU:
     lr: int         # -lr (maxdepth)
     lw: float       # -lw (minweight)
     av: wp.vec3     # -av (ambval)
+    me: wp.vec3     # -me (cextinction): the global medium's extinction per unit length
+    ma: wp.vec3     # -ma (salbedo): its scattering albedo
     pj: float       # -pj
     irrad: int      # -i
     pd: float       # -pd
@@ -91,10 +93,11 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 
 
 @wp.func
-def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
-            adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
+def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, scatters: int, w: float, lvl: int,
+            black_src: int, adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
     """A pending ray as a stack row (for a scene without antimatter or mixtures of materials: the last
-    three are 0 there and not kept)."""
+    three are 0 there and not kept).  ``scatters``: its medium is the global one, whose albedo (-ma)
+    scatters -av into it (medium.py); kept with black_src, as black_src + 2 scatters."""
     r = RayRow()
     for j in range(3):
         r[j] = org[j]
@@ -103,16 +106,16 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lv
         r[9 + j] = cext[j]
     r[12] = w
     r[13] = float(lvl)
-    r[14] = float(black_src)
+    r[14] = float(black_src + 2 * scatters)
     r[15] = float(adepth)
     return r
 
 
 @wp.func
-def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, w: float, lvl: int, black_src: int,
-                 adepth: int, clip: int, inside: int, mixsel: int) -> RayRowClip:
+def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, scatters: int, w: float, lvl: int,
+                 black_src: int, adepth: int, clip: int, inside: int, mixsel: int) -> RayRowClip:
     """A pending ray as a stack row, with its antimatter and mixture state."""
-    base = ray_row(org, d, coef, cext, w, lvl, black_src, adepth, clip, inside, mixsel)
+    base = ray_row(org, d, coef, cext, scatters, w, lvl, black_src, adepth, clip, inside, mixsel)
     r = RayRowClip()
     for j in range(ROWLEN):
         r[j] = base[j]
@@ -140,6 +143,16 @@ def row_coef(r: Any) -> wp.vec3:
 @wp.func
 def row_cext(r: Any) -> wp.vec3:
     return wp.vec3(r[9], r[10], r[11])
+
+
+@wp.func
+def row_black(r: Any) -> int:
+    return int(r[14]) & 1
+
+
+@wp.func
+def row_scatters(r: Any) -> int:
+    return int(r[14]) >> 1
 
 
 @wp.func

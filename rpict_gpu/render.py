@@ -47,8 +47,9 @@ from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
-from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_cext,
-                      row_coef, row_dir, row_org, stack_rows, stack_rows_clip)
+from .medium import NO_MEDIUM, ShadowMedium, extinction_factor, shadow_extinction, spawn_weight
+from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
+                      row_cext, row_coef, row_dir, row_org, row_scatters, stack_rows, stack_rows_clip)
 from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
 from .patterns.table import program_for
 from .trace import FHUGE, Hit, distant_hit, make_intersect, surface_offset
@@ -123,6 +124,8 @@ def make_kernel(features: frozenset) -> list:
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
+    has_medium = "medium" in features                  # the global medium of -me (medium.py)
+    has_media = has_dielectric or has_medium           # rays carry an extinction
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
     has_clip = "antimatter" in features
@@ -150,7 +153,7 @@ def make_kernel(features: frozenset) -> list:
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
-                         has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik)
+                         has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium)
 
     @wp.func
     def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:
@@ -213,6 +216,12 @@ def make_kernel(features: frozenset) -> list:
             tmax = rmax
         st = new_stack()                   # rays still to trace: an explicit stack
         cext = wp.vec3(0.0)                # the medium's extinction along this ray
+        scatters = int(0)                  # and whether it scatters -av into it (the global medium's -ma)
+        outside = wp.vec3(0.0)             # the global medium, entered on leaving a dielectric
+        if wp.static(has_medium):
+            cext = opts.me
+            scatters = int(1)
+            outside = opts.me
         sp = int(0)
         end_path = int(0)
         for step in range(512):
@@ -227,7 +236,8 @@ def make_kernel(features: frozenset) -> list:
                 cext = row_cext(row)
                 rweight = row[12]
                 rlvl = int(row[13])
-                black_src = int(row[14])
+                black_src = row_black(row)
+                scatters = row_scatters(row)
                 adepth = int(row[15])
                 if wp.static(has_state):
                     clip = int(row[16])
@@ -239,13 +249,25 @@ def make_kernel(features: frozenset) -> list:
             coef_in = coef                              # (before this segment's absorption: a mixture's
             h = intersect(scene, org, d, scene.eps, tmax)  # background side traces it again)
             nrays = nrays + 1
-            if wp.static(has_dielectric):
-                if wp.max(cext) > 0.0:                  # rayparticipate: absorption on the way
-                    if h.hit == 0:
+            w_spawn = rweight                           # the weight rayorigin starts the rays it spawns from
+            insc = wp.vec3(0.0)                         # this segment's in-scatter, added to color
+            if wp.static(has_media):
+                if wp.max(cext) > NO_MEDIUM:            # rayparticipate, over the segment (all of it on a miss)
+                    rot = FHUGE
+                    if h.hit != 0:
+                        rot = h.t
+                    ce = extinction_factor(cext, rot)
+                    if wp.static(has_medium):
+                        if scatters != 0:               # ambient in-scatter
+                            insc = wp.cw_mul(coef, wp.cw_mul(wp.cw_mul(opts.ma, opts.av), wp.vec3(1.0) - ce))
+                            color = color + insc
+                    coef = wp.cw_mul(coef, ce)
+                    w_spawn = rweight * spawn_weight(cext, rot)
+                    if h.hit == 0 and wp.max(ce) <= 0.0:
+                        if depth < 0.0:
+                            depth = FHUGE
                         end_path = 1
                         continue
-                    coef = wp.cw_mul(coef, wp.vec3(wp.exp(-cext[0] * h.t), wp.exp(-cext[1] * h.t),
-                                                   wp.exp(-cext[2] * h.t)))
             if h.hit == 0:
                 if wp.static(has_distant):
                     i = distant_hit(scene, d)
@@ -279,6 +301,7 @@ def make_kernel(features: frozenset) -> list:
                         org = p
                         tmax = tmax - h.t
                         tacc = tacc + h.t
+                        rweight = w_spawn                   # (raytrans: a TRANS ray)
                         continue
                     if kind == MAT_CLIP:                # leaving the clipped region inside a clipped object:
                         m = scene.mat_alt[m]            # its surface, facing the ray (flipsurface)
@@ -303,13 +326,16 @@ def make_kernel(features: frozenset) -> list:
                             back = 1
                         elif c < 1.0 - FTINY:
                             if sp < STACK:
-                                st[sp] = new_row(org, d, coef_in * (1.0 - c), cext, rweight * (1.0 - c), rlvl,
-                                                 black_src, adepth, clip, inside,
+                                st[sp] = new_row(org, d, coef_in * (1.0 - c), cext, scatters, rweight * (1.0 - c),
+                                                 rlvl, black_src, adepth, clip, inside,
                                                  ((level + 1) << 8) | bits | (1 << level))
                                 sp = sp + 1
                             coef = coef * c
                             coef_in = coef_in * c
                             rweight = rweight * c
+                            w_spawn = w_spawn * c
+                            color = color - insc * (1.0 - c)    # the background's trace adds its own share
+                            insc = insc * c
                     bits = bits | (back << level)
                     if back != 0:
                         m = scene.mat_alt2[m]
@@ -353,6 +379,7 @@ def make_kernel(features: frozenset) -> list:
                 org = p
                 tmax = tmax - h.t
                 tacc = tacc + h.t
+                rweight = w_spawn                       # (raytrans: a TRANS ray)
                 continue
             pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
@@ -385,7 +412,7 @@ def make_kernel(features: frozenset) -> list:
                         end_path = 1
                         continue
                     mcol = wp.cw_mul(scene.mat_color[m], pcol)       # its colour times its patterns
-                    o = rayorigin(mcol, rweight, rlvl + 1, opts, rand_at(opts, 47, step, tid))
+                    o = rayorigin(mcol, w_spawn, rlvl + 1, opts, rand_at(opts, 47, step, tid))
                     if o.ok == 0:
                         end_path = 1
                         continue
@@ -412,22 +439,32 @@ def make_kernel(features: frozenset) -> list:
                             rn = raynormal(h.normal, ptex, d, rod)
                             dsp = dielectric_split_textured(h.normal, wp.vec3(rn[0], rn[1], rn[2]), rn[3], d,
                                                             scene.mat_spec[m])
-                    md = media(int(kind == MAT_INTERFACE), dsp.entering, wp.cw_mul(scene.mat_color[m], pcol),
-                               wp.cw_mul(scene.mat_color2[m], pcol), cext)     # both media's colours x patterns
+                    is_interface = int(kind == MAT_INTERFACE)
+                    md = media(is_interface, dsp.entering, wp.cw_mul(scene.mat_color[m], pcol),
+                               wp.cw_mul(scene.mat_color2[m], pcol), cext, outside)  # both media x patterns
                     coef = reabsorb(coef, cext, md.before, h.t)
                     cext = md.before
-                    o = rayorigin(wp.vec3(dsp.refl), rweight, rlvl + 1, opts, rand_at(opts, 13, step, tid))
+                    if dsp.entering == 0 or is_interface != 0:
+                        color = color - insc            # the segment was in the material's medium: albedo 0
+                        scatters = int(0)
+                    w_spawn = rweight
+                    if wp.static(has_media):
+                        w_spawn = rweight * spawn_weight(cext, h.t)
+                    o = rayorigin(wp.vec3(dsp.refl), w_spawn, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = new_row(p + dsp.dnorm * off, dsp.rdir, coef * (dsp.refl * o.scale),
-                                         cext, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
+                                         cext, scatters, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
-                    o = rayorigin(wp.vec3(dsp.trans), rweight, rlvl, opts, rand_at(opts, 17, step, tid))
+                    o = rayorigin(wp.vec3(dsp.trans), w_spawn, rlvl, opts, rand_at(opts, 17, step, tid))
                     if dsp.trans <= 0.0 or o.ok == 0:   # total internal reflection
                         end_path = 1
                         continue
                     coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
                     rweight = o.w
                     cext = md.after
+                    scatters = int(0)                   # leaving a dielectric: the global medium again
+                    if wp.static(has_medium):
+                        scatters = int(dsp.entering == 0 and is_interface == 0)
                     org = p - dsp.dnorm * off
                     d = dsp.tdir
                     tmax = FHUGE
@@ -457,14 +494,14 @@ def make_kernel(features: frozenset) -> list:
                     gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
                     gc.trans = wp.cw_mul(gc.trans, pcol)    # patterns change the transmission only
                     # the reflected ray waits on the stack (REFLECTED: one more level)
-                    o = rayorigin(gc.refl, rweight, rlvl + 1, opts, rand_at(opts, 19, step, tid))
+                    o = rayorigin(gc.refl, w_spawn, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
                         st[sp] = new_row(p + gn * off, wp.normalize(d + gnorm * (2.0 * gdot)),
-                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, o.w, rlvl + 1, black_src, adepth,
-                                         clip, inside, 0)
+                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, scatters, o.w, rlvl + 1,
+                                         black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
-                    o = rayorigin(gc.trans, rweight, rlvl, opts, rand_at(opts, 23, step, tid))
+                    o = rayorigin(gc.trans, w_spawn, rlvl, opts, rand_at(opts, 23, step, tid))
                     if wp.max(gc.trans) <= 0.0 or o.ok == 0:
                         end_path = 1
                         continue
@@ -607,26 +644,32 @@ def make_kernel(features: frozenset) -> list:
                                 n = int(nw[0])
                                 if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
                                     request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
-                                                       rweight, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
+                                                       w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
                                     sampled = 1
                                 elif n == 1:            # a single sample, followed here
                                     lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
-                                    o = rayorigin(ac, rweight, lvl, opts, rand_at(opts, 29 + side, step, tid))
+                                    o = rayorigin(ac, w_spawn, lvl, opts, rand_at(opts, 29 + side, step, tid))
                                     if o.ok != 0 and sp < STACK:
                                         rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
                                         st[sp] = new_row(p_hit + onrm * off, adir,
-                                                         wp.cw_mul(coef, ac) * o.scale, cext, o.w, lvl, 1, adepth + 1,
-                                                         clip, inside, 0)
+                                                         wp.cw_mul(coef, ac) * o.scale, cext, scatters, o.w, lvl, 1,
+                                                         adepth + 1, clip, inside, 0)
                                         sp = sp + 1
                                         sampled = 1
                     if sampled == 0:                    # dumbamb: the constant -av
                         color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY) and opts.ambmode != AMB_SEEDS:
+                    smed = ShadowMedium()               # what the shadow rays are absorbed by
+                    smed.cext = cext
+                    if wp.static(has_medium):
+                        smed.outside = shadow_extinction(opts.me, opts.ma)
+                        if scatters != 0:
+                            smed.cext = smed.outside
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv, clip, inside, off)
+                                  opts.bv, clip, inside, off, smed)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
@@ -705,15 +748,15 @@ def make_kernel(features: frozenset) -> list:
                         corg = torg
                         child_black = tblack
                     else:                               # both: the transmitted one waits
-                        o = rayorigin(tcoef, rweight, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
+                        o = rayorigin(tcoef, w_spawn, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
                         if sp < STACK and o.ok != 0:
-                            st[sp] = new_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, o.w,
+                            st[sp] = new_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, scatters, o.w,
                                              rlvl + tinc, tblack, adepth, clip, inside, 0)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
                 end_path = 1
                 continue
-            o = rayorigin(ccoef, rweight, clvl, opts, rand_at(opts, 43, step, tid))
+            o = rayorigin(ccoef, w_spawn, clvl, opts, rand_at(opts, 43, step, tid))
             if o.ok == 0:
                 end_path = 1
                 continue
@@ -784,8 +827,10 @@ class RenderResult:
 
 def render_features(compiled, opts: OptsGPU) -> frozenset:
     """The feature set of the kernels a render needs: the scene's, whether
-    ambient bounces are computed, and whether through the cache."""
+    there is a global medium, whether ambient bounces are computed, and whether through the cache."""
     f = compiled.features
+    if max(opts.me) > NO_MEDIUM:            # rayparticipate: -me, a global medium
+        f = f | {"medium"}
     if opts.ambounce > 0 and opts.ambdiv > 0:
         f = f | {"ambient"}
         if opts.ambacc > FTINY:

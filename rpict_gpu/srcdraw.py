@@ -24,6 +24,7 @@ from radparse.view import VL_GOOD, View, viewloc
 from .camera import ViewGPU, viewray
 from .compile import MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
 from .materials.antimatter import shadow_antimatter
+from .medium import NO_MEDIUM, extinction_factor
 from .trace import FHUGE, distant_hit
 
 FTINY = 1e-6
@@ -171,8 +172,9 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
     ``has_mirror_patterns``) toward the sources they relay; ``has_clip``: antimatter (materials/antimatter.py)."""
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
-                    src: wp.array(dtype=wp.int32), bv: int, out: wp.array(dtype=wp.vec3)):
-        """One SHADOW ray per covered pixel, aimed at its source (rayvalue)."""
+                    src: wp.array(dtype=wp.int32), bv: int, cext: wp.vec3, out: wp.array(dtype=wp.vec3)):
+        """One SHADOW ray per covered pixel, aimed at its source (rayvalue), absorbed by the global
+        medium's ``cext`` (-me x (1 - -ma): rayparticipate)."""
         k = wp.tid()
         r = viewray(view, cx[k], cy[k])
         out[k] = wp.vec3(0.0)
@@ -189,6 +191,11 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
         inside = int(0)
         for _ in range(24):
             h = intersect(scene, o, d, scene.eps, tmax)
+            if wp.max(cext) > NO_MEDIUM:
+                rot = FHUGE
+                if h.hit != 0:
+                    rot = h.t
+                tr = wp.cw_mul(tr, extinction_factor(cext, rot))
             if h.hit == 0:
                 if wp.static(has_distant):
                     if scene.src_kind[s] == SRC_DISTANT and tmax >= FHUGE and scene.src_next[s] < 0:
@@ -251,9 +258,9 @@ def _bigdiff(c1, c2, md: float) -> bool:
 
 
 def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: View, view_gpu, psample: int,
-                 device, kernel, bv: bool = True) -> int:
+                 device, kernel, bv: bool = True, cext=(0.0, 0.0, 0.0)) -> int:
     """drawsources over the whole picture (rows top to bottom); returns the
-    number of pixels changed."""
+    number of pixels changed.  ``cext``: what the global medium absorbs of a shadow ray per unit length."""
     vres, hres = pixels.shape[:2]
     todo = []               # (row, col, w, source, cx, cy)
     from .compile import MAT_ILLUM
@@ -286,7 +293,8 @@ def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: V
     cy = wp.array(np.array(cols[5], np.float32), dtype=float, device=device)
     src = wp.array(np.array(cols[3], np.int32), dtype=wp.int32, device=device)
     out = wp.zeros(n, dtype=wp.vec3, device=device)
-    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, int(bv), out], device=device)
+    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, int(bv), wp.vec3(*map(float, cext)), out],
+              device=device)
     vals = out.numpy()
     changed = 0
     for (row, x, w, sn, _, _), L in zip(todo, vals):

@@ -126,9 +126,11 @@ class Media:
 
 
 @wp.func
-def media(interface: int, entering: int, color1: wp.vec3, color2: wp.vec3, current: wp.vec3) -> Media:
+def media(interface: int, entering: int, color1: wp.vec3, color2: wp.vec3, current: wp.vec3,
+          outside: wp.vec3) -> Media:
     """m_dielectric's media: dielectric's inside is color1, its outside the
-    ray's own (none here); interface's inside is color1, its outside color2."""
+    ray's own on the way in and the global medium (``outside``: -me's, 0 for none) on the way out;
+    interface's inside is color1, its outside color2."""
     md = Media()
     if entering != 0:
         md.after = extinction(color1)
@@ -137,7 +139,7 @@ def media(interface: int, entering: int, color1: wp.vec3, color2: wp.vec3, curre
             md.before = extinction(color2)
     else:
         md.before = extinction(color1)
-        md.after = wp.vec3(0.0)
+        md.after = outside
         if interface != 0:
             md.after = extinction(color2)
     return md
