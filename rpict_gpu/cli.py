@@ -30,7 +30,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 # Options whose meaning rpict-gpu reproduces.  -dt/-dc: every shadow ray is
 # traced (Radiance's estimate at -dt 0, the same expectation).
 HONOURED = {
-    "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dv", "-ss", "-st", "-av", "-lr",
+    "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dr", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
     "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
     "-vl", "-vf", "-e",
@@ -39,8 +39,9 @@ HONOURED = {
     "-af", "-ao", "-S",
     "-me", "-ma", "-mg", "-ms",     # a global medium (-mg and -ms act only in mist, which rpict-gpu warns of)
 }
-# accepted with a warning of their own
+# accepted with a warning of their own (-dp: where the scene has virtual sources)
 EVERY_PIXEL = {"-ps", "-pt"}
+PRETEST = {"-dp"}
 
 
 def _ambfile_writable(path: str) -> bool:
@@ -177,7 +178,7 @@ def run(argv: list[str]) -> int:
             sys.stderr = open(opts.e, "a")
         except OSError as err:
             return _fatal(f'cannot open error file "{opts.e}": {err.strerror}')
-    warn_unhonoured(opts, HONOURED | EVERY_PIXEL, progname=PROGNAME)
+    warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
     if opts.o is not None and opts.S <= 0 and os.path.exists(opts.o):

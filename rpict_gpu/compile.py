@@ -862,6 +862,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                                                                          for r in table.chains[i])}
         if textured:
             features.add("textures")
+        if MAT_GLASS in textured:
+            features.add("glass_textures")        # which change what shadow rays keep through glass
         if any(r["mix"] for r in patterns.rows):
             features.add("pattern_mix")
         if patterns.texts is not None:

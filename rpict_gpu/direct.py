@@ -101,14 +101,17 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
-                  mix_coefficient=None):
+                  mix_coefficient=None, raytexture=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
     expressions give what shadow rays keep; ``has_smooth``: meshes with normals, whose interpolated normal
-    sets glass's coefficients (o_mesh's perturbation; a texture's is not applied to shadow rays here);
-    ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are mixed."""
+    sets glass's coefficients (o_mesh's perturbation); ``raytexture`` (patterns.apply): where some glass
+    has a texture, whose perturbed normal sets its coefficients as m_glass's pdot (the shadow ray goes on
+    unbent); ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are
+    mixed."""
     has_brdf = brtd_value is not None
+    has_textures = raytexture is not None
     has_mixmat = mix_coefficient is not None
 
     @wp.func
@@ -153,21 +156,28 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
                 if bv == 0 and rod <= 0.0:
                     return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
                 gdot = wp.abs(rod)
+                gp = wp.vec3(0.0)                       # the normal's perturbation (r->pert)
+                gcol = wp.vec3(1.0)                     # and the patterns' colour (r->pcol)
+                if wp.static(has_textures):             # raytexture: both at once
+                    tx = raytexture(scene, m, h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t, h.t, rod)
+                    gp = tx.pert
+                    gcol = tx.col
+                elif wp.static(has_patterns):
+                    gcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
                 if wp.static(has_smooth):
                     if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
                         ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
                                           + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
-                        gn = h.normal
-                        gp = ni - h.normal
-                        if rod < 0.0:                   # flipsurface
-                            gn = -gn
-                            gp = -gp
-                        if wp.length_sq(gp) > 1.0e-12:
-                            gdot = raynormal(gn, gp, d, wp.abs(rod))[3]
+                        gp = gp + ni - h.normal
+                if wp.static(has_smooth or has_textures):
+                    gn = h.normal
+                    if rod < 0.0:                       # flipsurface
+                        gn = -gn
+                        gp = -gp
+                    if wp.length_sq(gp) > 1.0e-12:      # m_glass's pdot, from raynormal
+                        gdot = raynormal(gn, gp, d, wp.abs(rod))[3]
                 gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
-                if wp.static(has_patterns):             # m_glass: the coefficient times the patterns
-                    gc.trans = wp.cw_mul(gc.trans, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t,
-                                                                    h.t, rod))
+                gc.trans = wp.cw_mul(gc.trans, gcol)    # m_glass: the coefficient times the patterns
                 return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
 
@@ -197,7 +207,8 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: bool, material_pattern,
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
-                has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False):
+                has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
+                raytexture=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -205,11 +216,12 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ``has_virtual``: virtual sources (virtuals.py), relayed by mirrors, which ``has_mirror_patterns``;
     ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py);
     ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them; ``has_ashik``:
-    ashik2 (dirashik); ``has_medium``: the global medium of -me, which absorbs shadow rays (medium.py)."""
+    ashik2 (dirashik); ``has_medium``: the global medium of -me, which absorbs shadow rays (medium.py);
+    ``raytexture``: where some glass has a texture (make_transmit)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient)
+                             mix_coefficient, raytexture)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

@@ -93,11 +93,12 @@ def make_source_ray_kernel(features: frozenset):
     if key not in _kernels:
         from .srcdraw import make_shadow_kernel
         from .direct import make_transmit
-        pattern = _pattern_funcs_for(features)[0]
+        pattern, texture = _pattern_funcs_for(features)
         brtd = make_brtd_func(*_pattern_flags(features)) if "BRTDfunc" in features else None
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
                                  "smooth_normals" in features,
-                                 make_mix_func(*_pattern_flags(features)) if "mixture" in features else None)
+                                 make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
+                                 texture if "glass_textures" in features else None)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features)
@@ -153,7 +154,8 @@ def make_kernel(features: frozenset) -> list:
     direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
-                         has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium)
+                         has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
+                         raytexture if "glass_textures" in features else None)
 
     @wp.func
     def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:

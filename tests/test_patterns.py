@@ -426,6 +426,11 @@ def test_patterns_on_passing_and_bending_materials_match_rpict(case, tmp_path, m
     scene, view = PATTERNED_PASSING[case]
     ours, theirs = _pictures(scene, tmp_path, COMMON + view + ["-vu", "0", "0", "1"])
     _compare(ours, theirs)
+    if case == "textured glass and mirror":
+        # the floor behind the rippled pane is lit through it: its shadow rays keep m_glass's transmission at
+        # the perturbed normal (the unperturbed one gives an RMS error of 0.008 here)
+        ok, msg = radcompare.check(ours, theirs, rms=0.002)
+        assert ok, msg
 
 
 def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):

@@ -138,5 +138,6 @@ def test_pretest_option_warns(tmp_path):
     base = [sys.executable, "-m", "rpict_gpu", "-x", "8", "-y", "8", *view]
     p = subprocess.run([*base, "-dp", "256", "s.oct"], cwd=tmp_path, capture_output=True)
     assert p.returncode == 0 and p.stderr.count(b"-dp 256: virtual sources are not pretested") == 1
+    assert p.stderr.count(b"-dp") == 1                  # that warning only
     p = subprocess.run([*base, "s.oct"], cwd=tmp_path, capture_output=True)
     assert p.returncode == 0 and b"pretested" not in p.stderr
