@@ -299,6 +299,22 @@ def run(argv: list[str]) -> int:
     return 0
 
 
+def _material_warnings(opts, compiled_scenes) -> None:
+    """What the kernels flagged (SceneGPU.mat_warned), as rpict's objerror warnings, once per material for
+    the run (rpict repeats them at every hit): aniso.c getacoords' and ashikhmin.c getacoords_as' fallback
+    where the orientation vector lies along the normal."""
+    from .compile import MAT_ASHIK2
+    first = compiled_scenes[0]
+    done = first.__dict__.setdefault("_warned_rows", set())      # (the same rows on every device)
+    flagged = set()
+    for c in compiled_scenes:
+        flagged.update(int(r) for r in np.flatnonzero(c.gpu.mat_warned.numpy()[: len(c.material_names)]))
+    for row in sorted(flagged - done):
+        done.add(row)
+        what = "bad" if first.material_kinds[row] == MAT_ASHIK2 else "illegal"
+        _warn(opts, f"{what} orientation vector for {first.material_names[row]}")    # objerror
+
+
 def _frame_name(pattern: str, seq: int) -> str:
     """rpict's sprintf(pout, seq): the frame's file name."""
     try:
@@ -343,6 +359,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)
+    _material_warnings(opts, [compiled, *(c for c, _ in others)])
     if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources

@@ -75,6 +75,7 @@ class MaterialTable:
         self.chains: list[list[int]] = []       # each row's pattern rows (rpict_gpu.patterns.table)
         self.patterns = patterns
         self.modnames: list[str] = []           # each row's direct modifier (for -ai/-ae)
+        self.described: list[str] = []          # each row's material as objerror names it (its warnings)
         self.alt: dict[int, int] = {}           # illum row -> its alternate material row
         self.funcrow: dict[int, int] = {}       # the pattern row of a material's own expressions: plastic2's,
                                                 # metal2's, trans2's orientation; BRTDfunc's reflection (its
@@ -139,6 +140,7 @@ class MaterialTable:
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
+                    self.described.append(scene.describe(src_obj))
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
                     if _KIND[name] in ORIENTED or _KIND[name] == MAT_BRTDF:
@@ -279,6 +281,7 @@ class MaterialTable:
         self.rows.append((MAT_MIX, np.zeros(0), m))
         self.chains.append([])
         self.modnames.append(scene.names[start] if start >= 0 else scene.names[m])
+        self.described.append(scene.describe(m))
         self._cache[key if key is not None else (id(scene), start)] = idx
         self.funcrow[idx] = coef
         sides_rows = [self.of_modifier(scene, mm, tuple(pre or ())) if side is None else -1
@@ -519,6 +522,8 @@ class SceneGPU:
                                                # (its transmission the row after)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
+    mat_warned: wp.array(dtype=wp.int32)       # written by the kernels: a row's material met a case rpict
+                                               # warns of (WARN_ORIENTATION), read after the render
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; ashik2: the specular
                                                 # colour; BRTDfunc: the back's
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
@@ -574,6 +579,7 @@ class CompiledScene:
     material_kinds: list = field(default_factory=list)
     notices: list = field(default_factory=list)  # differences from rpict to warn about
     modifier_names: list = field(default_factory=list)  # each material row's direct modifier
+    material_names: list = field(default_factory=list)  # each material row's material, as objerror names it
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
     bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
 
@@ -1008,6 +1014,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_vrough = f1(vrough)
     g.mat_funcrow = i1(funcrow)
     g.mat_color3 = f3(color3)
+    g.mat_warned = wp.zeros(nm + 1, dtype=wp.int32, device=device)
     _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
@@ -1072,7 +1079,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     return CompiledScene(gpu=g, features=frozenset(features), keep=keep, ntriangles=len(indices),
                          unsupported=unsupported, cube_size=float(cube_size), sources=srcs, virtual_sources=vgeo,
                          material_kinds=[r[0] for r in table_rows], notices=notices,
-                         modifier_names=list(table.modnames), origin=origin,
+                         modifier_names=list(table.modnames), material_names=list(table.described),
+                         origin=origin,
                          bvh_seconds=bvh_seconds)
 
 

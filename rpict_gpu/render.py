@@ -587,6 +587,9 @@ def make_kernel(features: frozenset) -> list:
                 if is_ashik != 0:                       # m_ashikhmin, oriented as m_aniso
                     nd = ashik_setup(mcolor, scene.mat_color2[m], rough, scene.mat_vrough[m], snorm, sdot, d, pn,
                                      opts.st, uvec)
+            if wp.static(has_aniso or has_ashik):
+                if nd.badorient != 0:
+                    scene.mat_warned[m] = 1             # warned of once after the render (cli.py)
             if wp.static(has_brdf):
                 if is_brdf != 0:
                     # m_brdf: the side's diffuse reflectance and the diffuse transmittance times the patterns;

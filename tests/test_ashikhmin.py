@@ -137,3 +137,42 @@ def test_inst_scenes_ashikhmin_porsche_matches_rpict(tmp_path):
     car = (slice(24, 42), slice(25, 39))               # the car's pixels in this view
     assert theirs[car].mean() > 2 * theirs.mean()       # (it is there, and lit)
     radcompare.assert_matches(ours[car], theirs[car])
+
+
+ALONG_NORMAL = """
+void light bright 0 0 3 20 20 20
+bright sphere lamp 0 0 4 0 0 3 .2
+void plastic2 brushed 4 0 0 1 . 0 6 .5 .5 .5 .05 .05 .2
+void ashik2 shiny 4 0 0 1 . 0 8 .5 .5 .5 .3 .3 .3 10 200
+void plastic2 round 4 0 0 1 . 0 6 .5 .5 .5 .05 .1 .1
+void ashik2 even 4 0 0 1 . 0 8 .5 .5 .5 .3 .3 .3 50 50.05
+brushed polygon floor 0 0 12 -2 -2 0  0 -2 0  0 2 0  -2 2 0
+shiny polygon floor2 0 0 12 0 -2 0  2 -2 0  2 2 0  0 2 0
+round polygon wall 0 0 12 -2 2 0  2 2 0  2 2 2  -2 2 2
+even polygon floor3 0 0 12 -2 -2 -.01  2 -2 -.01  2 -4 -.01  -2 -4 -.01
+"""
+
+
+def test_orientation_along_the_normal_warns_as_rpict(tmp_path):
+    """An orientation vector along the surface normal where the two roughnesses (powers) differ: rpict warns
+    at every such hit, "illegal orientation vector" for plastic2 (getacoords) and "bad orientation vector"
+    for ashik2 (getacoords_as); rpict-gpu names the same materials, once each.  Not where the axis is
+    well defined (the wall) or the roughnesses agree (the last floor)."""
+    import subprocess
+    import sys
+    (tmp_path / "s.rad").write_text(ALONG_NORMAL)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
+    args = ["-vp", "0", "-4", "2", "-vd", "0", "1", "-.5", "-vu", "0", "0", "1", "-x", "32", "-y", "32"]
+
+    def warnings(cmd):
+        p = subprocess.run([*cmd, *args, "s.oct"], cwd=tmp_path, capture_output=True)
+        assert p.returncode == 0
+        lines = p.stderr.decode().splitlines()
+        return [line.split(": warning - ", 1)[1] for line in lines if ": warning - " in line]
+
+    theirs = warnings(["rpict"])
+    ours = warnings([sys.executable, "-m", "rpict_gpu"])
+    assert len(theirs) > 10 and set(theirs) == {'illegal orientation vector for plastic2 "brushed"',
+                                                 'bad orientation vector for ashik2 "shiny"'}
+    assert sorted(ours) == sorted(set(theirs))
+    assert warnings([sys.executable, "-m", "rpict_gpu", "-w-"]) == []

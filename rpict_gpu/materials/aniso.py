@@ -87,6 +87,7 @@ def aniso_setup(is_metal: int, mcolor: wp.vec3, rspec: float, u_alpha: float, v_
     u = wp.vec3(ax[0], ax[1], ax[2])
     v = wp.cross(pnorm, u)
     if ax[3] != 0.0:
+        nd.badorient = int(wp.abs(u_alpha - v_alpha) > 0.001)      # getacoords: "illegal orientation vector"
         ua2 = 0.5 * (ua2 + va2)
         va2 = ua2
     nd.u = u

@@ -64,6 +64,7 @@ def ashik_setup(mcolor: wp.vec3, scolor_in: wp.vec3, u_power: float, v_power: fl
     u = wp.vec3(ax[0], ax[1], ax[2])
     v = wp.cross(pnorm, u)
     if ax[3] != 0.0:
+        nd.badorient = int(wp.abs(up - vp) > 0.1)                   # getacoords_as: "bad orientation vector"
         up = 2.0 / (1.0 / (up + 1.0e-5) + 1.0 / (vp + 1.0e-5))
         vp = up
     nd.u = u
