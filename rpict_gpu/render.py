@@ -188,12 +188,13 @@ def make_kernel(features: frozenset) -> list:
     @wp.func
     def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
-                   pix: int, slot: int) -> PathResult:
+                   pix: int, slot: int, cext0: wp.vec3, scatters0: int) -> PathResult:
         """Radiance's value of one ray (times ``coef0``), its first hit
         distance and the number of rays it traced.  ``base`` is the
         coefficient from the pixel to this ray, for the hemispheres it
         requests (``q``) for pixel ``pix``, from the hemisphere stratum
-        ``slot`` (-1 for a pixel's own path)."""
+        ``slot`` (-1 for a pixel's own path).  It starts in the medium of extinction ``cext0``, the
+        global one (-ma scatters in it) where ``scatters0``."""
         org = org0
         d = dir0
         coef = coef0
@@ -220,9 +221,10 @@ def make_kernel(features: frozenset) -> list:
         cext = wp.vec3(0.0)                # the medium's extinction along this ray
         scatters = int(0)                  # and whether it scatters -av into it (the global medium's -ma)
         outside = wp.vec3(0.0)             # the global medium, entered on leaving a dielectric
+        if wp.static(has_media):
+            cext = cext0
         if wp.static(has_medium):
-            cext = opts.me
-            scatters = int(1)
+            scatters = scatters0
             outside = opts.me
         sp = int(0)
         end_path = int(0)
@@ -640,7 +642,8 @@ def make_kernel(features: frozenset) -> list:
                             onrm = pn * sgn
                             if wp.static(has_cache):
                                 a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, snorm * sgn, ac,
-                                                    coef, base, rweight, rlvl, adepth, side, pix, slot)
+                                                    coef, base, rweight, rlvl, adepth, side, pix, slot, cext,
+                                                    scatters)
                                 sampled = int(a4[3])
                                 if sampled == 1:            # the records' value
                                     color = color + wp.cw_mul(coef, wp.cw_mul(ac, wp.vec3(a4[0], a4[1], a4[2])))
@@ -649,7 +652,8 @@ def make_kernel(features: frozenset) -> list:
                                 n = int(nw[0])
                                 if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
                                     request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
-                                                       w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot)
+                                                       w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot,
+                                                       cext, scatters)
                                     sampled = 1
                                 elif n == 1:            # a single sample, followed here
                                     lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
@@ -791,7 +795,8 @@ def make_kernel(features: frozenset) -> list:
             sint = wp.sqrt(wp.max(0.0, 1.0 - cost * cost))
             phi = 2.0 * PI * (float(j) + 0.5) / float(az)
             d = wp.vec3(sint * wp.cos(phi), sint * wp.sin(phi), cost)
-            res_ = trace_path(scene, opts, cache, q, view.vp, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1)
+            res_ = trace_path(scene, opts, cache, q, view.vp, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1, opts.me,
+                              int(has_medium))
             wp.atomic_add(nrays, 0, wp.int64(res_.nrays))
             return
         px = tid % width
@@ -807,7 +812,8 @@ def make_kernel(features: frozenset) -> list:
             return
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
-        res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1)
+        res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1,
+                         opts.me, int(has_medium))
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))
 

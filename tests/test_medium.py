@@ -91,3 +91,33 @@ def test_fog_through_the_ambient_cache_matches_rpict(room):
     radcompare.assert_matches(ours, theirs, mean_tol=0.05, per_pixel=False)
     ab0 = rpict(room, VIEW + ["-x", "80", "-y", "60", "-ab", "0"] + FOG + AV)
     assert abs(theirs.mean() / ab0.mean() - 1) > 0.1
+
+
+POOL = """
+void plastic tile 0 0 5 .7 .75 .8 0 0
+void light bright 0 0 3 80 80 80
+bright sphere lamp 0 0 4 0 .5 3 .3
+void dielectric water 0 0 5 .6 .8 .85 1.33 0
+!genbox water pool 4 4 1.5 | xform -t -2 -2 -1.5
+tile polygon pool_floor 0 0 12 -1.9 -1.9 -1  1.9 -1.9 -1  1.9 1.9 -1  -1.9 1.9 -1
+tile polygon wall_n 0 0 12 -1.9 1.9 -1  1.9 1.9 -1  1.9 1.9 -.05  -1.9 1.9 -.05
+tile polygon wall_e 0 0 12 1.9 1.9 -1  1.9 -1.9 -1  1.9 -1.9 -.05  1.9 1.9 -.05
+tile polygon wall_w 0 0 12 -1.9 -1.9 -1  -1.9 1.9 -1  -1.9 1.9 -.05  -1.9 -1.9 -.05
+"""
+
+
+def test_hemisphere_rays_start_in_the_medium_of_their_surface(tmp_path):
+    """A pool: its floor and walls inside the water's volume.  The refracted lamp lights a patch of the
+    floor; the rest sees it only by the first bounce, whose rays cross the water from floor to wall and
+    never leave it (Radiance's ambient rays inherit r->cext, the water's): their absorption is in rpict's
+    picture.  Where the light is the bounce alone, the mean within 3% of rpict's (started outside the water,
+    as before, the red, which the water absorbs most, was 1.75x too bright there)."""
+    (tmp_path / "pool.rad").write_text(POOL)
+    (tmp_path / "room.oct").write_bytes(run(["oconv", "pool.rad"], cwd=tmp_path))
+    view = ["-vp", "0", "-3.5", "2.5", "-vd", "0", ".8", "-.6", "-vu", "0", "0", "1", "-vh", "60", "-vv", "45",
+            "-x", "80", "-y", "60", "-pj", "0"]
+    ours, theirs = rpict_and_ours(view + ["-ab", "1", "-aa", "0", "-ad", "512"], "room.oct", tmp_path)
+    bounce_only = (rpict(tmp_path, view + ["-ab", "0"]).max(-1) == 0) & (theirs.max(-1) > 0)
+    assert bounce_only.mean() > 0.2
+    m_ours, m_theirs = ours[bounce_only].mean(0), theirs[bounce_only].mean(0)
+    assert np.all(np.abs(m_ours - m_theirs) <= 0.03 * m_theirs), (m_ours, m_theirs)

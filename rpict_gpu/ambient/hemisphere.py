@@ -56,6 +56,8 @@ class AmbQueue:
     atyp: wp.array(dtype=int)           # RAMBIENT or TAMBIENT
     pix: wp.array(dtype=int)            # the pixel it adds to
     parent: wp.array(dtype=int)         # the stratum slot of the sample path that asked (-1: a pixel's path)
+    cext: wp.array(dtype=wp.vec3)       # the medium the sample rays start in (the asking ray's r->cext)
+    scat: wp.array(dtype=int)           # and whether it is the global one, whose -ma scatters (medium.py)
     count: wp.array(dtype=int)          # entries written (may exceed capacity: then rerun bigger)
     capacity: int
 
@@ -64,7 +66,8 @@ def new_queue(capacity: int, device) -> AmbQueue:
     q = AmbQueue()
     for name, dt in (("pos", wp.vec3), ("onrm", wp.vec3), ("nrm", wp.vec3), ("ac", wp.vec3),
                      ("coef", wp.vec3), ("rweight", float), ("wt", float), ("ns", int), ("rlvl", int),
-                     ("adepth", int), ("atyp", int), ("pix", int), ("parent", int)):
+                     ("adepth", int), ("atyp", int), ("pix", int), ("parent", int), ("cext", wp.vec3),
+                     ("scat", int)):
         setattr(q, name, wp.empty(capacity, dtype=dt, device=device))
     q.count = wp.zeros(1, dtype=int, device=device)
     q.capacity = capacity
@@ -115,7 +118,7 @@ def hemi_dir(onrm: wp.vec3, ux: wp.vec3, i: int, j: int, n: int, s0: float, s1: 
 @wp.func
 def request_hemisphere(q: AmbQueue, pos: wp.vec3, onrm: wp.vec3, nrm: wp.vec3, ac: wp.vec3, coef: wp.vec3,
                        rweight: float, wt: float, ns: int, rlvl: int, adepth: int, atyp: int, pix: int,
-                       parent: int):
+                       parent: int, cext: wp.vec3, scat: int):
     slot = wp.atomic_add(q.count, 0, 1)
     if slot < q.capacity:
         q.pos[slot] = pos
@@ -131,6 +134,8 @@ def request_hemisphere(q: AmbQueue, pos: wp.vec3, onrm: wp.vec3, nrm: wp.vec3, a
         q.atyp[slot] = atyp
         q.pix[slot] = pix
         q.parent[slot] = parent
+        q.cext[slot] = cext
+        q.scat[slot] = scat
 
 
 @wp.func
@@ -222,7 +227,7 @@ def make_hemisphere_kernels(key, trace_path, module):
         d = hemi_dir(onrm, ux, i, j, n, s0, s1)
         org = q.pos[r] + onrm * surface_offset(scene, q.pos[r], 0.0)
         res = trace_path(scene, opts, cache, qn, org, d, 0.0, tid, acoef * o.scale, o.w, lvl, 1, q.adepth[r],
-                         q.coef[r], q.pix[r], slot)
+                         q.coef[r], q.pix[r], slot, q.cext[r], q.scat[r])
         s.ok = 1
         s.color = res.color
         s.zd = res.depth

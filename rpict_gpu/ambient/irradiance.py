@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import warp as wp
 
+from ..medium import NO_MEDIUM
 from ..raytree import AMB_LOOKUP, AMB_SEEDS
 from .cache import RecordStore, ambient_radii, covered_kernel
 from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
@@ -101,9 +102,17 @@ class RecordMaker:
         return min(int(self.count.numpy()[0]), self.store.capacity)
 
 
-def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None):
+def global_medium(opts) -> tuple:
+    """The medium a record's hemisphere starts in: the global one of -me (records are made at points, not
+    along the rays that found them, so a record under water starts in the fog, or in nothing)."""
+    me = tuple(float(x) for x in opts.me)
+    return me, int(max(me) > NO_MEDIUM)
+
+
+def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None, medium=((0.0, 0.0, 0.0), 0)):
     """Hemisphere requests at points ``pos`` (normals ``onrm``) for records
-    of ``level`` (or seed rays), into queue q."""
+    of ``level`` (or seed rays), into queue q; their rays start in ``medium`` (extinction, whether it is the
+    global medium: :func:`global_medium`)."""
     n = len(pos)
     if n > q.capacity:
         raise Overflow
@@ -122,6 +131,8 @@ def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None):
     put("atyp", np.full(n, RAMBIENT, np.int32), int)
     put("pix", np.arange(n, dtype=np.int32) if pix is None else pix, int)
     put("parent", np.full(n, -1, np.int32), int)
+    put("cext", np.tile(np.asarray(medium[0], np.float32), (n, 1)), wp.vec3)
+    put("scat", np.full(n, medium[1], np.int32), int)
     q.count.assign(np.array([n], dtype=np.int32))
 
 
@@ -134,7 +145,8 @@ def _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, c
     nrays = len(ppos) * div * div
     if hemis is None or hemis.capacity < 2 * nrays + 64:
         hemis = Hemispheres(kernels[1:], device, 2 * nrays + 64, 1 << 22)
-    _fill_queue(hemis.queues[0], ppos, pnrm, div, 1.0, 0, device, pix=np.arange(len(ppos), dtype=np.int32))
+    _fill_queue(hemis.queues[0], ppos, pnrm, div, 1.0, 0, device, pix=np.arange(len(ppos), dtype=np.int32),
+                medium=global_medium(opts))
     mode, ss = opts.ambmode, opts.ambssamp
     opts.ambmode, opts.ambssamp = AMB_SEEDS, 0
     dummy = wp.zeros(max(1, len(ppos)), dtype=wp.vec3, device=device)
@@ -185,7 +197,7 @@ class DeviceShare:
 def _make_into(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device):
     """makeambient's records at ``pos`` appended to ``store`` (not yet rebuilt): how many."""
     n0 = store.count
-    _fill_queue(hemis.queues[0], pos, nrm, ns, wt, lv, device)
+    _fill_queue(hemis.queues[0], pos, nrm, ns, wt, lv, device, medium=global_medium(opts))
     maker = RecordMaker(store, lv, minarad, maxarad, device)
     hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
     return maker.stored() - n0

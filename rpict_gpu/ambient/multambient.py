@@ -19,14 +19,14 @@ FTINY = 1.0e-6
 @wp.func
 def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, ron: wp.vec3, onrm: wp.vec3,
                    rn: wp.vec3, ac: wp.vec3, coef: wp.vec3, base: wp.vec3, rweight: float, rlvl: int,
-                   adepth: int, side: int, pix: int, slot: int) -> wp.vec4:
+                   adepth: int, side: int, pix: int, slot: int, cext: wp.vec3, scat: int) -> wp.vec4:
     """multambient with the cache: (value, 1) where the records cover
     the point, (0, 2) where the point was handed on (a seed for the
     cache, or a final-gather hemisphere of -ag divisions at the first
-    bounce), (0, 0) where -av stands in."""
+    bounce), (0, 0) where -av stands in.  (cext, scat): the ray's medium, where the hemisphere starts."""
     if opts.ambmode == AMB_SEEDS:
         if adepth == 0:
-            request_hemisphere(q, p_hit, onrm, rn, ac, coef, rweight, 1.0, 0, rlvl, 0, side, pix, slot)
+            request_hemisphere(q, p_hit, onrm, rn, ac, coef, rweight, 1.0, 0, rlvl, 0, side, pix, slot, cext, scat)
         return wp.vec4(0.0, 0.0, 0.0, 2.0)
     s4 = sumambient(cache, p_hit, ron, rn, rweight, adepth)
     if s4[3] > FTINY:
@@ -42,6 +42,6 @@ def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, 
         nw = hemi_divisions(ac, wt, rweight, opts.ambdiv_final, opts)
         if nw[0] > 0.0:
             request_hemisphere(q, p_hit, onrm, rn, ac, wp.cw_mul(base, coef), rweight, nw[1], int(nw[0]),
-                                                  rlvl, adepth + 1, side, pix, slot)
+                               rlvl, adepth + 1, side, pix, slot, cext, scat)
             return wp.vec4(0.0, 0.0, 0.0, 2.0)
     return wp.vec4(0.0)
