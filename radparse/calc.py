@@ -143,12 +143,21 @@ def qualname(name: str, context: str, lvl: int) -> str | None:
     return name + ctx
 
 
+_parsed: dict[str, tuple] = {}     # expressions parsed so far (a model's thousands of texfuncs share a few)
+
+
 def parse_expression(text: str, where: str = "<expression>") -> tuple:
-    """One expression (a string argument of a pattern, or -e)."""
+    """One expression (a string argument of a pattern, or -e); its tree is immutable, so each text is
+    parsed once."""
+    got = _parsed.get(text)
+    if got is not None:
+        return got
     try:
         res = _expr_only.parse_string(text, parse_all=True)
     except pp.ParseBaseException as e:
         raise RadError(f"syntax error in expression \"{text}\" ({e.msg})", where) from None
+    if len(_parsed) < 1 << 16:
+        _parsed[text] = res[0].e
     return res[0].e
 
 
@@ -158,6 +167,7 @@ class Definitions:
     def __init__(self):
         self.defs: dict[str, Definition] = {}
         self.loaded: set[str] = set()
+        self._asked: set[tuple] = set()          # the (file, path, directory, context) loads already done
         self.outputs: dict[int, tuple] = {}      # $N = E1 (rcalc's output channels)
 
     def parse(self, text: str, filename: str, context: str = "") -> None:
@@ -181,10 +191,14 @@ class Definitions:
              context: str | None = None) -> None:
         """loadfunc: a file found through RAYPATH, read once, in its own context."""
         from .instance import getpath, getrlibpath
+        asked = (filename, searchpath, cwd, context)
+        if asked in self._asked:                 # (a model's thousands of patterns name one file)
+            return
         path = getpath(filename, getrlibpath() if searchpath is None else searchpath, os.R_OK, cwd=cwd)
         if path is None:
             raise RadError(f'cannot find function file "{filename}"')
         key = os.path.realpath(path)
+        self._asked.add(asked)
         if key in self.loaded:
             return
         self.loaded.add(key)

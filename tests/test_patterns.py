@@ -448,3 +448,22 @@ def test_radiance_test_patterns_scene_matches_rpict(tmp_path, monkeypatch):
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "96", "-y", "96", "-vta", "-vp", "-0.2", "3.07", "2.78",
             "-vd", "-2.64", "-0.48", "-1.25", "-vh", "66.6667", "-vv", "37.5"]
     radcompare.assert_matches(*rpict_and_ours(args, "p.oct", tmp_path, raypath=[test_dir, SCENE_DIR / "fonts"]))
+
+
+def test_same_expressions_compile_once_per_file_and_context(tmp_path):
+    """A converted model gives each polygon a texfunc of its own with the same expressions and different
+    real arguments: those share one program (compiled once).  The same expressions through different
+    function files (different contexts: their own f) do not."""
+    from radparse.reader import read_bytes
+    from rpict_gpu.patterns.table import PatternSet
+    (tmp_path / "a.cal").write_text("f(x) = x;\n")
+    (tmp_path / "b.cal").write_text("f(x) = 2*x;\n")
+    text = "".join(f"void colorfunc p{i} 4 f(A1) 1 1 a.cal 0 1 {i}\n" for i in range(50))
+    text += "void colorfunc q 4 f(A1) 1 1 b.cal 0 1 3\n"
+    scene = read_bytes(text.encode(), "t.rad")
+    import os
+    ps = PatternSet(searchpath=os.pathsep.join([str(tmp_path), str(LIB)]), cwd=str(tmp_path))
+    rows = [ps.row(scene, i) for i in range(len(scene))]
+    progs = {ps.rows[r]["prog"] for r in rows[:50]}
+    assert len(progs) == 1 and ps.rows[rows[50]]["prog"] not in progs
+    assert len({tuple(ps.rows[r]["reals"]) for r in rows[:50]}) == 50

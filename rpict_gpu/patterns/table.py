@@ -95,6 +95,7 @@ class PatternSet:
         self._compiler: CalcCompiler | None = None
         self.programs: list[str] = []            # generated function sources
         self._program_of: dict[str, int] = {}
+        self._src_of: dict[tuple, str] = {}       # (expressions, context, definitions) -> their program's source
         self.rows: list[dict] = []
         self._row_of: dict = {}
         self.data: list = []                     # radparse.data.DataArray, by id
@@ -136,8 +137,7 @@ class PatternSet:
             else:
                 first = kind.get("first", 0)
                 nexpr = first + kind["nexpr"]
-                outs = [self._compiler.compile(parse_expression(s, where), context, where)
-                        for s in sargs[first:nexpr]]
+                outs = None
         except RadError as e:
             if e.where and e.where != where:     # an error inside a file: its own file and line
                 raise RadError(f"{e.message} (for {what})", e.where) from None
@@ -149,7 +149,23 @@ class PatternSet:
         if used != len(sargs) - i:
             raise RadError(f"{what}: bad transform", where)
         fxp, _ = xf(sargs[i:])                   # getfunc's forward transform (dofwd, for textures)
-        src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
+        if outs is None:
+            # the same expressions in the same context and definitions compile to the same program (a model's
+            # thousands of per-polygon texfuncs differ only in their real arguments): compiled once
+            ekey = (tuple(sargs[first:nexpr]), context, len(self._defs.defs), len(self._defs.loaded))
+            src = self._src_of.get(ekey)
+            if src is None:
+                try:
+                    outs = [self._compiler.compile(parse_expression(s, where), context, where)
+                            for s in sargs[first:nexpr]]
+                except RadError as e:
+                    if e.where and e.where != where:
+                        raise RadError(f"{e.message} (for {what})", e.where) from None
+                    raise RadError(f"{what}: {e.message}", where) from None
+                src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
+                self._src_of[ekey] = src
+        else:
+            src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
         prog = self._program_of.get(src)
         if prog is None:
             prog = len(self.programs)
