@@ -451,9 +451,7 @@ def make_kernel(features: frozenset) -> list:
                     if dsp.entering == 0 or is_interface != 0:
                         color = color - insc            # the segment was in the material's medium: albedo 0
                         scatters = int(0)
-                    w_spawn = rweight
-                    if wp.static(has_media):
-                        w_spawn = rweight * spawn_weight(cext, h.t)
+                    w_spawn = rweight * spawn_weight(cext, h.t)     # (from the medium m_dielectric says it was)
                     o = rayorigin(wp.vec3(dsp.refl), w_spawn, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = new_row(p + dsp.dnorm * off, dsp.rdir, coef * (dsp.refl * o.scale),
