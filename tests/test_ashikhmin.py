@@ -153,26 +153,30 @@ even polygon floor3 0 0 12 -2 -2 -.01  2 -2 -.01  2 -4 -.01  -2 -4 -.01
 """
 
 
-def test_orientation_along_the_normal_warns_as_rpict(tmp_path):
+def test_orientation_along_the_normal_warns_as_rpict(tmp_path, monkeypatch, capsys):
     """An orientation vector along the surface normal where the two roughnesses (powers) differ: rpict warns
     at every such hit, "illegal orientation vector" for plastic2 (getacoords) and "bad orientation vector"
     for ashik2 (getacoords_as); rpict-gpu names the same materials, once each.  Not where the axis is
     well defined (the wall) or the roughnesses agree (the last floor)."""
     import subprocess
-    import sys
     (tmp_path / "s.rad").write_text(ALONG_NORMAL)
     (tmp_path / "s.oct").write_bytes(run(["oconv", "s.rad"], cwd=tmp_path))
     args = ["-vp", "0", "-4", "2", "-vd", "0", "1", "-.5", "-vu", "0", "0", "1", "-x", "32", "-y", "32"]
 
-    def warnings(cmd):
-        p = subprocess.run([*cmd, *args, "s.oct"], cwd=tmp_path, capture_output=True)
-        assert p.returncode == 0
-        lines = p.stderr.decode().splitlines()
-        return [line.split(": warning - ", 1)[1] for line in lines if ": warning - " in line]
+    def warnings(text):
+        return [line.split(": warning - ", 1)[1] for line in text.splitlines() if ": warning - " in line]
 
-    theirs = warnings(["rpict"])
-    ours = warnings([sys.executable, "-m", "rpict_gpu"])
+    p = subprocess.run(["rpict", *args, "s.oct"], cwd=tmp_path, capture_output=True)
+    assert p.returncode == 0
+    theirs = warnings(p.stderr.decode())
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+
+    def ours(*extra):
+        assert rpict_gpu([*extra, *args, "-o", f"ours{len(extra)}.hdr", "s.oct"]) == 0
+        return warnings(capsys.readouterr().err)
+
     assert len(theirs) > 10 and set(theirs) == {'illegal orientation vector for plastic2 "brushed"',
                                                  'bad orientation vector for ashik2 "shiny"'}
-    assert sorted(ours) == sorted(set(theirs))
-    assert warnings([sys.executable, "-m", "rpict_gpu", "-w-"]) == []
+    assert sorted(ours()) == sorted(set(theirs))
+    assert ours("-w-") == []

@@ -137,16 +137,15 @@ def test_octree_from_stdin(picture):
 
 def test_unhonoured_options_warn_once():
     p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-pm", ".5", "-ps", "4", "-ab", "2", "-ss", "4",
-                   "-pm", ".2", "room.oct"])
+                   "-pm", ".2", "-dr", "2", "-dp", "256", "room.oct"])
     err = p.stderr.decode()
     assert p.returncode == 0
     assert err.count("-pm") == 1 and "every pixel is computed" in err and "-ab" not in err
     assert err.count("-ss 4: one sample per rough specular") == 1     # one specular sample, weighted
+    # -dr is honoured (virtual sources), and -dp changes nothing without them: neither warns here
+    assert "-dr" not in err and "-dp" not in err
     quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-pm", ".5", "room.oct"])
     assert b"-pm" not in quiet.stderr
-    # -dr is honoured (virtual sources), and -dp changes nothing without them: neither warns here
-    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-dr", "2", "-dp", "256", "room.oct"])
-    assert p.returncode == 0 and b"-dr" not in p.stderr and b"-dp" not in p.stderr
 
 
 def test_defaults_and_version():
