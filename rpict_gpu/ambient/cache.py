@@ -142,26 +142,34 @@ def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight
     maxangle = MINANGLE + c.ambacc
     if rweight < 0.6:
         maxangle = (maxangle - PI / 2.0) * wp.pow(rweight, 0.13) + PI / 2.0
-    r = wp.vec3(c.reach)
-    query = wp.bvh_query_aabb(c.bvh, rop - r, rop + r)
-    i = int(0)
     best = int(-1)
     bestd = c.reach * c.reach
-    while wp.bvh_query_next(query, i):
-        lv = c.lvl[i]
-        if lv > al or (lv == al and c.weight[i] < 0.9 * rweight):
-            continue
-        w = c.ndir[i]
-        d = sgn * wp.dot(w, ron)
-        if d <= 0.0 or wp.max(2.0 - 2.0 * d, 0.0) >= maxangle * maxangle:
-            continue
-        ck0 = rop - c.pos[i]
-        if wp.dot(ck0, w) < -c.minarad * c.ambacc:
-            continue
-        d2 = wp.length_sq(ck0)
-        if d2 < bestd:
-            bestd = d2
-            best = i
+    # a cube growing from 4 minarad to the reach (doubling): the first one holding an acceptable record no
+    # farther than its half-size holds the nearest (every record centred within that distance is in it), so
+    # a lookup visits the records near it, not all of those within the reach
+    half = wp.min(4.0 * c.minarad, c.reach)
+    for _ in range(16):
+        r = wp.vec3(half)
+        query = wp.bvh_query_aabb(c.bvh, rop - r, rop + r)
+        i = int(0)
+        while wp.bvh_query_next(query, i):
+            lv = c.lvl[i]
+            if lv > al or (lv == al and c.weight[i] < 0.9 * rweight):
+                continue
+            w = c.ndir[i]
+            d = sgn * wp.dot(w, ron)
+            if d <= 0.0 or wp.max(2.0 - 2.0 * d, 0.0) >= maxangle * maxangle:
+                continue
+            ck0 = rop - c.pos[i]
+            if wp.dot(ck0, w) < -c.minarad * c.ambacc:
+                continue
+            d2 = wp.length_sq(ck0)
+            if d2 < bestd:
+                bestd = d2
+                best = i
+        if (best >= 0 and bestd <= half * half) or half >= c.reach:
+            break
+        half = wp.min(2.0 * half, c.reach)
     if best < 0:
         return wp.vec4(0.0)
     v = c.val[best]
