@@ -8,7 +8,8 @@ and every shadow ray to the sun) is extinguished whole; shadow rays are only abs
 rays leaving the water go back into the fog.  At -ab 0 with -pj 0 and -ps 1 both renderers compute the
 same picture: compared per pixel, tighter than radcompare.  Each part of the model changes real rpict's
 picture by more than the tolerance (shown), so none can be dropped unnoticed.  The ambient cache's records,
-made of rays through the fog, agree with rpict's in the mean."""
+made of rays through the fog, agree with rpict's in the mean.  A pool (a dielectric's own medium, no
+fog) shows that hemisphere rays start in the medium of the ray that asked for them."""
 
 from __future__ import annotations
 
