@@ -24,6 +24,11 @@ FTINY = 1.0e-6
 NO_MEDIUM = 1.0 / FHUGE          # rayparticipate: intens(cext) at most this is no medium
 
 
+def has_global_medium(me) -> bool:
+    """rayparticipate's test on the host: -me's extinction (any sequence of three) makes a medium."""
+    return max(float(x) for x in me) > NO_MEDIUM
+
+
 @wp.struct
 class ShadowMedium:
     """What a shadow ray is absorbed by: the medium at its origin and the global one, which it enters on

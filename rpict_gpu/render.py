@@ -47,7 +47,8 @@ from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
-from .medium import NO_MEDIUM, ShadowMedium, extinction_factor, shadow_extinction, spawn_weight
+from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medium, shadow_extinction,
+                     spawn_weight)
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
                       row_cext, row_coef, row_dir, row_org, row_scatters, stack_rows, stack_rows_clip)
 from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
@@ -838,7 +839,7 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
     """The feature set of the kernels a render needs: the scene's, whether
     there is a global medium, whether ambient bounces are computed, and whether through the cache."""
     f = compiled.features
-    if max(opts.me) > NO_MEDIUM:            # rayparticipate: -me, a global medium
+    if has_global_medium(opts.me):          # rayparticipate: -me, a global medium
         f = f | {"medium"}
     if opts.ambounce > 0 and opts.ambdiv > 0:
         f = f | {"ambient"}

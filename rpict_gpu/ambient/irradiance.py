@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import warp as wp
 
-from ..medium import NO_MEDIUM
+from ..medium import has_global_medium
 from ..raytree import AMB_LOOKUP, AMB_SEEDS
 from .cache import RecordStore, ambient_radii, covered_kernel
 from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
@@ -106,7 +106,7 @@ def global_medium(opts) -> tuple:
     """The medium a record's hemisphere starts in: the global one of -me (records are made at points, not
     along the rays that found them, so a record under water starts in the fog, or in nothing)."""
     me = tuple(float(x) for x in opts.me)
-    return me, int(max(me) > NO_MEDIUM)
+    return me, int(has_global_medium(me))
 
 
 def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None, medium=((0.0, 0.0, 0.0), 0)):
