@@ -45,13 +45,18 @@ VIEW = ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "
 COMMON = ["-ps", "1", "-pj", "0", "-dj", "0"]
 
 
-@pytest.fixture(scope="module")
-def room(tmp_path_factory):
-    d = tmp_path_factory.mktemp("aniso")
+def brushed_room(tmp_path_factory, name: str, scene: str):
+    """A folder with brushed.cal, ``scene`` as room.rad and its octree room.oct (real oconv)."""
+    d = tmp_path_factory.mktemp(name)
     (d / "brushed.cal").write_text(BRUSHED_CAL)
-    (d / "room.rad").write_text(SCENE)
+    (d / "room.rad").write_text(scene)
     (d / "room.oct").write_bytes(run(["oconv", "room.rad"], cwd=d))
     return d
+
+
+@pytest.fixture(scope="module")
+def room(tmp_path_factory):
+    return brushed_room(tmp_path_factory, "aniso", SCENE)
 
 
 def _ours(args, room, monkeypatch):

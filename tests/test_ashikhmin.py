@@ -21,7 +21,7 @@ import radcompare
 from radiance_tools import rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
-from test_aniso import BRUSHED_CAL, COMMON, VIEW
+from test_aniso import COMMON, VIEW, brushed_room
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes" / "radiance-test"
 
@@ -45,11 +45,7 @@ along sphere ball2 0 0 4 4.2 3.8 .8 .5
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):
-    d = tmp_path_factory.mktemp("ashik")
-    (d / "brushed.cal").write_text(BRUSHED_CAL)
-    (d / "room.rad").write_text(SCENE)
-    (d / "room.oct").write_bytes(run(["oconv", "room.rad"], cwd=d))
-    return d
+    return brushed_room(tmp_path_factory, "ashik", SCENE)
 
 
 def test_ashikhmin_highlights_and_ambient_match_rpict(room):
