@@ -522,8 +522,9 @@ class SceneGPU:
                                                # (its transmission the row after)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
-    mat_warned: wp.array(dtype=wp.int32)       # written by the kernels: a row's material met a case rpict
-                                               # warns of (WARN_ORIENTATION), read after the render
+    mat_warned: wp.array(dtype=wp.int32)       # written by the kernels (1): a row's material met a case rpict
+                                               # warns of (an orientation along the normal), read after the
+                                               # render (cli.py _material_warnings)
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; ashik2: the specular
                                                 # colour; BRTDfunc: the back's
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain

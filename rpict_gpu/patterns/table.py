@@ -85,6 +85,14 @@ def _inputs(n) -> str:
     return t
 
 
+def _for_pattern(e: RadError, what: str, where: str) -> RadError:
+    """An error met compiling the pattern ``what`` (at ``where``): one inside a function file keeps that
+    file's place and names the pattern; else it is the pattern's."""
+    if e.where and e.where != where:
+        return RadError(f"{e.message} (for {what})", e.where)
+    return RadError(f"{what}: {e.message}", where)
+
+
 class PatternSet:
     """The pattern rows of a scene, and the programs they run."""
 
@@ -139,9 +147,7 @@ class PatternSet:
                 nexpr = first + kind["nexpr"]
                 outs = None
         except RadError as e:
-            if e.where and e.where != where:     # an error inside a file: its own file and line
-                raise RadError(f"{e.message} (for {what})", e.where) from None
-            raise RadError(f"{what}: {e.message}", where) from None
+            raise _for_pattern(e, what, where) from None
         i = max(nexpr, ff + 1)                   # getfunc: the transform starts at the first xf option after
         while i < len(sargs) and not isxfopt(sargs[i]):
             i += 1
@@ -159,9 +165,7 @@ class PatternSet:
                     outs = [self._compiler.compile(parse_expression(s, where), context, where)
                             for s in sargs[first:nexpr]]
                 except RadError as e:
-                    if e.where and e.where != where:
-                        raise RadError(f"{e.message} (for {what})", e.where) from None
-                    raise RadError(f"{what}: {e.message}", where) from None
+                    raise _for_pattern(e, what, where) from None
                 src = emit_function("PROGRAM", outs, _inputs, SIGNATURE)
                 self._src_of[ekey] = src
         else:
