@@ -35,7 +35,9 @@ FTINY = 1e-6
 
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
-    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2 = range(19)
+    MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2, \
+    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC = range(22)
+BRDF_FUNCS = (MAT_PFUNC, MAT_MFUNC, MAT_TFUNC)     # m_brdf2's types (their data forms the same kinds)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
 NO_ALT = -2                  # mat_alt of a mirror without an alternate material
@@ -43,16 +45,20 @@ _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow":
          "spotlight": MAT_SPOT, "illum": MAT_ILLUM, "glass": MAT_GLASS, "trans": MAT_TRANS,
          "dielectric": MAT_DIELECTRIC, "mirror": MAT_MIRROR, "interface": MAT_INTERFACE,
          "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
-         "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2}
+         "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2,
+         "plasfunc": MAT_PFUNC, "metfunc": MAT_MFUNC, "transfunc": MAT_TFUNC,
+         "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC}
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
           "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,),
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
-          "antimatter": (0,), "ashik2": (8,)}
+          "antimatter": (0,), "ashik2": (8,), **{t: None for t in ("plasfunc", "metfunc", "transfunc",
+                                                                  "plasdata", "metdata", "transdata")}}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
            "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6}
+_HASDATA = ("plasdata", "metdata", "transdata")
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
 SRC_FLAT, SRC_SPHERE, SRC_DISTANT, SRC_CYL = 0, 1, 2, 3
@@ -81,6 +87,8 @@ class MaterialTable:
                                                 # metal2's, trans2's orientation; BRTDfunc's reflection (its
                                                 # transmission is the next row)
         self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
+        self.dirrow: dict[int, int] = {}        # the pattern row of a material's directional function (m_brdf.c
+                                                # dirbrdf): BRTDfunc's where not "0", plasfunc's and the others'
         self.alt2: dict[int, int] = {}          # a mixture of materials' background row (alt: its foreground's)
         self.clips: dict[int, list[int]] = {}   # antimatter row -> the rows it clips (m_clip's modset); its
                                                 # first argument's row, shaded on exit, is in alt
@@ -129,7 +137,7 @@ class MaterialTable:
                 if name in _KIND:
                     reals = scene.reals(src_obj)
                     if _NARGS[name] is None:
-                        pass                     # m_brdf checks its own (below)
+                        pass                     # m_brdf and m_brdf2 check their own (below)
                     elif len(reals) not in _NARGS[name] or len(scene.sargs[src_obj]) > _NSARGS.get(name, 0):
                         raise RadError(f"{scene.describe(src_obj)}: bad number of arguments",
                                        scene.where(src_obj))
@@ -137,6 +145,8 @@ class MaterialTable:
                         funcrow = self._orientation(scene, src_obj, reals, _KIND[name] in ANISOTROPIC)
                     if _KIND[name] == MAT_BRTDF:
                         funcrow = self._brtd(scene, src_obj, reals)
+                    if _KIND[name] in BRDF_FUNCS:
+                        self._brdf2(scene, src_obj, reals, name)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
@@ -220,19 +230,29 @@ class MaterialTable:
     def _brtd(self, scene: Scene, m: int, reals) -> int:
         """BRTDfunc's rows (m_brdf.c: its reflection's three expressions, then its transmission's, with the
         function file and transform after the three directional functions), its argument checks."""
-        from .patterns.table import BRTD_REFLECTION, BRTD_TRANSMISSION
+        from .patterns.table import BRTD_DIRECTIONAL, BRTD_REFLECTION, BRTD_TRANSMISSION
         sargs = [str(a) for a in scene.sargs[m]]
         if len(sargs) < 10 or len(reals) < 9:
             raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
-        if any(f != "0" for f in sargs[6:9]):
-            self.notes.add(f"{scene.describe(m)}: its directional functions ({' '.join(sargs[6:9])}) are not yet "
-                           "evaluated by rpict-gpu (taken as 0: no direct specular part)")
         if any(f != "0" for f in sargs[3:6]):
             self.istransp.add(len(self.rows))   # the row about to be made
         first = self.patterns.row(scene, m, BRTD_REFLECTION)
         second = self.patterns.row(scene, m, BRTD_TRANSMISSION)
         assert second == first + 1
+        # m_brdf calls direct (which evaluates all three) where there is diffuse reflection or transmission or
+        # the red function is not "0"; a black pattern's zero diffuse is not told apart here
+        if any(f != "0" for f in sargs[6:9]) and (sargs[6] != "0" or any(r != 0.0 for r in reals[:9])):
+            self.dirrow[len(self.rows)] = self.patterns.row(scene, m, BRTD_DIRECTIONAL)
         return first
+
+    def _brdf2(self, scene: Scene, m: int, reals, name: str) -> None:
+        """m_brdf2's argument checks and the row of its directional function (of the source: plasfunc's,
+        metfunc's, transfunc's; plasdata's, metdata's, transdata's through their data array)."""
+        from .patterns.table import BRDF_DATA, BRDF_FUNC
+        data = name in _HASDATA
+        if len(scene.sargs[m]) < (4 if data else 2) or len(reals) < (6 if name.startswith("trans") else 4):
+            raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
+        self.dirrow[len(self.rows)] = self.patterns.row(scene, m, BRDF_DATA if data else BRDF_FUNC)
 
     def _pattern(self, scene: Scene, m: int) -> int | None:
         """The pattern row of modifier ``m`` if we compile its type, else None."""
@@ -513,13 +533,16 @@ class SceneGPU:
     mat_clip: wp.array(dtype=wp.int32)         # a material's bit where some antimatter clips it (else 0)
     mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
-                                               # BRTDfunc: 1 where istransp (a transmission not "0"), for -i
+                                               # BRTDfunc: 1 where istransp (a transmission not "0"), for -i;
+                                               # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4)
     mat_tspec: wp.array(dtype=float)
     mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u);
                                                # ashik2: the v power (mat_rough the u power)
     mat_funcrow: wp.array(dtype=wp.int32)      # the pattern row of the material's own expressions (-1 none):
                                                # plastic2/metal2/trans2/ashik2's orientation, BRTDfunc's reflection
                                                # (its transmission the row after)
+    mat_dirrow: wp.array(dtype=wp.int32)       # the pattern row of a material's directional function (-1 none:
+                                               # BRTDfunc's seventh to ninth arguments, plasfunc's and its kin's)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
     mat_warned: wp.array(dtype=wp.int32)       # written by the kernels (1): a row's material met a case rpict
@@ -841,7 +864,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
-        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF for k, _, _ in table_rows] + [False], bool)
+        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF or k in BRDF_FUNCS for k, _, _ in table_rows]
+                             + [False], bool)
         for _ in range(len(table.alt2)):        # a mixture of materials shades its sides' rows: theirs count
             for mix, back in table.alt2.items():
                 fore = table.alt[mix]
@@ -876,10 +900,13 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if patterns.texts is not None:
             features.add("pattern_text")          # brighttext, colortext, mixtext
         kind_name = {v: n for n, v in _KIND.items()}
-        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ORIENTED, MAT_BRTDF, MAT_GLASS, MAT_MIRROR,
-                                    MAT_DIELECTRIC, MAT_INTERFACE}):
+        for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ORIENTED, MAT_BRTDF, *BRDF_FUNCS, MAT_GLASS,
+                                    MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
-                           "their anisotropic types, ashik2, BRTDfunc, glass, mirror, dielectric and interface here)")
+                           "their anisotropic types, ashik2, BRTDfunc, plasfunc and its kin, glass, mirror, "
+                           "dielectric and interface here)")
+    if table.dirrow:
+        features.add("dirfunc")                   # directional functions of the light source (m_brdf.c dirbrdf)
     if vsrcs:
         features.add("virtual_sources")
     if len(srcs.kind):
@@ -958,6 +985,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     color2 = np.zeros((nm, 3), np.float32)
     vrough = np.zeros(nm, np.float32)
     funcrow = np.full(nm, -1, np.int32)
+    dirrow = np.full(nm, -1, np.int32)
+    for i, r in table.dirrow.items():
+        dirrow[i] = r
     color3 = np.zeros((nm, 3), np.float32)
     for i, (k, reals, mobj) in enumerate(table_rows):
         kind[i] = k
@@ -983,6 +1013,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             color2[i], color3[i] = reals[3:6], reals[6:9]
             ttrans[i] = float(i in table.istransp)
             funcrow[i] = table.funcrow[i]
+        if k in BRDF_FUNCS:                     # m_brdf2: specularity (transfunc: transmissivity, its specular
+            spec[i] = reals[3]                  # fraction)
+            if k == MAT_TFUNC:
+                ttrans[i], ttspec[i] = reals[4], reals[5]
         if k == MAT_GLASS:                      # spec holds glass's index of refraction
             spec[i] = reals[3] if len(reals) == 4 else 1.52
         if k == MAT_DIELECTRIC:                 # and dielectric's (with the Hartmann constant)
@@ -1014,6 +1048,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_color2 = f3(color2)
     g.mat_vrough = f1(vrough)
     g.mat_funcrow = i1(funcrow)
+    g.mat_dirrow = i1(dirrow)
     g.mat_color3 = f3(color3)
     g.mat_warned = wp.zeros(nm + 1, dtype=wp.int32, device=device)
     _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)

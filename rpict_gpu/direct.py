@@ -27,9 +27,10 @@ from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
 from .materials.ashikhmin import dirashik
 from .materials.antimatter import shadow_antimatter
-from .materials.brdf import dirbrdf
+from .materials.brdf import dirbrdf, dirfunc_wanted
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .medium import NO_MEDIUM, ShadowMedium, extinction_factor
+from .patterns.apply import FuncHit
 from .trace import FHUGE, Hit, surface_offset
 
 MAXSPART = 64
@@ -208,7 +209,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
-                raytexture=None):
+                raytexture=None, dir_function=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -217,9 +218,12 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ``has_clip``: antimatter, whose clip sets shadow rays carry (materials/antimatter.py);
     ``mix_coefficient``: mixtures of materials' coefficients, where the scene has them; ``has_ashik``:
     ashik2 (dirashik); ``has_medium``: the global medium of -me, which absorbs shadow rays (medium.py);
-    ``raytexture``: where some glass has a texture (make_transmit)."""
+    ``raytexture``: where some glass has a texture (make_transmit); ``dir_function`` (patterns.apply
+    make_dirfunc_funcs): where some material has a directional function of the source (BRTDfunc's, plasfunc's
+    and its kin's: m_brdf.c, whose materials then need dirbrdf)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
+    has_dirfunc = dir_function is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
                              mix_coefficient, raytexture)
 
@@ -354,9 +358,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
                      dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
-                     smed: ShadowMedium) -> wp.vec4:
+                     smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
-        (value, number of shadow rays traced).  org is off the surface by off, on the ray's side."""
+        (value, number of shadow rays traced).  org is off the surface by off, on the ray's side; ``fh`` the
+        hit as the material's directional function sees it (row -1: none)."""
         kind = scene.src_kind[s]
         vu = float(cu) / float(MAXSPART)
         vv = float(cv) / float(MAXSPART)
@@ -418,9 +423,13 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if nd.aniso != 0:
                 coef = diraniso(nd, rdir, d, dom)            # plastic2, metal2, trans2
                 own = 1
-        if wp.static(has_brdf):
-            if nd.brdf != 0:
-                coef = dirbrdf(nd, d, dom)                  # BRTDfunc
+        if wp.static(has_brdf or has_dirfunc):
+            if nd.brdf != 0:                                # BRTDfunc, plasfunc and its kin
+                fval = wp.vec3(0.0)
+                if wp.static(has_dirfunc):
+                    if fh.row >= 0 and dirfunc_wanted(nd, d) != 0:
+                        fval = dir_function(scene, fh, d, dom)
+                coef = dirbrdf(nd, d, dom, fval)
                 own = 1
         if wp.static(has_ashik):
             if nd.ashik != 0:
@@ -440,9 +449,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
                ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float,
-               smed: ShadowMedium) -> wp.vec4:
+               smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
         """Direct light at org, a point off the surface by off (trace.surface_offset) on the ray's side:
-        (value, number of shadow rays), for a ray of antimatter state (clip, inside) in medium smed."""
+        (value, number of shadow rays), for a ray of antimatter state (clip, inside) in medium smed, at a hit
+        that ``fh`` shows to the material's directional function."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
@@ -479,7 +489,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed)
+                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed, fh)
                 continue
             path = int(0)
             depth = int(0)
@@ -496,7 +506,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

@@ -38,20 +38,21 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      SceneGPU)
+                      MAT_MFUNC, MAT_PFUNC, MAT_TFUNC, SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
-from .materials.brdf import brdf_setup
+from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medium, shadow_extinction,
                      spawn_weight)
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
                       row_cext, row_coef, row_dir, row_org, row_scatters, stack_rows, stack_rows_clip)
-from .patterns.apply import make_brtd_func, make_mix_func, make_orientation_func, make_pattern_funcs
+from .patterns.apply import (make_brtd_func, make_dirfunc_funcs, make_mix_func, make_orientation_func,
+                             make_pattern_funcs, no_func_hit)
 from .patterns.table import program_for
 from .trace import FHUGE, Hit, distant_hit, make_intersect, surface_offset
 
@@ -122,7 +123,9 @@ def make_kernel(features: frozenset) -> list:
     has_illum = "illum" in features
     has_glass = "glass" in features
     has_brdf = "BRTDfunc" in features
-    has_trans = "trans" in features or "trans2" in features or has_brdf    # a transmitted side and ray
+    has_brdf2 = bool(features & {"plasfunc", "metfunc", "transfunc"})     # m_brdf2 (their data forms too)
+    has_dirfunc = "dirfunc" in features                # directional functions of the source (m_brdf.c dirbrdf)
+    has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features  # two sides
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
@@ -144,6 +147,7 @@ def make_kernel(features: frozenset) -> list:
     orientation = make_orientation_func(*_pattern_flags(features))
     brtd_value = make_brtd_func(*_pattern_flags(features))
     mix_coefficient = make_mix_func(*_pattern_flags(features))
+    func_hit, dir_function = make_dirfunc_funcs(*_pattern_flags(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -156,7 +160,8 @@ def make_kernel(features: frozenset) -> list:
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
-                         raytexture if "glass_textures" in features else None)
+                         raytexture if "glass_textures" in features else None,
+                         dir_function if has_dirfunc else None)
 
     @wp.func
     def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:
@@ -389,7 +394,7 @@ def make_kernel(features: frozenset) -> list:
             pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
             uv = wp.vec2(0.0)
-            if wp.static(has_patterns or has_aniso or has_brdf):
+            if wp.static(has_patterns or has_aniso or has_brdf or has_brdf2):
                 uv = hit_uv(scene, h)
             if wp.static(has_patterns):
                 tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
@@ -545,6 +550,9 @@ def make_kernel(features: frozenset) -> list:
             is_ashik = int(0)
             if wp.static(has_ashik):
                 is_ashik = int(kind == MAT_ASHIK2)
+            is_brdf2 = int(0)
+            if wp.static(has_brdf2):
+                is_brdf2 = int(kind == MAT_PFUNC or kind == MAT_MFUNC or kind == MAT_TFUNC)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -558,6 +566,7 @@ def make_kernel(features: frozenset) -> list:
                 is_aniso = 0
                 is_brdf = 0
                 is_ashik = 0
+                is_brdf2 = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -576,6 +585,7 @@ def make_kernel(features: frozenset) -> list:
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
             nd = NormDat()
+            fh = no_func_hit()                          # the hit as a directional function sees it
             uvec = wp.vec3(0.0)
             if wp.static(has_aniso or has_ashik):
                 if is_aniso != 0 or is_ashik != 0:      # the orientation, from the flipped surface (one call site)
@@ -610,11 +620,26 @@ def make_kernel(features: frozenset) -> list:
                         tdir = wp.normalize(d - pert)
                     nd = brdf_setup(wp.cw_mul(rdc, pcol), wp.cw_mul(scene.mat_color3[m], pcol), refl, trn, snorm,
                                     sdot, d, pn, tdir)
-            if is_aniso == 0 and is_brdf == 0 and is_ashik == 0:
+                    if wp.static(has_dirfunc):
+                        if scene.mat_dirrow[m] >= 0:
+                            fh = func_hit(scene, scene.mat_dirrow[m], h.inst, uv, d, h.normal, p_hit, tacc + h.t,
+                                          orod, snorm, sdot, pcol)
+            if wp.static(has_brdf2):
+                if is_brdf2 != 0:
+                    # m_brdf2: no specular rays; its function sees the surface turned to the ray (flipsurface)
+                    b = int(BRDF_PLASTIC)
+                    if kind == MAT_MFUNC:
+                        b = BRDF_METAL
+                    elif kind == MAT_TFUNC:
+                        b = BRDF_TRANS
+                    nd = brdf2_setup(b, mcolor, spec, scene.mat_trans[m], scene.mat_tspec[m], snorm, sdot, pn)
+                    fh = func_hit(scene, scene.mat_dirrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod, snorm, sdot,
+                                  mcolor)
+            if is_aniso == 0 and is_brdf == 0 and is_ashik == 0 and is_brdf2 == 0:
                 # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
                 nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st,
                                   a6, a7, pn, pert)
-            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0 and is_ashik == 0:
+            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0 and is_ashik == 0 and is_brdf2 == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
@@ -669,7 +694,8 @@ def make_kernel(features: frozenset) -> list:
                     if sampled == 0:                    # dumbamb: the constant -av
                         color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
-                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY) and opts.ambmode != AMB_SEEDS:
+                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY and fh.row < 0) and \
+                        opts.ambmode != AMB_SEEDS:
                     smed = ShadowMedium()               # what the shadow rays are absorbed by
                     smed.cext = cext
                     if wp.static(has_medium):
@@ -677,7 +703,7 @@ def make_kernel(features: frozenset) -> list:
                         if scatters != 0:
                             smed.cext = smed.outside
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv, clip, inside, off, smed)
+                                  opts.bv, clip, inside, off, smed, fh)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted

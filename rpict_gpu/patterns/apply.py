@@ -25,6 +25,22 @@ class Texture:
     pert: wp.vec3
 
 
+@wp.struct
+class FuncHit:
+    """A hit as a material's directional function sees it (m_brdf.c setbrdfunc): the function's pattern row
+    (-1: the material has none) and the ray in its function space; ``dir_function`` adds the light source."""
+
+    row: int
+    pr: PatRay
+
+
+@wp.func
+def no_func_hit() -> FuncHit:
+    fh = FuncHit()
+    fh.row = -1
+    return fh
+
+
 @wp.func
 def no_texture() -> Texture:
     """Nothing changed: colour factor 1, no perturbation."""
@@ -68,6 +84,15 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
         def mix_coefficient(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                             t: float, rod: float) -> float:
             return 1.0
+
+        @wp.func
+        def func_hit(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                     t: float, rod: float, pnorm: wp.vec3, pdot: float, mcol: wp.vec3) -> FuncHit:
+            return no_func_hit()
+
+        @wp.func
+        def dir_function(scene: SceneGPU, fh: FuncHit, ldir: wp.vec3, omega: float) -> wp.vec3:
+            return wp.vec3(0.0)
     else:
         @wp.func
         def pattern_ray(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
@@ -128,6 +153,32 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             pr.pn = pr.i * pnorm[0] + pr.j * pnorm[1] + pr.k * pnorm[2]      # in function space, as N (M v / sca)
             pr.pdot = wp.clamp(pdot, -1.0, 1.0)
             pr.mcol = mcol
+            v = program(scene.pat_prog[r], pr, scene.pat_args, scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
+            if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
+                return v
+            return wp.vec3(0.0)
+
+        @wp.func
+        def func_hit(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
+                     t: float, rod: float, pnorm: wp.vec3, pdot: float, mcol: wp.vec3) -> FuncHit:
+            """The hit as directional function row r sees it: the ray (N and Rdot from ``n`` and ``rod``), with
+            setbrdfunc's NxP, RdotP and CrP from ``pnorm``, ``pdot`` and ``mcol``."""
+            fh = FuncHit()
+            fh.row = r
+            fh.pr = pattern_ray(scene, r, inst, uv, d, n, p, t, rod)
+            fh.pr.pn = fh.pr.i * pnorm[0] + fh.pr.j * pnorm[1] + fh.pr.k * pnorm[2]
+            fh.pr.pdot = wp.clamp(pdot, -1.0, 1.0)
+            fh.pr.mcol = mcol
+            return fh
+
+        @wp.func
+        def dir_function(scene: SceneGPU, fh: FuncHit, ldir: wp.vec3, omega: float) -> wp.vec3:
+            """m_brdf.c dirbrdf: the directional function(s) of a light source in direction ``ldir`` (world
+            space) of solid angle ``omega``; 0 where not finite (rpict: a "compute error" warning)."""
+            pr = fh.pr
+            pr.l = pr.i * ldir[0] + pr.j * ldir[1] + pr.k * ldir[2]     # ldir . xfm / sca
+            pr.omega = omega
+            r = fh.row
             v = program(scene.pat_prog[r], pr, scene.pat_args, scene.pat_arg0[r], scene.pat_nargs[r], scene.pdat)
             if wp.isfinite(v[0]) and wp.isfinite(v[1]) and wp.isfinite(v[2]):
                 return v
@@ -205,7 +256,7 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
         return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
     _funcs[(id(program), mix, placed, text)] = (program, (material_pattern, raytexture), orientation, brtd_value,
-                                                mix_coefficient)
+                                                mix_coefficient, (func_hit, dir_function))
     return material_pattern, raytexture
 
 
@@ -228,3 +279,12 @@ def make_brtd_func(program, mix: bool = False, placed: bool = False, text: bool 
     or transmission from its pattern rows (patterns.table.BRTD_REFLECTION, BRTD_TRANSMISSION)."""
     make_pattern_funcs(program, mix, placed, text)
     return _funcs[(id(program), mix, placed, text)][3]
+
+
+def make_dirfunc_funcs(program, mix: bool = False, placed: bool = False, text: bool = False):
+    """(``func_hit(scene, r, inst, uv, d, n, p, t, rod, pnorm, pdot, mcol)``, ``dir_function(scene, fh, ldir,
+    omega)``): a material's directional function of the light source (BRTDfunc's, plasfunc's and the others' of
+    m_brdf.c, patterns.table.BRTD_DIRECTIONAL, BRDF_FUNC, BRDF_DATA), set up once per hit, then per source
+    sample, for the same program as make_pattern_funcs."""
+    make_pattern_funcs(program, mix, placed, text)
+    return _funcs[(id(program), mix, placed, text)][5]

@@ -31,6 +31,8 @@ class PatRay:
     pdot: float         # material's colour (m_brdf.c setbrdfunc; for other rows the normal, Rdot and 1)
     mcol: wp.vec3
     data: wp.vec3i      # the pattern's data arrays (brightdata: 1, colordata: red, green, blue)
+    l: wp.vec3          # a directional function's arguments (m_brdf.c dirbrdf): the direction to the light
+    omega: float        # source in function space and its solid angle (0 for other rows)
 
 
 @wp.struct

@@ -210,6 +210,14 @@ class CalcCompiler:
         """funvalue: the function ``name`` (seen from ``context``) of argument nodes."""
         return self._call(name, [("node", a) for a in args], _Scope(context), where)
 
+    def funvalue(self, name: str, args: list[Node], context: str = "", where: str = "") -> Node:
+        """calcomp's funvalue: the function ``name`` (user-defined or of the library) of argument nodes; a
+        variable of that name is no function (libfunc's error)."""
+        d = self.defs.lookup(name, context)
+        if (d is None or d.params is None) and name not in LIBRARY:
+            raise RadError(f"{name}(): undefined function", where or None)
+        return self.call(name, args, context, where)
+
     def nparams(self, name: str, context: str = "") -> int:
         """fundefined: how many parameters the function ``name`` takes."""
         d = self.defs.lookup(name, context)

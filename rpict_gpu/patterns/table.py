@@ -53,13 +53,23 @@ PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nex
 ORIENTATION = dict(nexpr=3, ff=3, min=4, name="orientation")
 BRTD_REFLECTION = dict(nexpr=3, ff=9, min=10, name="reflection")
 BRTD_TRANSMISSION = dict(nexpr=3, first=3, ff=9, min=10, name="transmission")
+# a material's directional function of the light source (m_brdf.c dirbrdf: funvalue(name, 4, lddx) of the
+# direction to the source in function space and its solid angle, LIGHT_CHANNELS): BRTDfunc's three (its seventh
+# to ninth string arguments, "0" for none); plasfunc's, metfunc's and transfunc's one (getfunc(m, 1, 0, 0));
+# plasdata's, metdata's and transdata's first function of a data array's value and the source, the array's
+# coordinates functions of the source (getfunc(m, 2, 0, 0))
+BRTD_DIRECTIONAL = dict(light="brtd", ff=9, min=10, name="directional")
+BRDF_FUNC = dict(light="func", ff=1, min=2, name="directional")
+BRDF_DATA = dict(light="data", ff=2, min=4, name="directional")
+LIGHT_CHANNELS = (35, 36, 37, 38)
 
 _CHANNEL_TEXT = {1: "pr.d[0]", 2: "pr.d[1]", 3: "pr.d[2]", 4: "pr.n[0]", 5: "pr.n[1]", 6: "pr.n[2]",
                  7: "pr.p[0]", 8: "pr.p[1]", 9: "pr.p[2]", 10: "pr.t", 11: "pr.rod", 12: "pr.sca",
                  13: "pr.org[0]", 14: "pr.org[1]", 15: "pr.org[2]", 16: "pr.i[0]", 17: "pr.i[1]", 18: "pr.i[2]",
                  19: "pr.j[0]", 20: "pr.j[1]", 21: "pr.j[2]", 22: "pr.k[0]", 23: "pr.k[1]", 24: "pr.k[2]",
                  25: "pr.ts", 26: "pr.uv[0]", 27: "pr.uv[1]", 28: "pr.pn[0]", 29: "pr.pn[1]", 30: "pr.pn[2]",
-                 31: "pr.pdot", 32: "pr.mcol[0]", 33: "pr.mcol[1]", 34: "pr.mcol[2]"}
+                 31: "pr.pdot", 32: "pr.mcol[0]", 33: "pr.mcol[1]", 34: "pr.mcol[2]",
+                 35: "pr.l[0]", 36: "pr.l[1]", 37: "pr.l[2]", 38: "pr.omega"}
 SIGNATURE = "pr: PatRay, args: wp.array(dtype=float), a0: int, na: int, dat: PatData"
 
 
@@ -142,6 +152,8 @@ class PatternSet:
             data = [-1, -1, -1]
             if "ndata" in kind:
                 outs, data, nexpr = self._data_outputs(sargs, kind, context, where)
+            elif "light" in kind:
+                outs, data, nexpr = self._light_outputs(sargs, kind, context, where)
             else:
                 first = kind.get("first", 0)
                 nexpr = first + kind["nexpr"]
@@ -206,13 +218,7 @@ class PatternSet:
             ids = self._picture(sargs[ndata])
         else:
             files = sargs[ndata:2 * ndata]
-            ids = []
-            for f in files:
-                if f not in self._data_of:
-                    from radparse.data import read_data
-                    self.data.append(read_data(f, self.searchpath, cwd=self.cwd))
-                    self._data_of[f] = len(self.data) - 1
-                ids.append(self._data_of[f])
+            ids = [self._data_array(f) for f in files]
         nd = self.data[ids[0]].nd
         if any(self.data[k].nd != nd for k in ids):
             raise RadError("dimension error")
@@ -238,6 +244,32 @@ class PatternSet:
                     outs.append(cc.call(sargs[c], chan, context, where))
         ids += [ids[0]] * (3 - len(ids))
         return outs, ids, first + nd
+
+    def _data_array(self, name: str) -> int:
+        """common/data.c getdata: the data file ``name``, read once."""
+        if name not in self._data_of:
+            from radparse.data import read_data
+            self.data.append(read_data(name, self.searchpath, cwd=self.cwd))
+            self._data_of[name] = len(self.data) - 1
+        return self._data_of[name]
+
+    def _light_outputs(self, sargs, kind, context, where):
+        """m_brdf.c dirbrdf's functions of the light source (BRTD_DIRECTIONAL, BRDF_FUNC, BRDF_DATA).  Returns
+        (outputs, data array ids, index after the function names)."""
+        cc = self._compiler
+        light = [cc.node("chan", val=c) for c in LIGHT_CHANNELS]
+        if kind["light"] == "brtd":               # "0" is 0; a name the same as an earlier one, its value
+            return [cc.const(0.0) if f == "0" else cc.funvalue(f, light, context, where)
+                    for f in sargs[6:9]], [-1, -1, -1], 9
+        if kind["light"] == "func":
+            return [cc.funvalue(sargs[0], light, context, where)], [-1, -1, -1], 1
+        k = self._data_array(sargs[1])
+        nd = self.data[k].nd
+        if len(sargs) < 3 + nd:
+            raise RadError("bad # arguments")
+        coords = [cc.funvalue(f, light, context, where) for f in sargs[3:3 + nd]]
+        value = cc.node("data", *coords, *[cc.const(0.0)] * (5 - nd), val=0)
+        return [cc.funvalue(sargs[0], [value, *light], context, where)], [k, k, k], 3 + nd
 
     def _picture(self, name: str) -> list[int]:
         """common/data.c getpict: a picture as three 2-D data arrays (y, then x, the bottom row first)."""
