@@ -37,7 +37,7 @@ HONOURED = {
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
     "-af", "-ao", "-S",
-    "-me", "-ma", "-mg", "-ms",     # a global medium (-mg and -ms act only in mist, which rpict-gpu warns of)
+    "-me", "-ma", "-mg", "-ms",     # a global medium and mist (-mg and -ms act only in mist)
 }
 # accepted with a warning of their own (-dp: where the scene has virtual sources)
 EVERY_PIXEL = {"-ps", "-pt"}
@@ -235,6 +235,7 @@ def run(argv: list[str]) -> int:
     g.av = wp.vec3(*map(float, opts.av))
     g.me = wp.vec3(*map(float, opts.me))
     g.ma = wp.vec3(*map(float, opts.ma))
+    g.mg, g.ms = float(opts.mg), float(opts.ms)
     g.pj = float(opts.pj)
     g.irrad = int(opts.i)
     g.pd = float(opts.pd)

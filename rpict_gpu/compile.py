@@ -36,7 +36,7 @@ FTINY = 1e-6
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
     MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2, \
-    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC = range(22)
+    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST = range(23)
 BRDF_FUNCS = (MAT_PFUNC, MAT_MFUNC, MAT_TFUNC)     # m_brdf2's types (their data forms the same kinds)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
@@ -47,17 +47,20 @@ _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow":
          "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
          "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2,
          "plasfunc": MAT_PFUNC, "metfunc": MAT_MFUNC, "transfunc": MAT_TFUNC,
-         "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC}
+         "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC, "mist": MAT_MIST}
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
+MAXMISTSRC = 13              # light sources mist lists may name, in all, and mist materials that set an albedo:
+MAXMIST = 255                # a ray's medium state holds a bit per source and one of those (medium.py)
 EMITTERS = (MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM)
 _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotlight": (7,), "illum": (3,),
           "glass": (3, 4), "trans": (7,), "dielectric": (5,), "mirror": (3,), "interface": (8,),
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
           "antimatter": (0,), "ashik2": (8,), **{t: None for t in ("plasfunc", "metfunc", "transfunc",
-                                                                  "plasdata", "metdata", "transdata")}}
+                                                                  "plasdata", "metdata", "transdata")},
+          "mist": (0, 1, 2, 3, 4, 5, 6, 7)}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
-           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6}
+           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6}
 _HASDATA = ("plasdata", "metdata", "transdata")
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -89,6 +92,7 @@ class MaterialTable:
         self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
         self.dirrow: dict[int, int] = {}        # the pattern row of a material's directional function (m_brdf.c
                                                 # dirbrdf): BRTDfunc's where not "0", plasfunc's and the others'
+        self.mists: dict[int, tuple] = {}       # mist row -> (its source names, as objerror names it)
         self.alt2: dict[int, int] = {}          # a mixture of materials' background row (alt: its foreground's)
         self.clips: dict[int, list[int]] = {}   # antimatter row -> the rows it clips (m_clip's modset); its
                                                 # first argument's row, shaded on exit, is in alt
@@ -157,6 +161,8 @@ class MaterialTable:
                         self.funcrow[idx] = funcrow
                     if _KIND[name] == MAT_CLIP:
                         self._antimatter(scene, src_obj, idx)
+                    if _KIND[name] == MAT_MIST:         # m_mist: its sources, found once the sources are
+                        self.mists[idx] = ([str(a) for a in scene.sargs[src_obj]], scene.describe(src_obj))
                     if _KIND[name] in (MAT_ILLUM, MAT_MIRROR):
                         # the alternate material rays see (m_light passillum; m_mirror for all but
                         # virtual-source rays): -1 void; a mirror without one reflects (NO_ALT)
@@ -520,8 +526,8 @@ class SceneGPU:
     dsrc_obj: wp.array(dtype=wp.int32)
     dsrc_mat: wp.array(dtype=wp.int32)
     mat_kind: wp.array(dtype=wp.int32)
-    mat_color: wp.array(dtype=wp.vec3)
-    mat_spec: wp.array(dtype=float)
+    mat_color: wp.array(dtype=wp.vec3)        # (mist: its extinction)
+    mat_spec: wp.array(dtype=float)            # (mist: its eccentricity)
     mat_rough: wp.array(dtype=float)
     mat_maxrad: wp.array(dtype=float)
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
@@ -534,13 +540,16 @@ class SceneGPU:
     mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
                                                # BRTDfunc: 1 where istransp (a transmission not "0"), for -i;
-                                               # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4)
+                                               # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4);
+                                               # mist: how many reals it has
     mat_tspec: wp.array(dtype=float)
     mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u);
                                                # ashik2: the v power (mat_rough the u power)
     mat_funcrow: wp.array(dtype=wp.int32)      # the pattern row of the material's own expressions (-1 none):
                                                # plastic2/metal2/trans2/ashik2's orientation, BRTDfunc's reflection
                                                # (its transmission the row after)
+    mat_slights: wp.array(dtype=wp.int32)      # mist: the bits (slots of mist_src) of the sources it lists
+    mist_src: wp.array(dtype=wp.int32)         # each such slot's source
     mat_dirrow: wp.array(dtype=wp.int32)       # the pattern row of a material's directional function (-1 none:
                                                # BRTDfunc's seventh to ninth arguments, plasfunc's and its kin's)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
@@ -549,7 +558,7 @@ class SceneGPU:
                                                # warns of (an orientation along the normal), read after the
                                                # render (cli.py _material_warnings)
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; ashik2: the specular
-                                                # colour; BRTDfunc: the back's
+                                                # colour; BRTDfunc: the back's; mist: its albedo
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
     mat_pat_count: wp.array(dtype=wp.int32)
     pat_chain: wp.array(dtype=wp.int32)        # pattern rows, per material row in turn
@@ -606,6 +615,38 @@ class CompiledScene:
     material_names: list = field(default_factory=list)  # each material row's material, as objerror names it
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
     bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
+
+
+def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, notices: list):
+    """m_mist's source lists: (each material row's bits, each bit's source index).  A name is a real
+    source's surface (srcmatch; the last source of that name); each source some mist names has a bit (a slot)
+    of a ray's medium state, MAXMISTSRC in all."""
+    bits = np.zeros(nm, np.int32)
+    slots: list[int] = []
+    if sum(1 for r in table.mists if len(table.rows[r][1]) > 5) > MAXMIST:
+        raise RadError(f"more than {MAXMIST} mist materials set an albedo: not supported", None)
+    for row, (names, what) in table.mists.items():
+        for name in names:
+            found = [k for k in range(len(srcs.kind)) if scene.names[int(srcs.obj[k])] == name]
+            if not found:
+                if ">" in name:
+                    notices.append(f'{what}: relayed source "{name}" is not yet supported by rpict-gpu (it does '
+                                   "not scatter here)")
+                else:
+                    notices.append(f'{what}: unknown source "{name}"')
+                continue
+            k = found[-1]
+            if k not in slots:
+                if len(slots) >= MAXMISTSRC:
+                    notices.append(f'{what}: more than {MAXMISTSRC} light sources named by mist: "{name}" does '
+                                   "not scatter here")
+                    continue
+                slots.append(k)
+            bit = 1 << slots.index(k)
+            if bits[row] & bit:
+                notices.append(f'{what}: duplicate source "{name}"')
+            bits[row] |= bit
+    return bits, np.asarray(slots or [-1], np.int32)
 
 
 def _arr(a, dtype, device):
@@ -996,6 +1037,15 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if k == MAT_MIX:                        # a mixture of materials: its coefficient's pattern row
             funcrow[i] = table.funcrow[i]
             continue
+        if k == MAT_MIST:                       # m_mist: extinction (0 without), albedo, eccentricity; how many
+            if len(reals) > 2:                  # reals it has (which of them it sets)
+                color[i] = reals[:3]
+            if len(reals) > 5:
+                color2[i] = reals[3:6]
+            if len(reals) > 6:
+                spec[i] = reals[6]
+            ttrans[i] = len(reals)
+            continue
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL, MAT_TRANS):
             spec[i], rough[i] = reals[3], reals[4]
@@ -1104,6 +1154,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     aim = np.concatenate([spot[srcs.mat, :3].reshape(-1, 3) if nreal else np.zeros((0, 3)),
                           np.array([v.spot_aim for v in vsrcs]).reshape(-1, 3)])
     g.src_aim = f3(aim)
+    g.mat_slights, g.mist_src = (i1(a) for a in _mist_sources(scene, table, srcs, nm, notices))
     g.eps = float(cube_size) * 1e-6
     notices += sorted(table.notes)
     vgeo = None

@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import NO_ALT, MAT_BRTDF, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import MAXMISTSRC, MAT_MIST, NO_ALT, MAT_BRTDF, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
@@ -29,7 +29,7 @@ from .materials.ashikhmin import dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
-from .medium import NO_MEDIUM, ShadowMedium, extinction_factor
+from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, shadow_extinction
 from .patterns.apply import FuncHit
 from .trace import FHUGE, Hit, surface_offset
 
@@ -102,7 +102,7 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
-                  mix_coefficient=None, raytexture=None):
+                  mix_coefficient=None, raytexture=None, has_mist: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
@@ -110,7 +110,7 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
     sets glass's coefficients (o_mesh's perturbation); ``raytexture`` (patterns.apply): where some glass
     has a texture, whose perturbed normal sets its coefficients as m_glass's pdot (the shadow ray goes on
     unbent); ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are
-    mixed."""
+    mixed; ``has_mist``: mist volumes, whose boundaries pass shadow rays (shadow_path changes their medium)."""
     has_brdf = brtd_value is not None
     has_textures = raytexture is not None
     has_mixmat = mix_coefficient is not None
@@ -127,6 +127,9 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             m = scene.mat_alt[m]             # m_mirror: a shadow ray sees the alternate material
         if m < 0:
             return wp.vec4(1.0, 1.0, 1.0, 1.0)
+        if wp.static(has_mist):
+            if scene.mat_kind[m] == MAT_MIST:
+                return wp.vec4(1.0, 1.0, 1.0, 1.0)
         if scene.mat_kind[m] == MAT_TRANS:
             rod = -wp.dot(d, h.normal)
             if bv == 0 and rod < 0.0:
@@ -209,7 +212,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
-                raytexture=None, dir_function=None):
+                raytexture=None, dir_function=None, has_mist: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -220,12 +223,14 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ashik2 (dirashik); ``has_medium``: the global medium of -me, which absorbs shadow rays (medium.py);
     ``raytexture``: where some glass has a texture (make_transmit); ``dir_function`` (patterns.apply
     make_dirfunc_funcs): where some material has a directional function of the source (BRTDfunc's, plasfunc's
-    and its kin's: m_brdf.c, whose materials then need dirbrdf)."""
+    and its kin's: m_brdf.c, whose materials then need dirbrdf); ``has_mist``: mist volumes (m_mist), whose
+    boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter).
+    Returns (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     has_dirfunc = dir_function is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient, raytexture)
+                             mix_coefficient, raytexture, has_mist)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
@@ -240,6 +245,9 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         d = d_in
         t = wp.vec3(1.0)
         cext = smed.cext
+        ext = smed.ext                       # (mist: the extinction and albedo behind cext, the mist sources)
+        alb = smed.albedo
+        sl = smed.slights
         bent = int(0)
         reached = int(0)                     # the source, and where (for its patterns)
         sp.n = -d_in
@@ -278,6 +286,35 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                         continue
                     if ac[2] == 2:
                         return sp                       # the cut's face: opaque here
+            if wp.static(has_mist):
+                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:
+                    # m_mist for a shadow ray: into the mist, its extinction added and its albedo (where it
+                    # gives one); out of it, taken away (down to -me) and -ma again; absorbed by ext (1 - albedo)
+                    sets = int(scene.mat_trans[h.mat] > 5.5)
+                    mbits = scene.mat_slights[h.mat]
+                    if wp.dot(d, h.normal) < 0.0:
+                        ext = ext + scene.mat_color[h.mat]
+                        if sets != 0:
+                            alb = scene.mat_color2[h.mat]
+                        sl = sl | mbits
+                    else:
+                        if mbits != 0 and (sl & mbits) != mbits:
+                            # "fix old": the ray began inside this mist, so the segment was in it too
+                            ext = ext + scene.mat_color[h.mat]
+                            if sets != 0:
+                                alb = scene.mat_color2[h.mat]
+                            fixed = shadow_extinction(ext, alb)
+                            t = wp.cw_mul(t, wp.vec3(wp.exp(-(fixed[0] - cext[0]) * h.t),
+                                                     wp.exp(-(fixed[1] - cext[1]) * h.t),
+                                                     wp.exp(-(fixed[2] - cext[2]) * h.t)))
+                            sl = sl | mbits
+                        ext = wp.max(ext - scene.mat_color[h.mat], smed.me)
+                        if sets != 0:
+                            alb = smed.ma
+                        sl = sl & ~mbits
+                    cext = shadow_extinction(ext, alb)
+                    o = o + d * h.t
+                    continue
             if wp.static(has_dielectric):
                 if h.mat >= 0 and (scene.mat_kind[h.mat] == MAT_DIELECTRIC or scene.mat_kind[h.mat] == MAT_INTERFACE):
                     dsp = dielectric_split(h.normal, d, scene.mat_spec[h.mat])
@@ -292,6 +329,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                                smed.outside)
                     t = reabsorb(t, cext, md.before, h.t) * dsp.trans
                     cext = md.after
+                    ext = cext                          # (a medium that does not scatter, for mist after it)
+                    alb = wp.vec3(0.0)
                     ph = o + d * h.t
                     o = ph - dsp.dnorm * surface_offset(scene, ph, h.t)
                     d = dsp.tdir
@@ -355,13 +394,11 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         return t
 
     @wp.func
-    def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
-                     cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
-                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
-                     smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
-        """One source sample (nextssamp), its coefficient and shadow test:
-        (value, number of shadow rays traced).  org is off the surface by off, on the ray's side; ``fh`` the
-        hit as the material's directional function sees it (row -1: none)."""
+    def source_direction(scene: SceneGPU, s: int, org: wp.vec3, cu: int, cv: int, su: int, sv: int, sw: int,
+                         np1: int, dj: float, rng: wp.uint32) -> wp.vec4:
+        """nextssamp and srcray for the partition (cu, cv; su, sv, sw) of source s seen from org: the direction
+        to a sample of it and the sample's solid angle (0: no sample: at or behind it, beyond a glow's reach,
+        outside a spotlight's cone)."""
         kind = scene.src_kind[s]
         vu = float(cu) / float(MAXSPART)
         vv = float(cv) / float(MAXSPART)
@@ -392,7 +429,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             d = d - org
         dist = wp.length(d)
         if dist == 0.0:
-            return wp.vec4(0.0)
+            return wp.vec4(0.0)                 # at the source
         d = d / dist
         dom = float(0.0)
         if kind == SRC_FLAT:
@@ -417,6 +454,21 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     return wp.vec4(0.0)
                 dd = dist + scene.mat_flen[sm]
                 dom = dom * dist * dist / (dd * dd)
+        return wp.vec4(d[0], d[1], d[2], dom)
+
+    @wp.func
+    def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
+                     cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
+                     dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
+                     smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
+        """One source sample (nextssamp), its coefficient and shadow test:
+        (value, number of shadow rays traced).  org is off the surface by off, on the ray's side; ``fh`` the
+        hit as the material's directional function sees it (row -1: none)."""
+        sd = source_direction(scene, s, org, cu, cv, su, sv, sw, np1, dj, rng)
+        dom = sd[3]
+        if dom <= 0.0:
+            return wp.vec4(0.0)
+        d = wp.vec3(sd[0], sd[1], sd[2])
         coef = wp.vec3(0.0)
         own = int(0)                                        # a material with a coefficient of its own
         if wp.static(has_aniso):
@@ -516,4 +568,42 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 path = path | (1 << (depth - 1))
         return total
 
-    return direct
+    @wp.func
+    def source_scatter(scene: SceneGPU, org: wp.vec3, d: wp.vec3, rot: float, cext: wp.vec3, albedo: wp.vec3,
+                       gecc: float, slights: int, ms: float, dj: float, seed: int, tid: int, bv: int, clip: int,
+                       inside: int, smed: ShadowMedium) -> wp.vec3:
+        """source.c srcscatter: what the mist sources ``slights`` (bits of mist_src) scatter into the segment
+        of length ``rot`` from ``org`` in direction ``d`` of a ray in medium ``cext`` of albedo ``albedo`` and
+        eccentricity ``gecc``: at rot / ms points (1 to MAXSSAMP) each, jittered, a sample of the source
+        (nopart: the whole source) and its shadow ray (absorbed by ``smed``), weighted by the Henyey-Greenstein
+        phase, the sample's solid angle and exp(-cext t) up to the point."""
+        total = wp.vec3(0.0)
+        if rot >= FHUGE * 0.99 or gecc >= 1.0 - 1.0e-6:
+            return total
+        nsamps = int(1)
+        if ms > 1.0e-6:
+            nsamps = wp.clamp(int(rot / ms + 0.5), 1, MAXSSAMP)
+        rng = wp.rand_init(seed, tid)
+        for k in range(MAXMISTSRC):
+            if (slights >> k) & 1 == 0:
+                continue
+            s = scene.mist_src[k]
+            for j in range(nsamps):
+                t = rot * (float(j) + wp.randf(rng)) / float(nsamps)
+                cv = extinction_factor(cext, t)
+                if wp.max(cv) <= 1.0e-6:
+                    break                                   # too far away
+                pt = org + d * t
+                sd = source_direction(scene, s, pt, 0, 0, MAXSPART, MAXSPART, MAXSPART, 1, dj,
+                                      wp.rand_init(seed + 7919 * (j + 1) + 104729 * k, tid))
+                if sd[3] <= 0.0:
+                    continue                                # no path
+                sdir = wp.vec3(sd[0], sd[1], sd[2])
+                v = wp.cw_mul(scene.src_color[s], source_seen(scene, pt, sdir, s, bv, clip, inside, smed))
+                if 0.265074126 * v[0] + 0.670114631 * v[1] + 0.064811243 * v[2] <= 1.0e-6:
+                    continue                                # blocked
+                f = hg_phase(gecc, wp.dot(d, sdir)) * sd[3] * rot / (4.0 * 3.14159265358979 * float(nsamps))
+                total = total + wp.cw_mul(wp.cw_mul(v * f, wp.cw_mul(cext, albedo)), cv)
+        return total
+
+    return direct, source_scatter

@@ -9,15 +9,25 @@ a segment of length rot (FHUGE where the ray leaves the scene or meets the
 aft plane) rayparticipate multiplies the ray's value by exp(-cext rot) and,
 in a medium that scatters, adds albedo x ambval x (1 - exp(-cext rot)): the
 -av in-scatter.  A shadow ray is only absorbed, by cext (1 - albedo).
-Light sources scatter into a ray only from a ``mist`` volume (srcscatter,
-``r->slights``), which rpict-gpu does not build, so -mg and -ms change
-nothing here, as in rpict without mist.
+
+A ``mist`` volume (m_mist) adds its extinction to the ray's while the ray is
+inside it, may set the ray's albedo and eccentricity (-ma and -mg
+otherwise), and names the light sources that scatter into the ray there
+(``r->slights``): srcscatter samples each along the segment (-ms apart, at
+most MAXSSAMP), with the Henyey-Greenstein phase function of the
+eccentricity.  Besides its extinction a ray carries that state as one int,
+its medium state (exact in a stack row's float): bit 0 whether it scatters
+(it is in the global medium or mist, not inside a dielectric), bits 1-8 one
+plus the mist material row whose albedo and eccentricity it has (0: -ma and
+-mg), and from bit 9 the bits of the mist sources it sees (slots of
+compile's ``mist_src``).
 """
 
 from __future__ import annotations
 
 import warp as wp
 
+from .compile import MAXMISTSRC
 from .trace import FHUGE
 
 FTINY = 1.0e-6
@@ -29,12 +39,75 @@ def has_global_medium(me) -> bool:
     return max(float(x) for x in me) > NO_MEDIUM
 
 
+MAXSSAMP = 16                    # source.c: srcscatter's samples per segment, at most
+SLIGHTS = 9                      # the medium state's first source bit
+SLIGHTS_MASK = wp.constant((1 << MAXMISTSRC) - 1)
+
+
 @wp.struct
 class ShadowMedium:
     """What a shadow ray is absorbed by: the medium at its origin and the global one, which it enters on
-    leaving a dielectric (both cext x (1 - albedo))."""
+    leaving a dielectric (both cext x (1 - albedo)); for mist boundaries, which change the ray's extinction
+    and albedo (m_mist), those of its origin's ray (and the mist sources it knows) and the global -me and
+    -ma."""
     cext: wp.vec3
     outside: wp.vec3
+    ext: wp.vec3
+    albedo: wp.vec3
+    me: wp.vec3
+    ma: wp.vec3
+    slights: int
+
+
+@wp.func
+def medium_state(scatters: int, mist: int, slights: int) -> int:
+    """A ray's medium state: whether it scatters, the mist row whose albedo it has (-1: -ma), its mist sources."""
+    return scatters | ((mist + 1) << 1) | (slights << SLIGHTS)
+
+
+@wp.func
+def state_scatters(ms: int) -> int:
+    return ms & 1
+
+
+@wp.func
+def state_mist(ms: int) -> int:
+    return ((ms >> 1) & 255) - 1
+
+
+@wp.func
+def state_slights(ms: int) -> int:
+    return (ms >> SLIGHTS) & SLIGHTS_MASK
+
+
+@wp.func
+def ray_albedo(ms: int, ma: wp.vec3, mist_albedo: wp.array(dtype=wp.vec3)) -> wp.vec3:
+    """r->albedo: 0 where the ray does not scatter (inside a dielectric), a mist's where one set it, else -ma."""
+    if (ms & 1) == 0:
+        return wp.vec3(0.0)
+    k = state_mist(ms)
+    if k >= 0:
+        return mist_albedo[k]
+    return ma
+
+
+@wp.func
+def ray_gecc(ms: int, mg: float, mist_gecc: wp.array(dtype=float), mist_nreals: wp.array(dtype=float)) -> float:
+    """r->gecc: the mist's eccentricity where the mist that set the ray's albedo gives one (7 reals), else -mg."""
+    k = state_mist(ms)
+    if k >= 0:
+        if mist_nreals[k] > 6.5:
+            return mist_gecc[k]
+    return mg
+
+
+@wp.func
+def hg_phase(gecc: float, cost: float) -> float:
+    """srcscatter's P(theta): Henyey-Greenstein of eccentricity gecc at the cosine cost (1 for isotropic)."""
+    if gecc <= FTINY:
+        return 1.0
+    d = 1.0 + gecc * gecc - 2.0 * gecc * cost
+    return (1.0 - gecc * gecc) / (d * wp.sqrt(d))
 
 
 @wp.func

@@ -4,7 +4,8 @@ explicit stack that holds the rays still to trace.
 
 A ray's state on the stack is one row of 16 floats (19 in scenes with antimatter or mixtures of materials): origin, direction,
 coefficient (the product of ``rcoef`` down the tree), the medium's
-extinction and whether it scatters (medium.py), weight (``rweight``), level (``rlvl``), whether light sources are
+extinction and the rest of its medium state (medium.py: whether it scatters, the mist albedo it has, the
+mist sources it sees), weight (``rweight``), level (``rlvl``), whether light sources are
 black to it (an ambient or rough-specular ancestor: source.c
 ``badcomponent``), its ambient depth (ambient.c's ``rdepth``), its
 antimatter state (m_clip.c: the clipped materials' bits, ``clipset``, and the
@@ -44,6 +45,8 @@ class OptsGPU:
     av: wp.vec3     # -av (ambval)
     me: wp.vec3     # -me (cextinction): the global medium's extinction per unit length
     ma: wp.vec3     # -ma (salbedo): its scattering albedo
+    mg: float       # -mg (seccg): the scattering eccentricity (mist sources' in-scatter)
+    ms: float       # -ms (ssampdist): the distance between their samples along a ray
     pj: float       # -pj
     irrad: int      # -i
     pd: float       # -pd
@@ -93,11 +96,11 @@ def rayorigin(rcoef: wp.vec3, parent_w: float, lvl: int, opts: OptsGPU, u: float
 
 
 @wp.func
-def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, scatters: int, w: float, lvl: int,
+def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, mstate: int, w: float, lvl: int,
             black_src: int, adepth: int, clip: int, inside: int, mixsel: int) -> RayRow:
     """A pending ray as a stack row (for a scene without antimatter or mixtures of materials: the last
-    three are 0 there and not kept).  ``scatters``: its medium is the global one, whose albedo (-ma)
-    scatters -av into it (medium.py); kept with black_src, as black_src + 2 scatters."""
+    three are 0 there and not kept).  ``mstate``: its medium state (medium.py, at most 22 bits), kept with
+    black_src, as black_src + 2 mstate (exact in a float)."""
     r = RayRow()
     for j in range(3):
         r[j] = org[j]
@@ -106,16 +109,16 @@ def ray_row(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, scatters: in
         r[9 + j] = cext[j]
     r[12] = w
     r[13] = float(lvl)
-    r[14] = float(black_src + 2 * scatters)
+    r[14] = float(black_src + 2 * mstate)
     r[15] = float(adepth)
     return r
 
 
 @wp.func
-def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, scatters: int, w: float, lvl: int,
+def ray_row_clip(org: wp.vec3, d: wp.vec3, coef: wp.vec3, cext: wp.vec3, mstate: int, w: float, lvl: int,
                  black_src: int, adepth: int, clip: int, inside: int, mixsel: int) -> RayRowClip:
     """A pending ray as a stack row, with its antimatter and mixture state."""
-    base = ray_row(org, d, coef, cext, scatters, w, lvl, black_src, adepth, clip, inside, mixsel)
+    base = ray_row(org, d, coef, cext, mstate, w, lvl, black_src, adepth, clip, inside, mixsel)
     r = RayRowClip()
     for j in range(ROWLEN):
         r[j] = base[j]
@@ -151,7 +154,7 @@ def row_black(r: Any) -> int:
 
 
 @wp.func
-def row_scatters(r: Any) -> int:
+def row_medium(r: Any) -> int:
     return int(r[14]) >> 1
 
 

@@ -38,7 +38,7 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      MAT_MFUNC, MAT_PFUNC, MAT_TFUNC, SceneGPU)
+                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_TFUNC, SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
@@ -47,10 +47,10 @@ from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
-from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medium, shadow_extinction,
-                     spawn_weight)
+from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medium, medium_state, ray_albedo,
+                     ray_gecc, shadow_extinction, spawn_weight, state_mist, state_scatters, state_slights)
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
-                      row_cext, row_coef, row_dir, row_org, row_scatters, stack_rows, stack_rows_clip)
+                      row_cext, row_coef, row_dir, row_org, row_medium, stack_rows, stack_rows_clip)
 from .patterns.apply import (make_brtd_func, make_dirfunc_funcs, make_mix_func, make_orientation_func,
                              make_pattern_funcs, no_func_hit)
 from .patterns.table import program_for
@@ -100,7 +100,7 @@ def make_source_ray_kernel(features: frozenset):
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
                                  "smooth_normals" in features,
                                  make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
-                                 texture if "glass_textures" in features else None)
+                                 texture if "glass_textures" in features else None, "mist" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features)
@@ -129,7 +129,8 @@ def make_kernel(features: frozenset) -> list:
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
-    has_medium = "medium" in features                  # the global medium of -me (medium.py)
+    has_mist = "mist" in features                      # mist volumes (m_mist: medium.py)
+    has_medium = "medium" in features or has_mist      # the global medium of -me, or mist (medium.py)
     has_media = has_dielectric or has_medium           # rays carry an extinction
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
@@ -156,12 +157,39 @@ def make_kernel(features: frozenset) -> list:
     if extra:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
-    direct = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
+    direct, source_scatter = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
-                         dir_function if has_dirfunc else None)
+                         dir_function if has_dirfunc else None, has_mist)
+
+    @wp.func
+    def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
+        """What the shadow rays of a ray in medium ``cext`` of state ``mstate`` and albedo ``alb`` are absorbed
+        by (medium.py)."""
+        smed = ShadowMedium()
+        smed.cext = cext
+        if wp.static(has_medium):
+            smed.outside = shadow_extinction(opts.me, opts.ma)
+            smed.ext = cext
+            smed.albedo = alb
+            smed.me = opts.me
+            smed.ma = opts.ma
+            smed.slights = state_slights(mstate)
+            if state_scatters(mstate) != 0:
+                smed.cext = shadow_extinction(cext, alb)
+        return smed
+
+    @wp.func
+    def mist_extinction(scene: SceneGPU, h: Hit, org: wp.vec3, d: wp.vec3, t: float) -> wp.vec3:
+        """m_mist's extinction at hit ``h`` of the ray from ``org`` in direction ``d``: its first three reals
+        (0 without) times its patterns (``t``: the ray's distance so far)."""
+        e = scene.mat_color[h.mat]
+        if wp.static(has_patterns):
+            e = wp.cw_mul(e, material_pattern(scene, h.mat, h.inst, d, h.normal, org + d * h.t, t,
+                                              -wp.dot(d, h.normal)))
+        return e
 
     @wp.func
     def hit_uv(scene: SceneGPU, h: Hit) -> wp.vec2:
@@ -194,13 +222,13 @@ def make_kernel(features: frozenset) -> list:
     @wp.func
     def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
-                   pix: int, slot: int, cext0: wp.vec3, scatters0: int) -> PathResult:
+                   pix: int, slot: int, cext0: wp.vec3, mstate0: int) -> PathResult:
         """Radiance's value of one ray (times ``coef0``), its first hit
         distance and the number of rays it traced.  ``base`` is the
         coefficient from the pixel to this ray, for the hemispheres it
         requests (``q``) for pixel ``pix``, from the hemisphere stratum
-        ``slot`` (-1 for a pixel's own path).  It starts in the medium of extinction ``cext0``, the
-        global one (-ma scatters in it) where ``scatters0``."""
+        ``slot`` (-1 for a pixel's own path).  It starts in the medium of extinction ``cext0`` and medium
+        state ``mstate0`` (medium.py: whether it scatters, its mist albedo, its mist sources)."""
         org = org0
         d = dir0
         coef = coef0
@@ -225,12 +253,12 @@ def make_kernel(features: frozenset) -> list:
             tmax = rmax
         st = new_stack()                   # rays still to trace: an explicit stack
         cext = wp.vec3(0.0)                # the medium's extinction along this ray
-        scatters = int(0)                  # and whether it scatters -av into it (the global medium's -ma)
+        mstate = int(0)                    # and its medium state (medium.py)
         outside = wp.vec3(0.0)             # the global medium, entered on leaving a dielectric
         if wp.static(has_media):
             cext = cext0
         if wp.static(has_medium):
-            scatters = scatters0
+            mstate = mstate0
             outside = opts.me
         sp = int(0)
         end_path = int(0)
@@ -247,7 +275,7 @@ def make_kernel(features: frozenset) -> list:
                 rweight = row[12]
                 rlvl = int(row[13])
                 black_src = row_black(row)
-                scatters = row_scatters(row)
+                mstate = row_medium(row)
                 adepth = int(row[15])
                 if wp.static(has_state):
                     clip = int(row[16])
@@ -261,6 +289,19 @@ def make_kernel(features: frozenset) -> list:
             nrays = nrays + 1
             w_spawn = rweight                           # the weight rayorigin starts the rays it spawns from
             insc = wp.vec3(0.0)                         # this segment's in-scatter, added to color
+            if wp.static(has_mist):
+                if h.hit != 0 and h.mat >= 0 and not (opts.irrad != 0 and rlvl == 0):   # (-i: raytirrad passes it)
+                    if scene.mat_kind[h.mat] == MAT_MIST and wp.dot(d, h.normal) > 0.0:
+                        # leaving a mist whose sources the ray does not know: it began inside (m_mist's "fix
+                        # old"), so this segment was in the mist
+                        mbits = scene.mat_slights[h.mat]
+                        sl = state_slights(mstate)
+                        if mbits != 0 and (sl & mbits) != mbits:
+                            cext = cext + mist_extinction(scene, h, org, d, tacc + h.t)
+                            mk = state_mist(mstate)
+                            if scene.mat_trans[h.mat] > 5.5:
+                                mk = h.mat
+                            mstate = medium_state(state_scatters(mstate), mk, sl | mbits)
             if wp.static(has_media):
                 if wp.max(cext) > NO_MEDIUM:            # rayparticipate, over the segment (all of it on a miss)
                     rot = FHUGE
@@ -268,8 +309,17 @@ def make_kernel(features: frozenset) -> list:
                         rot = h.t
                     ce = extinction_factor(cext, rot)
                     if wp.static(has_medium):
-                        if scatters != 0:               # ambient in-scatter
-                            insc = wp.cw_mul(coef, wp.cw_mul(wp.cw_mul(opts.ma, opts.av), wp.vec3(1.0) - ce))
+                        if state_scatters(mstate) != 0:     # ambient in-scatter
+                            alb = ray_albedo(mstate, opts.ma, scene.mat_color2)
+                            insc = wp.cw_mul(coef, wp.cw_mul(wp.cw_mul(alb, opts.av), wp.vec3(1.0) - ce))
+                            if wp.static(has_mist):     # srcscatter: the mist sources' in-scatter
+                                sl = state_slights(mstate)
+                                if sl != 0 and h.hit != 0:
+                                    g = ray_gecc(mstate, opts.mg, scene.mat_spec, scene.mat_trans)
+                                    insc = insc + wp.cw_mul(coef, source_scatter(
+                                        scene, org, d, rot, cext, alb, g, sl, opts.ms, opts.dj,
+                                        opts.seed + 4447 * step + 3, tid, opts.bv, clip, inside,
+                                        shadow_medium(opts, cext, mstate, alb)))
                             color = color + insc
                     coef = wp.cw_mul(coef, ce)
                     w_spawn = rweight * spawn_weight(cext, rot)
@@ -336,7 +386,7 @@ def make_kernel(features: frozenset) -> list:
                             back = 1
                         elif c < 1.0 - FTINY:
                             if sp < STACK:
-                                st[sp] = new_row(org, d, coef_in * (1.0 - c), cext, scatters, rweight * (1.0 - c),
+                                st[sp] = new_row(org, d, coef_in * (1.0 - c), cext, mstate, rweight * (1.0 - c),
                                                  rlvl, black_src, adepth, clip, inside,
                                                  ((level + 1) << 8) | bits | (1 << level))
                                 sp = sp + 1
@@ -378,12 +428,14 @@ def make_kernel(features: frozenset) -> list:
                     if m >= 0:
                         kind = scene.mat_kind[m]
             if irrad_hit != 0 and (kind == MAT_GLASS or kind == MAT_TRANS or kind == MAT_TRANS2
-                                   or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE
+                                   or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE or kind == MAT_MIST
                                    or (kind == MAT_BRTDF and scene.mat_trans[m] > 0.0)):
                 passes = 1                              # -i: raytirrad passes transparent materials (istransp)
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
-                    if kind != MAT_DIELECTRIC and kind != MAT_INTERFACE and kind != MAT_MIRROR:
+                    # (m_dielectric, m_mirror, m_brdf and m_mist shade both sides whatever -bv says)
+                    if kind != MAT_DIELECTRIC and kind != MAT_INTERFACE and kind != MAT_MIRROR and kind != MAT_MIST \
+                            and kind != MAT_BRTDF:
                         passes = 1
             if passes != 0:
                 org = p
@@ -406,6 +458,30 @@ def make_kernel(features: frozenset) -> list:
                     ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
                                       + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
                     ptex = ptex + ni - h.normal
+            if wp.static(has_mist):
+                if kind == MAT_MIST:
+                    # m_mist: the ray goes on (TRANS), into the mist with its extinction (times its patterns),
+                    # albedo and eccentricity (where it gives them) and sources, or out of it
+                    mext = wp.cw_mul(scene.mat_color[m], pcol)
+                    mbits = scene.mat_slights[m]
+                    mk = state_mist(mstate)
+                    sl = state_slights(mstate)
+                    if rod > 0.0:
+                        cext = cext + mext
+                        if scene.mat_trans[m] > 5.5:
+                            mk = m
+                        sl = sl | mbits
+                    else:
+                        cext = wp.max(cext - mext, opts.me)
+                        if scene.mat_trans[m] > 5.5:
+                            mk = -1
+                        sl = sl & ~mbits
+                    mstate = medium_state(state_scatters(mstate), mk, sl)
+                    org = p
+                    tmax = tmax - h.t
+                    tacc = tacc + h.t
+                    rweight = w_spawn
+                    continue
             if wp.static(has_light):
                 if kind == MAT_LIGHT or kind == MAT_GLOW or kind == MAT_SPOT:
                     if depth < 0.0:
@@ -456,12 +532,12 @@ def make_kernel(features: frozenset) -> list:
                     cext = md.before
                     if dsp.entering == 0 or is_interface != 0:
                         color = color - insc            # the segment was in the material's medium: albedo 0
-                        scatters = int(0)
+                        mstate = medium_state(0, -1, state_slights(mstate))
                     w_spawn = rweight * spawn_weight(cext, h.t)     # (from the medium m_dielectric says it was)
                     o = rayorigin(wp.vec3(dsp.refl), w_spawn, rlvl + 1, opts, rand_at(opts, 13, step, tid))
                     if sp < STACK and o.ok != 0:        # the reflected ray waits on the stack
                         st[sp] = new_row(p + dsp.dnorm * off, dsp.rdir, coef * (dsp.refl * o.scale),
-                                         cext, scatters, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
+                                         cext, mstate, o.w, rlvl + 1, black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     o = rayorigin(wp.vec3(dsp.trans), w_spawn, rlvl, opts, rand_at(opts, 17, step, tid))
                     if dsp.trans <= 0.0 or o.ok == 0:   # total internal reflection
@@ -470,9 +546,10 @@ def make_kernel(features: frozenset) -> list:
                     coef = coef * (dsp.trans * o.scale)  # REFRACTED: the same level
                     rweight = o.w
                     cext = md.after
-                    scatters = int(0)                   # leaving a dielectric: the global medium again
+                    sc = int(0)                         # leaving a dielectric: the global medium again (-ma)
                     if wp.static(has_medium):
-                        scatters = int(dsp.entering == 0 and is_interface == 0)
+                        sc = int(dsp.entering == 0 and is_interface == 0)
+                    mstate = medium_state(sc, -1, state_slights(mstate))
                     org = p - dsp.dnorm * off
                     d = dsp.tdir
                     tmax = FHUGE
@@ -505,7 +582,7 @@ def make_kernel(features: frozenset) -> list:
                     o = rayorigin(gc.refl, w_spawn, rlvl + 1, opts, rand_at(opts, 19, step, tid))
                     if sp < STACK and o.ok != 0:
                         st[sp] = new_row(p + gn * off, wp.normalize(d + gnorm * (2.0 * gdot)),
-                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, scatters, o.w, rlvl + 1,
+                                         wp.cw_mul(coef, gc.refl) * o.scale, cext, mstate, o.w, rlvl + 1,
                                          black_src, adepth, clip, inside, 0)
                         sp = sp + 1
                     # the transmitted ray goes on, unrefracted (TRANS: same level)
@@ -667,7 +744,7 @@ def make_kernel(features: frozenset) -> list:
                             if wp.static(has_cache):
                                 a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, snorm * sgn, ac,
                                                     coef, base, rweight, rlvl, adepth, side, pix, slot, cext,
-                                                    scatters)
+                                                    mstate)
                                 sampled = int(a4[3])
                                 if sampled == 1:            # the records' value
                                     color = color + wp.cw_mul(coef, wp.cw_mul(ac, wp.vec3(a4[0], a4[1], a4[2])))
@@ -677,7 +754,7 @@ def make_kernel(features: frozenset) -> list:
                                 if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
                                     request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
                                                        w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot,
-                                                       cext, scatters)
+                                                       cext, mstate)
                                     sampled = 1
                                 elif n == 1:            # a single sample, followed here
                                     lvl = rlvl + 1 - side   # RAMBIENT counts toward -lr, TAMBIENT not
@@ -687,7 +764,7 @@ def make_kernel(features: frozenset) -> list:
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
                                         st[sp] = new_row(p_hit + onrm * off, adir,
-                                                         wp.cw_mul(coef, ac) * o.scale, cext, scatters, o.w, lvl, 1,
+                                                         wp.cw_mul(coef, ac) * o.scale, cext, mstate, o.w, lvl, 1,
                                                          adepth + 1, clip, inside, 0)
                                         sp = sp + 1
                                         sampled = 1
@@ -696,12 +773,7 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY and fh.row < 0) and \
                         opts.ambmode != AMB_SEEDS:
-                    smed = ShadowMedium()               # what the shadow rays are absorbed by
-                    smed.cext = cext
-                    if wp.static(has_medium):
-                        smed.outside = shadow_extinction(opts.me, opts.ma)
-                        if scatters != 0:
-                            smed.cext = smed.outside
+                    smed = shadow_medium(opts, cext, mstate, ray_albedo(mstate, opts.ma, scene.mat_color2))
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
                                   opts.bv, clip, inside, off, smed, fh)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
@@ -784,7 +856,7 @@ def make_kernel(features: frozenset) -> list:
                     else:                               # both: the transmitted one waits
                         o = rayorigin(tcoef, w_spawn, rlvl + tinc, opts, rand_at(opts, 41, step, tid))
                         if sp < STACK and o.ok != 0:
-                            st[sp] = new_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, scatters, o.w,
+                            st[sp] = new_row(torg, tchild, wp.cw_mul(coef, tcoef) * o.scale, cext, mstate, o.w,
                                              rlvl + tinc, tblack, adepth, clip, inside, 0)
                             sp = sp + 1
             if wp.length_sq(child) == 0.0:
@@ -865,8 +937,8 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
     """The feature set of the kernels a render needs: the scene's, whether
     there is a global medium, whether ambient bounces are computed, and whether through the cache."""
     f = compiled.features
-    if has_global_medium(opts.me):          # rayparticipate: -me, a global medium
-        f = f | {"medium"}
+    if has_global_medium(opts.me) and "mist" not in f:     # rayparticipate: -me, a global medium (mist
+        f = f | {"medium"}                                   # compiles the same code)
     if opts.ambounce > 0 and opts.ambdiv > 0:
         f = f | {"ambient"}
         if opts.ambacc > FTINY:

@@ -1,7 +1,7 @@
 """The materials of Radiance's rt/m_brdf.c against real rpict, on Warp's CPU device: BRTDfunc (m_brdf) and
 plasfunc, metfunc, transfunc, plasdata, transdata (m_brdf2).
 
-A room with a BRTDfunc cylinder (radiance-test's gymbal.rad material: specular reflection and transmission
+A room with a BRTDfunc cylinder and tube (radiance-test's gymbal.rad material: specular reflection and transmission
 that depend on Rdot and RdotP) and a BRTDfunc screen whose expressions read CrP and NzP and whose directional
 functions (a reflected and a forward-scattered lobe of the source, with its solid angle) light it from a lamp
 and the ceiling panel, with a lamp and a red ball behind it, so that the picture holds the mirror reflection,
@@ -11,7 +11,8 @@ mixtex.mat materials: plasfunc and metfunc balls and a transfunc pane with aniso
 lobes, a plasdata patch of sawtooth.dat's 4-D Shirley-Chiu BRDF (diskcoords.cal), a transdata pane of
 tcutoff.dat's angle cut-off (maxang.cal, which reads RdotP and NxP), each pane with a lamp behind it.
 Compared per pixel at -ab 0, with -i (raytirrad passes a BRTDfunc whose transmission is not "0", and not
-transfunc), and by mean at -ab 1 (ambient from both sides)."""
+transfunc), with -bv- (m_brdf shades both sides whatever it says: the tube is seen from its back; the
+others' backs are passed), and by mean at -ab 1 (ambient from both sides)."""
 
 from __future__ import annotations
 
@@ -54,6 +55,7 @@ void BRTDfunc coated
 0
 9 .02 .03 .04 .02 .02 .02 .1 .1 .1
 brtd_mat cylinder cyl 0 0 7 2 3.5 0 2 3.5 1.5 .5
+brtd_mat tube ring_tube 0 0 7 3.5 2.6 .3 3.5 3 .3 .3
 coated polygon screen 0 0 12 4.5 2 0  4.5 2 2.5  4.5 4.5 2.5  4.5 4.5 0
 void plasfunc plasfunc_mat
 2 absdf aniso.cal
@@ -99,9 +101,14 @@ def room(tmp_path_factory):
     return d
 
 
-@pytest.mark.parametrize("extra", [[], ["-i"]], ids=["picture", "irradiance"])
+@pytest.mark.parametrize("extra", [[], ["-i"], ["-bv-"]], ids=["picture", "irradiance", "backfaces-invisible"])
 def test_brdf_materials_match_rpict(room, extra):
-    radcompare.assert_matches(*rpict_and_ours(COMMON + VIEW + ["-x", "60", "-y", "60", *extra], "room.oct", room))
+    """Per pixel, deterministic renders: radcompare's relative error RMS at most 0.01 and every pixel within 0.1
+    (radcompare's own bounds, 0.1 and 1.5, would pass a small object shaded wrongly)."""
+    ours, theirs = rpict_and_ours(COMMON + VIEW + ["-x", "60", "-y", "60", *extra], "room.oct", room)
+    radcompare.assert_matches(ours, theirs)
+    ok, msg = radcompare.check(ours, theirs, rms=0.01, max_err=0.1)
+    assert ok, msg
 
 
 def test_brdf_materials_ambient_from_both_sides_matches_rpict(room):

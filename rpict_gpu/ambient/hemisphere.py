@@ -57,7 +57,7 @@ class AmbQueue:
     pix: wp.array(dtype=int)            # the pixel it adds to
     parent: wp.array(dtype=int)         # the stratum slot of the sample path that asked (-1: a pixel's path)
     cext: wp.array(dtype=wp.vec3)       # the medium the sample rays start in (the asking ray's r->cext)
-    scat: wp.array(dtype=int)           # and whether it is the global one, whose -ma scatters (medium.py)
+    scat: wp.array(dtype=int)           # and its medium state (medium.py: scatters, mist albedo, mist sources)
     count: wp.array(dtype=int)          # entries written (may exceed capacity: then rerun bigger)
     capacity: int
 

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import warp as wp
 
-from ..medium import has_global_medium
 from ..raytree import AMB_LOOKUP, AMB_SEEDS
 from .cache import RecordStore, ambient_radii, covered_kernel
 from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
@@ -103,10 +102,11 @@ class RecordMaker:
 
 
 def global_medium(opts) -> tuple:
-    """The medium a record's hemisphere starts in: the global one of -me (records are made at points, not
-    along the rays that found them, so a record under water starts in the fog, or in nothing)."""
+    """The medium a record's hemisphere starts in and its state (medium.py): the global one of -me, outside
+    any mist (records are made at points, not along the rays that found them, so a record under water starts
+    in the fog, or in nothing, and one inside mist outside it)."""
     me = tuple(float(x) for x in opts.me)
-    return me, int(has_global_medium(me))
+    return me, 1
 
 
 def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None, medium=((0.0, 0.0, 0.0), 0)):

@@ -1,0 +1,103 @@
+"""mist volumes (Radiance's rt/m_mist.c, source.c srcscatter) against real rpict, on Warp's CPU device.
+
+A room with a spotlight whose beam is a mist cone naming it (extinction, albedo and eccentricity of its own),
+a blue smoke box without sources (radiance-test's mist.rad material) that the cone crosses, and a lamp inside a
+mist sphere naming it.  The pictures hold the sources' in-scatter along the rays (sampled at -ms intervals, so
+both renders are noisy: compared by mean, over the picture and over the pixels the in-scatter brightens), the
+extinction of rays and shadow rays through overlapping mists (the albedo a mist sets applies to all of the
+ray's extinction, and leaving the mist takes it back to -ma), a camera inside the cone (m_mist's "fix old":
+the segment before leaving a mist the ray did not know it was in), -i (raytirrad passes mist) and the ambient
+bounce in mist."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import radcompare
+from radiance_tools import rpict_and_ours, run
+from rpict_gpu.compile import compile_scene
+from rpict_gpu.picture import read_picture
+
+SCENE = """
+void plastic white 0 0 5 .6 .6 .6 0 0
+!genbox white room 6 4 3 -i
+void spotlight pink_spotlight 0 0 7 1000 400 200 30 0 0 -1
+pink_spotlight ring pspot 0 0 8 2 2 2.9 0 0 -1 0 .15
+void mist pink_mist 1 pspot 0 7 .05 .05 .05 .9 .9 .9 .2
+pink_mist cone beam 0 0 8 2 2 2.95 2 2 -.05 .05 1.65
+pink_mist ring beam_top 0 0 8 2 2 2.95 0 0 1 0 .05
+pink_mist ring beam_bot 0 0 8 2 2 -.05 0 0 -1 0 1.65
+void mist blue_mist 0 0 7 .1 .1 .4 .9 .9 .9 .3
+!genbox blue_mist smoke 2.5 2.9 2.95 | xform -t 1.2 1 .02
+void light bulb 0 0 3 50 50 50
+bulb sphere lamp 0 0 4 4.8 2 2.2 .1
+void mist lamp_mist 1 lamp 0 7 .05 .05 .05 .8 .8 .8 .5
+lamp_mist sphere halo 0 0 4 4.8 2 2.2 .8
+"""
+
+OUTSIDE = ["-vp", "3", ".1", "1.5", "-vd", "0", "1", "0", "-vu", "0", "0", "1", "-vh", "100", "-vv", "80"]
+INSIDE = ["-vp", "2", "2.3", "1.2", "-vd", "0", "1", "-.3", "-vu", "0", "0", "1", "-vh", "90", "-vv", "70"]
+COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-ms", ".05"]
+
+
+@pytest.fixture(scope="module")
+def room(tmp_path_factory):
+    d = tmp_path_factory.mktemp("mist")
+    (d / "room.rad").write_text(SCENE)
+    (d / "room.oct").write_bytes(run(["oconv", "-f", "room.rad"], cwd=d))
+    # the same mists naming no sources: the picture without their in-scatter
+    (d / "quiet.rad").write_text(SCENE.replace("1 pspot", "0").replace("1 lamp", "0"))
+    (d / "quiet.oct").write_bytes(run(["oconv", "-f", "quiet.rad"], cwd=d))
+    return d
+
+
+@pytest.mark.parametrize("view", [OUTSIDE, INSIDE, OUTSIDE + ["-me", ".03", ".03", ".04", "-ma", ".5", ".5", ".5",
+                                                               "-mg", ".6", "-bv-"]],
+                         ids=["outside", "inside-cone", "global-medium"])
+def test_mist_matches_rpict(room, view):
+    """Mean radiance within 1% in every channel, and within 2% over the pixels the sources' in-scatter
+    brightens by a fifth or more (rpict's picture against its picture of the same mists without sources)."""
+    args = COMMON + view + ["-x", "96", "-y", "72", "-ab", "0"]
+    ours, theirs = rpict_and_ours(args, "room.oct", room)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.01, per_pixel=False)
+    quiet = read_picture(run(["rpict", *args, "-dt", "0", "quiet.oct"], cwd=room)).pixels
+    lit = (theirs - quiet).mean(-1) > 0.2 * theirs.mean(-1)
+    assert lit.sum() > 200                       # the in-scatter is a large part of the picture
+    m1, m2 = ours[lit].mean(0), theirs[lit].mean(0)
+    assert np.all(np.abs(m1 - m2) <= 0.02 * m2), (m1, m2, quiet[lit].mean(0))
+
+
+def test_irradiance_passes_mist(room):
+    """-i: raytirrad passes mist as raytrans, so no in-scatter and no extinction of the primary rays."""
+    args = COMMON + OUTSIDE + ["-x", "64", "-y", "48", "-ab", "0", "-i"]
+    radcompare.assert_matches(*rpict_and_ours(args, "room.oct", room))
+
+
+def test_mist_ambient_bounce(room):
+    """-ab 1 without the cache: the hemisphere rays start in the asking ray's medium (its mists' sources too)."""
+    args = COMMON + OUTSIDE + ["-x", "32", "-y", "24", "-ab", "1", "-aa", "0", "-ad", "64", "-as", "0"]
+    radcompare.assert_matches(*rpict_and_ours(args, "room.oct", room), mean_tol=0.03, per_pixel=False)
+
+
+def test_mist_source_lists(tmp_path):
+    """m_mist's source names: an unknown one and a duplicate are warned of (rpict's words); each named source
+    gets one bit, shared by the mists that name it."""
+    from radparse.reader import read_scene
+    (tmp_path / "s.rad").write_text(
+        "void light l 0 0 3 9 9 9\nl sphere b1 0 0 4 0 0 3 .2\nl sphere b2 0 0 4 2 0 3 .2\n"
+        "void mist m1 3 b2 nothere b2 0 0\nvoid mist m2 1 b1 0 3 .1 .1 .1\nvoid mist m3 1 b2 0 0\n"
+        "m1 sphere s1 0 0 4 0 0 0 1\nm2 sphere s2 0 0 4 2 0 0 1\nm3 sphere s3 0 0 4 4 0 0 1\n")
+    scene = read_scene([str(tmp_path / "s.rad")])
+    c = compile_scene(scene, "cpu")
+    assert 'mist "m1": unknown source "nothere"' in c.notices
+    assert 'mist "m1": duplicate source "b2"' in c.notices
+    bits = c.gpu.mat_slights.numpy()
+    kinds = c.material_kinds
+    names = [n for n in c.material_names]
+    by = {n.split('"')[1]: int(b) for n, b, k in zip(names, bits, kinds) if n.startswith("mist")}
+    assert by["m1"] == by["m3"] and by["m1"] & by["m2"] == 0 and by["m1"] and by["m2"]
+    src = c.gpu.mist_src.numpy()
+    objs = c.sources.obj
+    assert scene.names[int(objs[src[by["m1"].bit_length() - 1]])] == "b2"
+    assert scene.names[int(objs[src[by["m2"].bit_length() - 1]])] == "b1"
