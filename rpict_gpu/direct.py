@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAXMISTSRC, MAT_MIST, NO_ALT, MAT_BRTDF, MAT_MIX, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_SPOT, MAT_TRANS, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU
+from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
+                      MAT_MIX, MAT_SPOT, MAT_TRANS, NO_ALT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso

@@ -122,3 +122,8 @@ def test_hemisphere_rays_start_in_the_medium_of_their_surface(tmp_path):
     assert bounce_only.mean() > 0.2
     m_ours, m_theirs = ours[bounce_only].mean(0), theirs[bounce_only].mean(0)
     assert np.all(np.abs(m_ours - m_theirs) <= 0.03 * m_theirs), (m_ours, m_theirs)
+    # the cache: a record on the pool's floor starts its rays in the water, the medium of the ray that found
+    # its location (Radiance makes records along rays); started in the air, the red was 1.8x too bright
+    ours, theirs = rpict_and_ours(view + ["-ab", "1", "-aa", ".1", "-ad", "512"], "room.oct", tmp_path)
+    m_ours, m_theirs = ours[bounce_only].mean(0), theirs[bounce_only].mean(0)
+    assert np.all(np.abs(m_ours - m_theirs) <= 0.05 * m_theirs), (m_ours, m_theirs)

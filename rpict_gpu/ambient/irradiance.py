@@ -101,19 +101,42 @@ class RecordMaker:
         return min(int(self.count.numpy()[0]), self.store.capacity)
 
 
-def global_medium(opts) -> tuple:
-    """The medium a record's hemisphere starts in and its state (medium.py): the global one of -me, outside
-    any mist (records are made at points, not along the rays that found them, so a record under water starts
-    in the fog, or in nothing, and one inside mist outside it)."""
-    me = tuple(float(x) for x in opts.me)
-    return me, 1
+@dataclass
+class Points:
+    """Points where records are made or looked up: positions, the normals of the sides sampled, and the medium
+    a record's rays would start in there (extinction, medium state: medium.py): that of the ray that found the
+    point (a seed under water is in the water, one in mist knows its sources), as Radiance's records, made
+    along rays, start in their parent's."""
+    pos: np.ndarray
+    nrm: np.ndarray
+    cext: np.ndarray
+    scat: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.pos)
+
+    def take(self, idx) -> "Points":
+        return Points(self.pos[idx], self.nrm[idx], self.cext[idx], self.scat[idx])
+
+    @classmethod
+    def from_queue(cls, q, n: int) -> "Points":
+        """The hemisphere requests of queue q (seeds: the first diffuse hits, in the medium of their rays)."""
+        return cls(q.pos.numpy()[:n], q.onrm.numpy()[:n], q.cext.numpy()[:n], q.scat.numpy()[:n])
+
+    @classmethod
+    def in_global_medium(cls, pos, nrm, opts) -> "Points":
+        """Points given without rays: in the global medium of -me, outside any mist."""
+        n = len(pos)
+        me = np.asarray([float(x) for x in opts.me], np.float32)
+        return cls(np.asarray(pos, np.float32), np.asarray(nrm, np.float32), np.tile(me, (n, 1)),
+                   np.ones(n, np.int32))
 
 
-def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None, medium=((0.0, 0.0, 0.0), 0)):
-    """Hemisphere requests at points ``pos`` (normals ``onrm``) for records
-    of ``level`` (or seed rays), into queue q; their rays start in ``medium`` (extinction, whether it is the
-    global medium: :func:`global_medium`)."""
-    n = len(pos)
+def _fill_queue(q, pts: Points, ns, wt, level, device, pix=None):
+    """Hemisphere requests at points ``pts`` (their normals, their media) for records of ``level`` (or seed
+    rays), into queue q."""
+    n = len(pts)
+    pos, onrm = pts.pos, pts.nrm
     if n > q.capacity:
         raise Overflow
     def put(name, arr, dt):
@@ -131,30 +154,28 @@ def _fill_queue(q, pos, onrm, ns, wt, level, device, pix=None, medium=((0.0, 0.0
     put("atyp", np.full(n, RAMBIENT, np.int32), int)
     put("pix", np.arange(n, dtype=np.int32) if pix is None else pix, int)
     put("parent", np.full(n, -1, np.int32), int)
-    put("cext", np.tile(np.asarray(medium[0], np.float32), (n, 1)), wp.vec3)
-    put("scat", np.full(n, medium[1], np.int32), int)
+    put("cext", pts.cext, wp.vec3)
+    put("scat", pts.scat, int)
     q.count.assign(np.array([n], dtype=np.int32))
 
 
-def _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, counter, device):
+def _hemisphere_seeds(compiled, opts, ropts, store, above: Points, lv, hemis, kernels, counter, device):
     """The first diffuse hits of hemisphere rays (max(sqrt(ad 0.5^lv), 6)
     divisions, as Accelerad's ambientDivisions) from the locations
-    ``above``: the candidates for level lv's records."""
-    ppos, pnrm = above
+    ``above``: the candidates for level lv's records (Points), and how many rays were cast."""
     div = max(int(round(math.sqrt(ropts.ad * AVGREFL ** lv))), 6)
-    nrays = len(ppos) * div * div
+    nrays = len(above) * div * div
     if hemis is None or hemis.capacity < 2 * nrays + 64:
         hemis = Hemispheres(kernels[1:], device, 2 * nrays + 64, 1 << 22)
-    _fill_queue(hemis.queues[0], ppos, pnrm, div, 1.0, 0, device, pix=np.arange(len(ppos), dtype=np.int32),
-                medium=global_medium(opts))
+    _fill_queue(hemis.queues[0], above, div, 1.0, 0, device, pix=np.arange(len(above), dtype=np.int32))
     mode, ss = opts.ambmode, opts.ambssamp
     opts.ambmode, opts.ambssamp = AMB_SEEDS, 0
-    dummy = wp.zeros(max(1, len(ppos)), dtype=wp.vec3, device=device)
+    dummy = wp.zeros(max(1, len(above)), dtype=wp.vec3, device=device)
     hemis.run(compiled.gpu, opts, store.cache, dummy, counter, max_waves=0)
     opts.ambmode, opts.ambssamp = mode, ss
     qs = hemis.queues[1]
     n = min(int(qs.count.numpy()[0]), qs.capacity)
-    return hemis, qs.pos.numpy()[:n], qs.onrm.numpy()[:n], nrays
+    return hemis, Points.from_queue(qs, n), nrays
 
 
 def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
@@ -194,27 +215,27 @@ class DeviceShare:
         self.made = [0] * (1 + len(self.others))
 
 
-def _make_into(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device):
-    """makeambient's records at ``pos`` appended to ``store`` (not yet rebuilt): how many."""
+def _make_into(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, maxarad, counter, device):
+    """makeambient's records at ``pts`` appended to ``store`` (not yet rebuilt): how many."""
     n0 = store.count
-    _fill_queue(hemis.queues[0], pos, nrm, ns, wt, lv, device, medium=global_medium(opts))
+    _fill_queue(hemis.queues[0], pts, ns, wt, lv, device)
     maker = RecordMaker(store, lv, minarad, maxarad, device)
     hemis.run(compiled.gpu, opts, store.cache, None, counter, max_waves=0, records=maker)
     return maker.stored() - n0
 
 
-def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device,
+def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, maxarad, counter, device,
                  share=None):
-    """makeambient's records of level lv at points ``pos`` (normals ``nrm``), appended to ``store``,
-    whose Bvh is rebuilt; split among ``share``'s devices as well where there is one."""
-    if share is None or not share.others or len(pos) < 2 * (1 + len(share.others)):
-        made = _make_into(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, maxarad, counter, device)
+    """makeambient's records of level lv at points ``pts``, appended to ``store``, whose Bvh is rebuilt;
+    split among ``share``'s devices as well where there is one."""
+    if share is None or not share.others or len(pts) < 2 * (1 + len(share.others)):
+        made = _make_into(compiled, opts, store, hemis, pts, ns, wt, lv, minarad, maxarad, counter, device)
         store.rebuild(store.count + made)
         if share is not None:
             share.made[0] += made
         return
     from .cache import copy_store
-    parts = np.array_split(np.arange(len(pos)), 1 + len(share.others))
+    parts = np.array_split(np.arange(len(pts)), 1 + len(share.others))
     n0 = store.count
     gathered = []
     # the further devices' shares, each into a copy of the store (one after another: two threads
@@ -226,10 +247,10 @@ def _add_records(compiled, opts, store, hemis, pos, nrm, ns, wt, lv, minarad, ma
         if share.hemis[k] is None or share.hemis[k].capacity < len(idx):
             share.hemis[k] = Hemispheres(share.kernels[1:], dev_k, max(len(idx), 64), 1 << 22)
         counter_k = wp.zeros(1, dtype=wp.int64, device=dev_k)
-        made = _make_into(comp_k, opts_k, store_k, share.hemis[k], pos[idx], nrm[idx], ns, wt, lv, minarad,
+        made = _make_into(comp_k, opts_k, store_k, share.hemis[k], pts.take(idx), ns, wt, lv, minarad,
                           maxarad, counter_k, dev_k)
         gathered.append((store_k, made, counter_k))
-    made = _make_into(compiled, opts, store, hemis, pos[parts[0]], nrm[parts[0]], ns, wt, lv, minarad, maxarad,
+    made = _make_into(compiled, opts, store, hemis, pts.take(parts[0]), ns, wt, lv, minarad, maxarad,
                       counter, device)
     share.made[0] += made
     end = store.count + made
@@ -252,12 +273,13 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     records, cluster the uncovered placement points into new locations and make records there, until at
     most -au of the measured points is uncovered (or REFINE_PASSES).
     Returns the hemisphere sampler and the uncovered fraction before each pass."""
-    (qpos, qnrm), (ppos, pnrm) = query
+    measured, placing = query
+    qpos, qnrm = measured.pos, measured.nrm
     rweight = 1.0 if lv == 0 else wt
     uncovered = []
     per_record = None                   # measured points each new record covered in the last pass
     for refine in range(REFINE_PASSES + 1):
-        if len(qpos) == 0 or len(ppos) == 0:
+        if len(qpos) == 0 or len(placing) == 0:
             break
         cov = _covered(store, qpos, qnrm, rweight, lv, device)
         uncovered.append(float(1.0 - cov.mean()))
@@ -267,28 +289,28 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             break
         if per_record is None:          # the first pass: as many as the level's records cover each
             per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
-        pcov = _covered(store, ppos, pnrm, rweight, lv, device)
-        upos, unrm = ppos[pcov == 0], pnrm[pcov == 0]
-        if len(upos) == 0:
+        pcov = _covered(store, placing.pos, placing.nrm, rweight, lv, device)
+        up = placing.take(pcov == 0)
+        if len(up) == 0:
             break
         # enough new records to cover the uncovered points at the last pass's rate (records made where
         # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
         # refine_per_pass(-ac) and one per uncovered placement point
         want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
-        kn = int(min(len(upos), refine_per_pass(k), max(64, math.ceil(want))))
-        if 4 * kn >= len(upos):
+        kn = int(min(len(up), refine_per_pass(k), max(64, math.ceil(want))))
+        if 4 * kn >= len(up):
             # nearly a record per point: a random choice of them does as well as clustering
-            upos, unrm = _subset(upos, unrm, kn, 300 + 31 * lv + refine)
-        elif kn < len(upos):
+            up = _subset(up, kn, 300 + 31 * lv + refine)
+        elif kn < len(up):
             # k-means is brute force (points x clusters): among a random subset where there are many
-            upos, unrm = _subset(upos, unrm, max(2 * kn, KMEANS_POINTS), 200 + 31 * lv + refine)
-            cl = kmeans(wp.array(upos, dtype=wp.vec3, device=device), wp.array(unrm, dtype=wp.vec3, device=device),
-                        len(upos), kn, alpha, int(ropts.an), float(ropts.at), device)
-            upos, unrm = upos[cl.chosen], unrm[cl.chosen]
-        if hemis is None or hemis.capacity < len(upos):
-            hemis = Hemispheres(kernels[1:], device, max(len(upos), 64), 1 << 22)
+            up = _subset(up, max(2 * kn, KMEANS_POINTS), 200 + 31 * lv + refine)
+            cl = kmeans(wp.array(up.pos, dtype=wp.vec3, device=device), wp.array(up.nrm, dtype=wp.vec3, device=device),
+                        len(up), kn, alpha, int(ropts.an), float(ropts.at), device)
+            up = up.take(cl.chosen)
+        if hemis is None or hemis.capacity < len(up):
+            hemis = Hemispheres(kernels[1:], device, max(len(up), 64), 1 << 22)
         n0 = store.count
-        _add_records(compiled, opts, store, hemis, upos, unrm, ns, wt, lv, minarad, maxarad, counter, device, share)
+        _add_records(compiled, opts, store, hemis, up, ns, wt, lv, minarad, maxarad, counter, device, share)
         made = store.count - n0
         if made == 0:
             break                                   # no record could be made there
@@ -313,7 +335,7 @@ def max_levels(ab: int, lr: int, lw: float) -> int:
     return levels
 
 
-def _lookup_points(pos, nrm, seed: int):
+def _lookup_points(pts: Points, seed: int):
     """A level's lookup points for -au, split in two disjoint random sets: up to COVERAGE_SAMPLE / 2 on
     which coverage is measured (half of a few thousand points, a quarter of more), and up to PLACEMENT_POOL
     of the rest among which new records are placed.
@@ -321,21 +343,21 @@ def _lookup_points(pos, nrm, seed: int):
     records of minarad at edges and small objects), and the measured coverage would say nothing of the
     pixels'; placed among a small half, the refinement would run out of places while the sample stays
     uncovered."""
-    order = np.random.default_rng(seed).permutation(len(pos))
-    n = len(pos)
+    order = np.random.default_rng(seed).permutation(len(pts))
+    n = len(pts)
     # half of a few points, a quarter of more (at least 4096: an estimate of 0.5% within 0.1%), 32768 at most
     nm = min(COVERAGE_SAMPLE // 2, max((n + 3) // 4, min((n + 1) // 2, 4096)))
     meas = np.sort(order[:nm])
     place = np.sort(order[nm:nm + PLACEMENT_POOL])
-    return (pos[meas], nrm[meas]), (pos[place], nrm[place])
+    return pts.take(meas), pts.take(place)
 
 
-def _subset(pos, nrm, n: int, seed: int):
+def _subset(pts: Points, n: int, seed: int) -> Points:
     """At most n of the points (a random subset)."""
-    if len(pos) <= n:
-        return pos, nrm
-    pick = np.sort(np.random.default_rng(seed).choice(len(pos), n, replace=False))
-    return pos[pick], nrm[pick]
+    if len(pts) <= n:
+        return pts
+    pick = np.sort(np.random.default_rng(seed).choice(len(pts), n, replace=False))
+    return pts.take(pick)
 
 
 def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
@@ -402,8 +424,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         cap = 2 * nseeds
     stats.seconds["seeds"] = time.perf_counter() - t0
     hemis = None
-    pos = q.pos.numpy()[:nseeds]
-    nrm = q.onrm.numpy()[:nseeds]
+    pts = Points.from_queue(q, nseeds)          # the seeds, each in the medium of the ray that found it
     if preload is not None and len(preload["val"]):
         # records from an ambient file: used as they are, and the build below goes on only from the
         # seeds they leave uncovered, with -ac scaled down to those, each level making records only where
@@ -414,17 +435,17 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                                                                             arr.dtype)]))
         store.rebuild(n)
         stats.loaded = n
-        cov = _covered(store, pos, nrm, 1.0, 0, device) if len(pos) else np.zeros(0, int)
+        cov = _covered(store, pts.pos, pts.nrm, 1.0, 0, device) if len(pts) else np.zeros(0, int)
         stats.loaded_uncovered = float(1.0 - cov.mean()) if len(cov) else 0.0
-        pos, nrm = pos[cov == 0], nrm[cov == 0]
+        pts = pts.take(cov == 0)
         k = max(1, math.ceil(k * stats.loaded_uncovered))
-        if stats.loaded_uncovered <= float(ropts.au) or len(pos) == 0:
+        if stats.loaded_uncovered <= float(ropts.au) or len(pts) == 0:
             stats.records, stats.seeds, stats.locations, stats.kmeans_iterations = ([0] * levels for _ in range(4))
             stats.uncovered = [[] for _ in range(levels - 1)] + [[stats.loaded_uncovered]]
             opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
             stats.seconds["total"] = time.perf_counter() - t0
             return store, stats
-    locs = []                   # per level: (pos, normal) arrays of the record locations
+    locs = []                   # per level: the record locations (Points)
     queries = []                # per level: points its lookups will be made at (the candidates), for -au
     for lv in range(levels):
         t1 = time.perf_counter()
@@ -432,34 +453,34 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             queries.append(queries[1])                  # the first bounce's hits stand for the deeper ones
         if lv > 0 and (lv == 1 or stats.placement == "open"):
             # 2. hemisphere rays from the level above: their first diffuse hits
-            hemis, pos, nrm, nrays = _hemisphere_seeds(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
-                                                       kernels, counter, device)
+            hemis, pts, nrays = _hemisphere_seeds(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
+                                                  kernels, counter, device)
             if lv == 1:
-                stats.escape_fraction = max(0.0, 1.0 - len(pos) / max(1, nrays))
-                stats.in_view = _fraction_in_view(view, pos + compiled.origin)
+                stats.escape_fraction = max(0.0, 1.0 - len(pts) / max(1, nrays))
+                stats.in_view = _fraction_in_view(view, pts.pos + compiled.origin)
                 if stats.in_view < IN_VIEW:
                     stats.placement = "open"
         if len(queries) == lv:                          # the lookups' points: the candidates
-            queries.append(_lookup_points(pos, nrm, 100 + lv))
+            queries.append(_lookup_points(pts, 100 + lv))
         if lv > 0 and stats.placement == "enclosed":
             locs.append(locs[0])                        # the same locations at every level
-            stats.seeds.append(len(locs[0][0]))
-            stats.locations.append(len(locs[0][0]))
+            stats.seeds.append(len(locs[0]))
+            stats.locations.append(len(locs[0]))
             stats.kmeans_iterations.append(0)
             continue
-        stats.seeds.append(len(pos))
-        if len(pos) == 0:
-            locs.append((pos, nrm))
+        stats.seeds.append(len(pts))
+        if len(pts) == 0:
+            locs.append(pts)
             stats.locations.append(0)
             stats.kmeans_iterations.append(0)
             continue
-        if len(pos) > MAX_CANDIDATES_PER_CLUSTER * k:     # a random subset keeps k-means' cost bounded
-            pick = np.sort(np.random.default_rng(lv).choice(len(pos), MAX_CANDIDATES_PER_CLUSTER * k, replace=False))
-            pos, nrm = pos[pick], nrm[pick]
-        wpos = wp.array(np.ascontiguousarray(pos), dtype=wp.vec3, device=device)
-        wnrm = wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device)
-        cl = kmeans(wpos, wnrm, len(pos), k, alpha, int(ropts.an), float(ropts.at), device)
-        locs.append((pos[cl.chosen], nrm[cl.chosen]))
+        if len(pts) > MAX_CANDIDATES_PER_CLUSTER * k:     # a random subset keeps k-means' cost bounded
+            pick = np.sort(np.random.default_rng(lv).choice(len(pts), MAX_CANDIDATES_PER_CLUSTER * k, replace=False))
+            pts = pts.take(pick)
+        wpos = wp.array(np.ascontiguousarray(pts.pos), dtype=wp.vec3, device=device)
+        wnrm = wp.array(np.ascontiguousarray(pts.nrm), dtype=wp.vec3, device=device)
+        cl = kmeans(wpos, wnrm, len(pts), k, alpha, int(ropts.an), float(ropts.at), device)
+        locs.append(pts.take(cl.chosen))
         stats.locations.append(len(cl.chosen))
         stats.kmeans_iterations.append(cl.iterations)
         stats.seconds[f"locations {lv}"] = time.perf_counter() - t1
@@ -468,23 +489,22 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     stats.records = [0] * levels
     for lv in range(levels - 1, -1, -1):
         t1 = time.perf_counter()
-        lpos, lnrm = locs[lv]
+        lpts = locs[lv]
         wt = AVGREFL ** lv
-        if stats.loaded and len(lpos):          # only where the ambient file's records do not reach
-            c = _covered(store, lpos, lnrm, 1.0 if lv == 0 else wt, lv, device)
-            lpos, lnrm = lpos[c == 0], lnrm[c == 0]
+        if stats.loaded and len(lpts):          # only where the ambient file's records do not reach
+            c = _covered(store, lpts.pos, lpts.nrm, 1.0 if lv == 0 else wt, lv, device)
+            lpts = lpts.take(c == 0)
         ns = record_divisions(ropts.ad, wt)
-        if len(lpos) and (hemis is None or hemis.capacity < max(len(lpos), k)):
-            hemis = Hemispheres(kernels[1:], device, max(len(lpos), k, 64), 1 << 22)
+        if len(lpts) and (hemis is None or hemis.capacity < max(len(lpts), k)):
+            hemis = Hemispheres(kernels[1:], device, max(len(lpts), k, 64), 1 << 22)
         before = store.count
         # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
-        for _ in range(passes if len(lpos) else 0):     # (none where the file covers every location)
+        for _ in range(passes if len(lpts) else 0):     # (none where the file covers every location)
             store.rebuild(before)
-            _add_records(compiled, opts, store, hemis, lpos, lnrm, ns, wt, lv, minarad, maxarad, counter, device,
-                         share)
+            _add_records(compiled, opts, store, hemis, lpts, ns, wt, lv, minarad, maxarad, counter, device, share)
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
@@ -512,8 +532,8 @@ def records_at(compiled, opts, ropts, pos, nrm, level: int, device, kernels) -> 
     mode = opts.ambmode
     opts.ambmode = AMB_LOOKUP
     counter = wp.zeros(1, dtype=wp.int64, device=device)
-    _add_records(compiled, opts, store, hemis, np.asarray(np.asarray(pos) - compiled.origin, np.float32),
-                 np.asarray(nrm, np.float32), ns, wt, level, minarad, maxarad, counter, device)
+    _add_records(compiled, opts, store, hemis, Points.in_global_medium(np.asarray(pos) - compiled.origin, nrm, opts),
+                 ns, wt, level, minarad, maxarad, counter, device)
     opts.ambmode = mode
     out = store.numpy()
     out["pos"] = out["pos"] + compiled.origin        # world positions, as given

@@ -23,7 +23,8 @@ def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, 
     """multambient with the cache: (value, 1) where the records cover
     the point, (0, 2) where the point was handed on (a seed for the
     cache, or a final-gather hemisphere of -ag divisions at the first
-    bounce), (0, 0) where -av stands in.  (cext, scat): the ray's medium and medium state, where the hemisphere starts."""
+    bounce), (0, 0) where -av stands in.  (cext, scat): the ray's medium and medium state, where the hemisphere
+    starts."""
     if opts.ambmode == AMB_SEEDS:
         if adepth == 0:
             request_hemisphere(q, p_hit, onrm, rn, ac, coef, rweight, 1.0, 0, rlvl, 0, side, pix, slot, cext, scat)
