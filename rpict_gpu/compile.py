@@ -617,23 +617,31 @@ class CompiledScene:
     bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
 
 
-def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, notices: list):
+def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, notices: list, vsrcs=(),
+                  relay_list=()):
     """m_mist's source lists: (each material row's bits, each bit's source index).  A name is a real
-    source's surface (srcmatch; the last source of that name); each source some mist names has a bit (a slot)
-    of a ray's medium state, MAXMISTSRC in all."""
+    source's surface, or a relayed one's as "mirror>source" (mirror>mirror>source for a relay of a relay:
+    srcmatch; the last source of that name); each source some mist names has a bit (a slot) of a ray's medium
+    state, MAXMISTSRC in all.  ``vsrcs``: the virtual sources (virtuals.py), after the real ones."""
+    nreal = len(srcs.kind)
+
+    def srcmatch(k: int, name: str) -> bool:
+        while ">" in name:
+            head, name = name.split(">", 1)
+            if k < nreal or scene.names[int(relay_list[vsrcs[k - nreal].relay].obj)] != head:
+                return False
+            k = vsrcs[k - nreal].of
+        return k < nreal and scene.names[int(srcs.obj[k])] == name
+
     bits = np.zeros(nm, np.int32)
     slots: list[int] = []
     if sum(1 for r in table.mists if len(table.rows[r][1]) > 5) > MAXMIST:
         raise RadError(f"more than {MAXMIST} mist materials set an albedo: not supported", None)
     for row, (names, what) in table.mists.items():
         for name in names:
-            found = [k for k in range(len(srcs.kind)) if scene.names[int(srcs.obj[k])] == name]
+            found = [k for k in range(nreal + len(vsrcs)) if srcmatch(k, name)]
             if not found:
-                if ">" in name:
-                    notices.append(f'{what}: relayed source "{name}" is not yet supported by rpict-gpu (it does '
-                                   "not scatter here)")
-                else:
-                    notices.append(f'{what}: unknown source "{name}"')
+                notices.append(f'unknown source "{name}" for {what}')      # (objerror's wording)
                 continue
             k = found[-1]
             if k not in slots:
@@ -644,7 +652,7 @@ def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, no
                 slots.append(k)
             bit = 1 << slots.index(k)
             if bits[row] & bit:
-                notices.append(f'{what}: duplicate source "{name}"')
+                notices.append(f'duplicate source "{name}" for {what}')
             bits[row] |= bit
     return bits, np.asarray(slots or [-1], np.int32)
 
@@ -1154,7 +1162,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     aim = np.concatenate([spot[srcs.mat, :3].reshape(-1, 3) if nreal else np.zeros((0, 3)),
                           np.array([v.spot_aim for v in vsrcs]).reshape(-1, 3)])
     g.src_aim = f3(aim)
-    g.mat_slights, g.mist_src = (i1(a) for a in _mist_sources(scene, table, srcs, nm, notices))
+    g.mat_slights, g.mist_src = (i1(a) for a in _mist_sources(scene, table, srcs, nm, notices, vsrcs, relay_list))
     g.eps = float(cube_size) * 1e-6
     notices += sorted(table.notes)
     vgeo = None

@@ -47,6 +47,7 @@ class ShadowPath:
     d: wp.vec3      # the ray's direction there (dielectrics bend it)
     clip: int       # its antimatter state there (materials/antimatter.py)
     inside: int
+    med: ShadowMedium   # and its medium there (a virtual source's next segment starts in it)
 
 
 @wp.struct
@@ -345,6 +346,11 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 return sp
             o = o + d * h.t
         sp.d = d
+        sp.med = smed
+        sp.med.cext = cext
+        sp.med.ext = ext
+        sp.med.albedo = alb
+        sp.med.slights = sl
         sp.clip = clip
         sp.inside = inside
         if reached != 0:
@@ -363,11 +369,12 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         src = s
         clip = clip0
         inside = inside0
+        med = smed
         if wp.static(has_virtual):
             for _ in range(MAXRELAY):
                 if scene.src_next[src] < 0:
                     break
-                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside, smed)
+                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside, med)
                 if wp.max(seg.trans) <= 0.0:
                     return wp.vec3(0.0)
                 rod = -wp.dot(seg.d, seg.n)
@@ -382,9 +389,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 o = seg.p
                 clip = seg.clip
                 inside = seg.inside
+                med = seg.med                   # (the medium goes on past the mirror)
                 src = scene.src_next[src]
         sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src,
-                         clip, inside, smed)
+                         clip, inside, med)
         t = wp.cw_mul(f, sp.trans)
         if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
             if wp.max(t) > 0.0:

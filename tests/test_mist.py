@@ -90,8 +90,8 @@ def test_mist_source_lists(tmp_path):
         "m1 sphere s1 0 0 4 0 0 0 1\nm2 sphere s2 0 0 4 2 0 0 1\nm3 sphere s3 0 0 4 4 0 0 1\n")
     scene = read_scene([str(tmp_path / "s.rad")])
     c = compile_scene(scene, "cpu")
-    assert 'mist "m1": unknown source "nothere"' in c.notices
-    assert 'mist "m1": duplicate source "b2"' in c.notices
+    assert 'unknown source "nothere" for mist "m1"' in c.notices
+    assert 'duplicate source "b2" for mist "m1"' in c.notices
     bits = c.gpu.mat_slights.numpy()
     kinds = c.material_kinds
     names = [n for n in c.material_names]
@@ -101,3 +101,22 @@ def test_mist_source_lists(tmp_path):
     objs = c.sources.obj
     assert scene.names[int(objs[src[by["m1"].bit_length() - 1]])] == "b2"
     assert scene.names[int(objs[src[by["m2"].bit_length() - 1]])] == "b1"
+
+
+def test_mist_names_relayed_sources(tmp_path):
+    """"mirror>source" names the virtual source the mirror makes of the source (srcmatch); without -dr, no
+    such source, so the name is unknown, as rpict warns."""
+    from radparse.reader import read_scene
+    (tmp_path / "s.rad").write_text(
+        "void plastic w 0 0 5 .5 .5 .5 0 0\n!genbox w room 6 4 3 -i\nvoid mirror silver 0 0 3 .9 .9 .9\n"
+        "silver polygon wallmirror 0 0 12 5.99 1 .5  5.99 1 2.5  5.99 3 2.5  5.99 3 .5\n"
+        "void light bulb 0 0 3 200 200 200\nbulb sphere lamp 0 0 4 4.5 2 1.5 .08\n"
+        "void mist haze 2 lamp wallmirror>lamp 0 0\nhaze sphere h 0 0 4 3 2 1.5 1\n")
+    scene = read_scene([str(tmp_path / "s.rad")], cwd=str(tmp_path))
+    c = compile_scene(scene, "cpu", dr=2)
+    src = c.gpu.mist_src.numpy()
+    assert len(src) == 2 and src[0] == 0 and src[1] >= len(c.sources.kind)     # the lamp, then its image
+    assert not any("unknown source" in n for n in c.notices)
+    c0 = compile_scene(scene, "cpu", dr=0)
+    assert 'unknown source "wallmirror>lamp" for mist "haze"' in c0.notices
+
