@@ -550,6 +550,9 @@ class SceneGPU:
                                                # (its transmission the row after)
     mat_slights: wp.array(dtype=wp.int32)      # mist: the bits (slots of mist_src) of the sources it lists
     mist_src: wp.array(dtype=wp.int32)         # each such slot's source
+    mat_mist: wp.array(dtype=wp.int32)         # mist that sets an albedo: its index in mist_albedo (else -1)
+    mist_albedo: wp.array(dtype=wp.vec3)       # such a mist's albedo, and its eccentricity (-1 where it gives
+    mist_gecc: wp.array(dtype=float)           # none: -mg)
     mat_dirrow: wp.array(dtype=wp.int32)       # the pattern row of a material's directional function (-1 none:
                                                # BRTDfunc's seventh to ninth arguments, plasfunc's and its kin's)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
@@ -635,8 +638,6 @@ def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, no
 
     bits = np.zeros(nm, np.int32)
     slots: list[int] = []
-    if sum(1 for r in table.mists if len(table.rows[r][1]) > 5) > MAXMIST:
-        raise RadError(f"more than {MAXMIST} mist materials set an albedo: not supported", None)
     for row, (names, what) in table.mists.items():
         for name in names:
             found = [k for k in range(nreal + len(vsrcs)) if srcmatch(k, name)]
@@ -1163,6 +1164,16 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                           np.array([v.spot_aim for v in vsrcs]).reshape(-1, 3)])
     g.src_aim = f3(aim)
     g.mat_slights, g.mist_src = (i1(a) for a in _mist_sources(scene, table, srcs, nm, notices, vsrcs, relay_list))
+    # the mists that set an albedo, numbered for a ray's medium state (medium.py: at most MAXMIST)
+    setting = sorted(r for r in table.mists if len(table.rows[r][1]) > 5)
+    if len(setting) > MAXMIST:
+        raise RadError(f"more than {MAXMIST} mist materials set an albedo: not supported", None)
+    mat_mist = np.full(nm, -1, np.int32)
+    mat_mist[setting] = np.arange(len(setting))
+    g.mat_mist = i1(mat_mist)
+    g.mist_albedo = f3(np.asarray([table.rows[r][1][3:6] for r in setting] or [[0.0, 0.0, 0.0]]))
+    g.mist_gecc = f1(np.asarray([table.rows[r][1][6] if len(table.rows[r][1]) > 6 else -1.0 for r in setting]
+                                or [-1.0]))
     g.eps = float(cube_size) * 1e-6
     notices += sorted(table.notes)
     vgeo = None

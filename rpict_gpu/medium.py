@@ -18,8 +18,8 @@ most MAXSSAMP), with the Henyey-Greenstein phase function of the
 eccentricity.  Besides its extinction a ray carries that state as one int,
 its medium state (exact in a stack row's float): bit 0 whether it scatters
 (it is in the global medium or mist, not inside a dielectric), bits 1-8 one
-plus the mist material row whose albedo and eccentricity it has (0: -ma and
--mg), and from bit 9 the bits of the mist sources it sees (slots of
+plus the number of the mist whose albedo and eccentricity it has (compile's
+mist_albedo; 0: -ma and -mg), and from bit 9 the bits of the mist sources it sees (slots of
 compile's ``mist_src``).
 """
 
@@ -82,7 +82,8 @@ def state_slights(ms: int) -> int:
 
 @wp.func
 def ray_albedo(ms: int, ma: wp.vec3, mist_albedo: wp.array(dtype=wp.vec3)) -> wp.vec3:
-    """r->albedo: 0 where the ray does not scatter (inside a dielectric), a mist's where one set it, else -ma."""
+    """r->albedo: 0 where the ray does not scatter (inside a dielectric), a mist's where one set it (compile's
+    mist_albedo), else -ma."""
     if (ms & 1) == 0:
         return wp.vec3(0.0)
     k = state_mist(ms)
@@ -92,11 +93,11 @@ def ray_albedo(ms: int, ma: wp.vec3, mist_albedo: wp.array(dtype=wp.vec3)) -> wp
 
 
 @wp.func
-def ray_gecc(ms: int, mg: float, mist_gecc: wp.array(dtype=float), mist_nreals: wp.array(dtype=float)) -> float:
-    """r->gecc: the mist's eccentricity where the mist that set the ray's albedo gives one (7 reals), else -mg."""
+def ray_gecc(ms: int, mg: float, mist_gecc: wp.array(dtype=float)) -> float:
+    """r->gecc: the eccentricity of the mist that set the ray's albedo where it gives one (7 reals), else -mg."""
     k = state_mist(ms)
     if k >= 0:
-        if mist_nreals[k] > 6.5:
+        if mist_gecc[k] >= 0.0:
             return mist_gecc[k]
     return mg
 

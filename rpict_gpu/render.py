@@ -299,8 +299,8 @@ def make_kernel(features: frozenset) -> list:
                         if mbits != 0 and (sl & mbits) != mbits:
                             cext = cext + mist_extinction(scene, h, org, d, tacc + h.t)
                             mk = state_mist(mstate)
-                            if scene.mat_trans[h.mat] > 5.5:
-                                mk = h.mat
+                            if scene.mat_mist[h.mat] >= 0:
+                                mk = scene.mat_mist[h.mat]
                             mstate = medium_state(state_scatters(mstate), mk, sl | mbits)
             if wp.static(has_media):
                 if wp.max(cext) > NO_MEDIUM:            # rayparticipate, over the segment (all of it on a miss)
@@ -310,12 +310,12 @@ def make_kernel(features: frozenset) -> list:
                     ce = extinction_factor(cext, rot)
                     if wp.static(has_medium):
                         if state_scatters(mstate) != 0:     # ambient in-scatter
-                            alb = ray_albedo(mstate, opts.ma, scene.mat_color2)
+                            alb = ray_albedo(mstate, opts.ma, scene.mist_albedo)
                             insc = wp.cw_mul(coef, wp.cw_mul(wp.cw_mul(alb, opts.av), wp.vec3(1.0) - ce))
                             if wp.static(has_mist):     # srcscatter: the mist sources' in-scatter
                                 sl = state_slights(mstate)
                                 if sl != 0 and h.hit != 0:
-                                    g = ray_gecc(mstate, opts.mg, scene.mat_spec, scene.mat_trans)
+                                    g = ray_gecc(mstate, opts.mg, scene.mist_gecc)
                                     insc = insc + wp.cw_mul(coef, source_scatter(
                                         scene, org, d, rot, cext, alb, g, sl, opts.ms, opts.dj,
                                         opts.seed + 4447 * step + 3, tid, opts.bv, clip, inside,
@@ -468,12 +468,12 @@ def make_kernel(features: frozenset) -> list:
                     sl = state_slights(mstate)
                     if rod > 0.0:
                         cext = cext + mext
-                        if scene.mat_trans[m] > 5.5:
-                            mk = m
+                        if scene.mat_mist[m] >= 0:
+                            mk = scene.mat_mist[m]
                         sl = sl | mbits
                     else:
                         cext = wp.max(cext - mext, opts.me)
-                        if scene.mat_trans[m] > 5.5:
+                        if scene.mat_mist[m] >= 0:
                             mk = -1
                         sl = sl & ~mbits
                     mstate = medium_state(state_scatters(mstate), mk, sl)
@@ -773,7 +773,7 @@ def make_kernel(features: frozenset) -> list:
             if wp.static(has_sources):
                 if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY and fh.row < 0) and \
                         opts.ambmode != AMB_SEEDS:
-                    smed = shadow_medium(opts, cext, mstate, ray_albedo(mstate, opts.ma, scene.mat_color2))
+                    smed = shadow_medium(opts, cext, mstate, ray_albedo(mstate, opts.ma, scene.mist_albedo))
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
                                   opts.bv, clip, inside, off, smed, fh)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))

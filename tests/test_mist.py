@@ -87,7 +87,9 @@ def test_mist_source_lists(tmp_path):
     (tmp_path / "s.rad").write_text(
         "void light l 0 0 3 9 9 9\nl sphere b1 0 0 4 0 0 3 .2\nl sphere b2 0 0 4 2 0 3 .2\n"
         "void mist m1 3 b2 nothere b2 0 0\nvoid mist m2 1 b1 0 3 .1 .1 .1\nvoid mist m3 1 b2 0 0\n"
-        "m1 sphere s1 0 0 4 0 0 0 1\nm2 sphere s2 0 0 4 2 0 0 1\nm3 sphere s3 0 0 4 4 0 0 1\n")
+        "void mist m4 0 0 7 .1 .1 .1 .5 .6 .7 .3\nvoid mist m5 0 0 6 .1 .1 .1 .2 .2 .2\n"
+        "m1 sphere s1 0 0 4 0 0 0 1\nm2 sphere s2 0 0 4 2 0 0 1\nm3 sphere s3 0 0 4 4 0 0 1\n"
+        "m4 sphere s4 0 0 4 6 0 0 1\nm5 sphere s5 0 0 4 8 0 0 1\n")
     scene = read_scene([str(tmp_path / "s.rad")])
     c = compile_scene(scene, "cpu")
     assert 'unknown source "nothere" for mist "m1"' in c.notices
@@ -97,6 +99,11 @@ def test_mist_source_lists(tmp_path):
     names = [n for n in c.material_names]
     by = {n.split('"')[1]: int(b) for n, b, k in zip(names, bits, kinds) if n.startswith("mist")}
     assert by["m1"] == by["m3"] and by["m1"] & by["m2"] == 0 and by["m1"] and by["m2"]
+    # the mists that set an albedo are numbered for the medium state, with their eccentricity (-1: -mg)
+    slot = {n.split('"')[1]: int(k) for n, k in zip(names, c.gpu.mat_mist.numpy()) if n.startswith("mist")}
+    assert slot["m1"] == slot["m2"] == slot["m3"] == -1 and {slot["m4"], slot["m5"]} == {0, 1}
+    assert np.allclose(c.gpu.mist_albedo.numpy()[slot["m4"]], [.5, .6, .7])
+    assert np.allclose(c.gpu.mist_gecc.numpy()[[slot["m4"], slot["m5"]]], [.3, -1.0])
     src = c.gpu.mist_src.numpy()
     objs = c.sources.obj
     assert scene.names[int(objs[src[by["m1"].bit_length() - 1]])] == "b2"
