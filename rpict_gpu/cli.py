@@ -365,8 +365,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
-                     make_source_ray_kernel(compiled.features), bool(opts.bv),
-                     cext=[e * (1.0 - a) for e, a in zip(opts.me, opts.ma)])     # a shadow ray's medium
+                     make_source_ray_kernel(compiled.features), bool(opts.bv), medium=(opts.me, opts.ma))
     t_render = time.time()
     xyz = opts.out_prims == "XYZ"
     if xyz:

@@ -30,7 +30,7 @@ from .materials.ashikhmin import dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
-from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, shadow_extinction
+from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
 from .patterns.apply import FuncHit
 from .trace import FHUGE, Hit, surface_offset
 
@@ -246,10 +246,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         o = org
         d = d_in
         t = wp.vec3(1.0)
-        cext = smed.cext
-        ext = smed.ext                       # (mist: the extinction and albedo behind cext, the mist sources)
-        alb = smed.albedo
-        sl = smed.slights
+        med = smed                           # the medium along the way (med.cext: what it absorbs)
         bent = int(0)
         reached = int(0)                     # the source, and where (for its patterns)
         sp.n = -d_in
@@ -260,11 +257,11 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         for _ in range(16):
             h = intersect(scene, o, d, scene.eps, FHUGE)
             if wp.static(has_media):
-                if wp.max(cext) > NO_MEDIUM:            # rayparticipate (all the way out on a miss)
+                if wp.max(med.cext) > NO_MEDIUM:        # rayparticipate (all the way out on a miss)
                     rot = FHUGE
                     if h.hit != 0:
                         rot = h.t
-                    t = wp.cw_mul(t, extinction_factor(cext, rot))
+                    t = wp.cw_mul(t, extinction_factor(med.cext, rot))
             if h.hit == 0:
                 if distant != 0 and wp.max(t) > 0.0:
                     if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
@@ -289,32 +286,11 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     if ac[2] == 2:
                         return sp                       # the cut's face: opaque here
             if wp.static(has_mist):
-                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:
-                    # m_mist for a shadow ray: into the mist, its extinction added and its albedo (where it
-                    # gives one); out of it, taken away (down to -me) and -ma again; absorbed by ext (1 - albedo)
-                    sets = int(scene.mat_trans[h.mat] > 5.5)
-                    mbits = scene.mat_slights[h.mat]
-                    if wp.dot(d, h.normal) < 0.0:
-                        ext = ext + scene.mat_color[h.mat]
-                        if sets != 0:
-                            alb = scene.mat_color2[h.mat]
-                        sl = sl | mbits
-                    else:
-                        if mbits != 0 and (sl & mbits) != mbits:
-                            # "fix old": the ray began inside this mist, so the segment was in it too
-                            ext = ext + scene.mat_color[h.mat]
-                            if sets != 0:
-                                alb = scene.mat_color2[h.mat]
-                            fixed = shadow_extinction(ext, alb)
-                            t = wp.cw_mul(t, wp.vec3(wp.exp(-(fixed[0] - cext[0]) * h.t),
-                                                     wp.exp(-(fixed[1] - cext[1]) * h.t),
-                                                     wp.exp(-(fixed[2] - cext[2]) * h.t)))
-                            sl = sl | mbits
-                        ext = wp.max(ext - scene.mat_color[h.mat], smed.me)
-                        if sets != 0:
-                            alb = smed.ma
-                        sl = sl & ~mbits
-                    cext = shadow_extinction(ext, alb)
+                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:     # m_mist (medium.py)
+                    med, fix = mist_crossing(med, int(wp.dot(d, h.normal) < 0.0), scene.mat_color[h.mat],
+                                             int(scene.mat_trans[h.mat] > 5.5), scene.mat_color2[h.mat],
+                                             scene.mat_slights[h.mat], h.t)
+                    t = wp.cw_mul(t, fix)
                     o = o + d * h.t
                     continue
             if wp.static(has_dielectric):
@@ -327,12 +303,12 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                         dpat = material_pattern(scene, h.mat, h.inst, d, h.normal, o + d * h.t, h.t,
                                                 -wp.dot(d, h.normal))
                     md = media(int(scene.mat_kind[h.mat] == MAT_INTERFACE), dsp.entering,
-                               wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat), cext,
-                               smed.outside)
-                    t = reabsorb(t, cext, md.before, h.t) * dsp.trans
-                    cext = md.after
-                    ext = cext                          # (a medium that does not scatter, for mist after it)
-                    alb = wp.vec3(0.0)
+                               wp.cw_mul(scene.mat_color[h.mat], dpat), wp.cw_mul(scene.mat_color2[h.mat], dpat),
+                               med.cext, smed.outside)
+                    t = reabsorb(t, med.cext, md.before, h.t) * dsp.trans
+                    med.cext = md.after
+                    med.ext = md.after                  # (a medium that does not scatter, for mist after it)
+                    med.albedo = wp.vec3(0.0)
                     ph = o + d * h.t
                     o = ph - dsp.dnorm * surface_offset(scene, ph, h.t)
                     d = dsp.tdir
@@ -346,11 +322,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 return sp
             o = o + d * h.t
         sp.d = d
-        sp.med = smed
-        sp.med.cext = cext
-        sp.med.ext = ext
-        sp.med.albedo = alb
-        sp.med.slights = sl
+        sp.med = med
         sp.clip = clip
         sp.inside = inside
         if reached != 0:

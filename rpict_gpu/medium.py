@@ -59,6 +59,51 @@ class ShadowMedium:
     slights: int
 
 
+def shadow_medium_at(me, ma) -> ShadowMedium:
+    """On the host: the medium of a shadow ray that starts in the global medium of -me and -ma, outside any
+    mist (srcdraw's rays from the eye)."""
+    me = wp.vec3(*map(float, me))
+    ma = wp.vec3(*map(float, ma))
+    m = ShadowMedium()
+    m.cext = m.outside = wp.vec3(me[0] * (1.0 - ma[0]), me[1] * (1.0 - ma[1]), me[2] * (1.0 - ma[2]))
+    m.ext, m.albedo, m.me, m.ma = me, ma, me, ma
+    m.slights = 0
+    return m
+
+
+@wp.func
+def mist_crossing(med: ShadowMedium, entering: int, mext: wp.vec3, sets: int, malb: wp.vec3, mbits: int,
+                  seg: float):
+    """m_mist for a shadow ray that meets a mist's boundary (its extinction ``mext``, its albedo ``malb``
+    where ``sets``, its sources ``mbits``) after a segment of length ``seg`` absorbed by ``med.cext``:
+    the medium beyond, and the factor still owed for that segment where the ray leaves a mist it did not know
+    it was in ("fix old": the segment was in the mist), else 1.  Its absorption is extinction x (1 -
+    albedo), so an albedo the mist sets changes all of it."""
+    out = med
+    fix = wp.vec3(1.0)
+    sl = med.slights
+    if entering != 0:
+        out.ext = med.ext + mext
+        if sets != 0:
+            out.albedo = malb
+        sl = sl | mbits
+    else:
+        if mbits != 0 and (sl & mbits) != mbits:
+            out.ext = med.ext + mext
+            if sets != 0:
+                out.albedo = malb
+            fixed = shadow_extinction(out.ext, out.albedo)
+            fix = wp.vec3(wp.exp(-(fixed[0] - med.cext[0]) * seg), wp.exp(-(fixed[1] - med.cext[1]) * seg),
+                          wp.exp(-(fixed[2] - med.cext[2]) * seg))
+        out.ext = wp.max(out.ext - mext, med.me)
+        if sets != 0:
+            out.albedo = med.ma
+        sl = sl & ~mbits
+    out.slights = sl
+    out.cext = shadow_extinction(out.ext, out.albedo)
+    return out, fix
+
+
 @wp.func
 def medium_state(scatters: int, mist: int, slights: int) -> int:
     """A ray's medium state: whether it scatters, the mist row whose albedo it has (-1: -ma), its mist sources."""

@@ -103,7 +103,8 @@ def make_source_ray_kernel(features: frozenset):
                                  texture if "glass_textures" in features else None, "mist" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
-                                           "pattern_surfaces" in features, "antimatter" in features)
+                                           "pattern_surfaces" in features, "antimatter" in features,
+                                           "mist" in features)
     return _kernels[key]
 
 

@@ -22,9 +22,9 @@ import warp as wp
 from radparse.view import VL_GOOD, View, viewloc
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
+from .compile import MAT_MIST, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
 from .materials.antimatter import shadow_antimatter
-from .medium import NO_MEDIUM, extinction_factor
+from .medium import NO_MEDIUM, ShadowMedium, extinction_factor, mist_crossing, shadow_medium_at
 from .trace import FHUGE, distant_hit
 
 FTINY = 1e-6
@@ -165,16 +165,18 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
 
 
 def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool,
-                       has_virtual: bool = False, has_mirror_patterns: bool = False, has_clip: bool = False):
+                       has_virtual: bool = False, has_mirror_patterns: bool = False, has_clip: bool = False,
+                       has_mist: bool = False):
     """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
     (some light source has patterns: rayvalue's shadow ray shades the source with them); ``has_virtual``:
     virtual sources, whose rays are relayed by their mirrors (m_mirror, with its patterns where
-    ``has_mirror_patterns``) toward the sources they relay; ``has_clip``: antimatter (materials/antimatter.py)."""
+    ``has_mirror_patterns``) toward the sources they relay; ``has_clip``: antimatter (materials/antimatter.py);
+    ``has_mist``: mist volumes, whose boundaries change what the rays are absorbed by (medium.mist_crossing)."""
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
-                    src: wp.array(dtype=wp.int32), bv: int, cext: wp.vec3, out: wp.array(dtype=wp.vec3)):
-        """One SHADOW ray per covered pixel, aimed at its source (rayvalue), absorbed by the global
-        medium's ``cext`` (-me x (1 - -ma): rayparticipate)."""
+                    src: wp.array(dtype=wp.int32), bv: int, smed: ShadowMedium, out: wp.array(dtype=wp.vec3)):
+        """One SHADOW ray per covered pixel, aimed at its source (rayvalue), absorbed by the medium it crosses
+        (``smed``, the global one at the eye: -me x (1 - -ma), rayparticipate; mist boundaries change it)."""
         k = wp.tid()
         r = viewray(view, cx[k], cy[k])
         out[k] = wp.vec3(0.0)
@@ -189,13 +191,14 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
             tmax = r.rmax
         clip = int(0)
         inside = int(0)
+        med = smed
         for _ in range(24):
             h = intersect(scene, o, d, scene.eps, tmax)
-            if wp.max(cext) > NO_MEDIUM:
+            if wp.max(med.cext) > NO_MEDIUM:
                 rot = FHUGE
                 if h.hit != 0:
                     rot = h.t
-                tr = wp.cw_mul(tr, extinction_factor(cext, rot))
+                tr = wp.cw_mul(tr, extinction_factor(med.cext, rot))
             if h.hit == 0:
                 if wp.static(has_distant):
                     if scene.src_kind[s] == SRC_DISTANT and tmax >= FHUGE and scene.src_next[s] < 0:
@@ -244,6 +247,15 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                         continue
                     if ac[2] == 2:
                         return                           # the cut's face: opaque here
+            if wp.static(has_mist):
+                if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:
+                    med, fix = mist_crossing(med, int(wp.dot(d, h.normal) < 0.0), scene.mat_color[h.mat],
+                                             int(scene.mat_trans[h.mat] > 5.5), scene.mat_color2[h.mat],
+                                             scene.mat_slights[h.mat], h.t)
+                    tr = wp.cw_mul(tr, fix)
+                    o = o + d * h.t
+                    tmax = tmax - h.t
+                    continue
             f = transmit(scene, h, o, d, bv)
             if f[3] == 0.0:
                 return                                   # blocked
@@ -258,9 +270,9 @@ def _bigdiff(c1, c2, md: float) -> bool:
 
 
 def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: View, view_gpu, psample: int,
-                 device, kernel, bv: bool = True, cext=(0.0, 0.0, 0.0)) -> int:
+                 device, kernel, bv: bool = True, medium=((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))) -> int:
     """drawsources over the whole picture (rows top to bottom); returns the
-    number of pixels changed.  ``cext``: what the global medium absorbs of a shadow ray per unit length."""
+    number of pixels changed.  ``medium``: the global medium's -me and -ma, where the rays start."""
     vres, hres = pixels.shape[:2]
     todo = []               # (row, col, w, source, cx, cy)
     from .compile import MAT_ILLUM
@@ -293,7 +305,7 @@ def draw_sources(pixels: np.ndarray, depth: np.ndarray | None, compiled, view: V
     cy = wp.array(np.array(cols[5], np.float32), dtype=float, device=device)
     src = wp.array(np.array(cols[3], np.int32), dtype=wp.int32, device=device)
     out = wp.zeros(n, dtype=wp.vec3, device=device)
-    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, int(bv), wp.vec3(*map(float, cext)), out],
+    wp.launch(kernel, dim=n, inputs=[compiled.gpu, view_gpu, cx, cy, src, int(bv), shadow_medium_at(*medium), out],
               device=device)
     vals = out.numpy()
     changed = 0

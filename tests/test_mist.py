@@ -6,8 +6,9 @@ mist sphere naming it.  The pictures hold the sources' in-scatter along the rays
 both renders are noisy: compared by mean, over the picture and over the pixels the in-scatter brightens), the
 extinction of rays and shadow rays through overlapping mists (the albedo a mist sets applies to all of the
 ray's extinction, and leaving the mist takes it back to -ma), a camera inside the cone (m_mist's "fix old":
-the segment before leaving a mist the ray did not know it was in), -i (raytirrad passes mist) and the ambient
-bounce in mist."""
+the segment before leaving a mist the ray did not know it was in), -i (raytirrad passes mist), the ambient
+bounce in mist, and a pinhead lamp in a ball of fog, smaller than a pixel (srcdraw draws it through the fog:
+drawn without its extinction it was 50% too bright)."""
 
 from __future__ import annotations
 
@@ -34,6 +35,9 @@ void light bulb 0 0 3 50 50 50
 bulb sphere lamp 0 0 4 4.8 2 2.2 .1
 void mist lamp_mist 1 lamp 0 7 .05 .05 .05 .8 .8 .8 .5
 lamp_mist sphere halo 0 0 4 4.8 2 2.2 .8
+bulb sphere pinhead 0 0 4 5.5 3.5 2.5 .01
+void mist fog 0 0 7 1.5 1.5 1.5 .3 .3 .3 0
+fog sphere fog_ball 0 0 4 5.5 3.5 2.5 .4
 """
 
 OUTSIDE = ["-vp", "3", ".1", "1.5", "-vd", "0", "1", "0", "-vu", "0", "0", "1", "-vh", "100", "-vv", "80"]
@@ -66,6 +70,20 @@ def test_mist_matches_rpict(room, view):
     assert lit.sum() > 200                       # the in-scatter is a large part of the picture
     m1, m2 = ours[lit].mean(0), theirs[lit].mean(0)
     assert np.all(np.abs(m1 - m2) <= 0.02 * m2), (m1, m2, quiet[lit].mean(0))
+
+
+def test_pinhead_drawn_through_fog(room):
+    """srcdraw draws the pinhead lamp (smaller than a pixel) through its ball of fog: the pixel it brightens most
+    (against rpict's picture without it) within 2% of rpict's (drawn without the fog's extinction, 50% over)."""
+    args = COMMON + OUTSIDE + ["-x", "96", "-y", "72", "-ab", "0"]
+    ours, theirs = rpict_and_ours(args, "room.oct", room)
+    (room / "nopin.rad").write_text(SCENE.replace("bulb sphere pinhead", "void sphere pinhead"))
+    (room / "nopin.oct").write_bytes(run(["oconv", "-f", "nopin.rad"], cwd=room))
+    without = read_picture(run(["rpict", *args, "-dt", "0", "nopin.oct"], cwd=room)).pixels
+    gain = (theirs - without).mean(-1)
+    drawn = np.unravel_index(np.argmax(gain), gain.shape)        # the pixel the pinhead covers most
+    assert gain[drawn] > 5 * theirs.mean()
+    assert np.all(np.abs(ours[drawn] - theirs[drawn]) <= 0.02 * theirs[drawn]), (ours[drawn], theirs[drawn])
 
 
 def test_irradiance_passes_mist(room):
