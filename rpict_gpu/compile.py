@@ -527,7 +527,7 @@ class SceneGPU:
     dsrc_mat: wp.array(dtype=wp.int32)
     mat_kind: wp.array(dtype=wp.int32)
     mat_color: wp.array(dtype=wp.vec3)        # (mist: its extinction)
-    mat_spec: wp.array(dtype=float)            # (mist: its eccentricity)
+    mat_spec: wp.array(dtype=float)
     mat_rough: wp.array(dtype=float)
     mat_maxrad: wp.array(dtype=float)
     mat_spot: wp.array(dtype=wp.vec4)          # spotlight: aim (unit), siz (cone solid angle)
@@ -540,8 +540,7 @@ class SceneGPU:
     mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
                                                # BRTDfunc: 1 where istransp (a transmission not "0"), for -i;
-                                               # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4);
-                                               # mist: how many reals it has
+                                               # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4)
     mat_tspec: wp.array(dtype=float)
     mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u);
                                                # ashik2: the v power (mat_rough the u power)
@@ -561,7 +560,7 @@ class SceneGPU:
                                                # warns of (an orientation along the normal), read after the
                                                # render (cli.py _material_warnings)
     mat_color2: wp.array(dtype=wp.vec3)         # interface: the outside medium's colour; ashik2: the specular
-                                                # colour; BRTDfunc: the back's; mist: its albedo
+                                                # colour; BRTDfunc: the back's
     mat_pat_start: wp.array(dtype=wp.int32)    # patterns: each row's first entry in pat_chain
     mat_pat_count: wp.array(dtype=wp.int32)
     pat_chain: wp.array(dtype=wp.int32)        # pattern rows, per material row in turn
@@ -1046,14 +1045,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if k == MAT_MIX:                        # a mixture of materials: its coefficient's pattern row
             funcrow[i] = table.funcrow[i]
             continue
-        if k == MAT_MIST:                       # m_mist: extinction (0 without), albedo, eccentricity; how many
-            if len(reals) > 2:                  # reals it has (which of them it sets)
+        if k == MAT_MIST:                       # m_mist: its extinction (0 without; its albedo and eccentricity
+            if len(reals) > 2:                  # in mist_albedo, mist_gecc)
                 color[i] = reals[:3]
-            if len(reals) > 5:
-                color2[i] = reals[3:6]
-            if len(reals) > 6:
-                spec[i] = reals[6]
-            ttrans[i] = len(reals)
             continue
         color[i] = reals[:3]
         if k in (MAT_PLASTIC, MAT_METAL, MAT_TRANS):

@@ -26,7 +26,7 @@ from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLU
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
-from .materials.ashikhmin import dirashik
+from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
@@ -287,9 +287,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                         return sp                       # the cut's face: opaque here
             if wp.static(has_mist):
                 if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:     # m_mist (medium.py)
-                    med, fix = mist_crossing(med, int(wp.dot(d, h.normal) < 0.0), scene.mat_color[h.mat],
-                                             int(scene.mat_trans[h.mat] > 5.5), scene.mat_color2[h.mat],
-                                             scene.mat_slights[h.mat], h.t)
+                    med, fix = mist_crossing(scene, h.mat, int(wp.dot(d, h.normal) < 0.0), h.t, med)
                     t = wp.cw_mul(t, fix)
                     o = o + d * h.t
                     continue
@@ -581,7 +579,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     continue                                # no path
                 sdir = wp.vec3(sd[0], sd[1], sd[2])
                 v = wp.cw_mul(scene.src_color[s], source_seen(scene, pt, sdir, s, bv, clip, inside, smed))
-                if 0.265074126 * v[0] + 0.670114631 * v[1] + 0.064811243 * v[2] <= 1.0e-6:
+                if wp.dot(CIE_RGB, v) <= 1.0e-6:           # bright()
                     continue                                # blocked
                 f = hg_phase(gecc, wp.dot(d, sdir)) * sd[3] * rot / (4.0 * 3.14159265358979 * float(nsamps))
                 total = total + wp.cw_mul(wp.cw_mul(v * f, wp.cw_mul(cext, albedo)), cv)

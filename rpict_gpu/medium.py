@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import MAXMISTSRC
+from .compile import MAXMISTSRC, SceneGPU
 from .trace import FHUGE
 
 FTINY = 1.0e-6
@@ -72,31 +72,32 @@ def shadow_medium_at(me, ma) -> ShadowMedium:
 
 
 @wp.func
-def mist_crossing(med: ShadowMedium, entering: int, mext: wp.vec3, sets: int, malb: wp.vec3, mbits: int,
-                  seg: float):
-    """m_mist for a shadow ray that meets a mist's boundary (its extinction ``mext``, its albedo ``malb``
-    where ``sets``, its sources ``mbits``) after a segment of length ``seg`` absorbed by ``med.cext``:
-    the medium beyond, and the factor still owed for that segment where the ray leaves a mist it did not know
-    it was in ("fix old": the segment was in the mist), else 1.  Its absorption is extinction x (1 -
-    albedo), so an albedo the mist sets changes all of it."""
+def mist_crossing(scene: SceneGPU, m: int, entering: int, seg: float, med: ShadowMedium):
+    """m_mist for a shadow ray that meets the boundary of mist m (going in where ``entering``) after a segment
+    of length ``seg`` absorbed by ``med.cext``: the medium beyond, and the factor still owed for that segment
+    where the ray leaves a mist it did not know it was in ("fix old": the segment was in the mist), else 1.
+    Its absorption is extinction x (1 - albedo), so an albedo the mist sets changes all of it."""
+    mext = scene.mat_color[m]
+    k = scene.mat_mist[m]                       # (-1: the mist sets no albedo)
+    mbits = scene.mat_slights[m]
     out = med
     fix = wp.vec3(1.0)
     sl = med.slights
     if entering != 0:
         out.ext = med.ext + mext
-        if sets != 0:
-            out.albedo = malb
+        if k >= 0:
+            out.albedo = scene.mist_albedo[k]
         sl = sl | mbits
     else:
         if mbits != 0 and (sl & mbits) != mbits:
             out.ext = med.ext + mext
-            if sets != 0:
-                out.albedo = malb
+            if k >= 0:
+                out.albedo = scene.mist_albedo[k]
             fixed = shadow_extinction(out.ext, out.albedo)
             fix = wp.vec3(wp.exp(-(fixed[0] - med.cext[0]) * seg), wp.exp(-(fixed[1] - med.cext[1]) * seg),
                           wp.exp(-(fixed[2] - med.cext[2]) * seg))
         out.ext = wp.max(out.ext - mext, med.me)
-        if sets != 0:
+        if k >= 0:
             out.albedo = med.ma
         sl = sl & ~mbits
     out.slights = sl

@@ -249,9 +249,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                         return                           # the cut's face: opaque here
             if wp.static(has_mist):
                 if h.mat >= 0 and scene.mat_kind[h.mat] == MAT_MIST:
-                    med, fix = mist_crossing(med, int(wp.dot(d, h.normal) < 0.0), scene.mat_color[h.mat],
-                                             int(scene.mat_trans[h.mat] > 5.5), scene.mat_color2[h.mat],
-                                             scene.mat_slights[h.mat], h.t)
+                    med, fix = mist_crossing(scene, h.mat, int(wp.dot(d, h.normal) < 0.0), h.t, med)
                     tr = wp.cw_mul(tr, fix)
                     o = o + d * h.t
                     tmax = tmax - h.t

@@ -22,12 +22,11 @@ from __future__ import annotations
 
 import warp as wp
 
+from .ashikhmin import CIE_RGB
 from .normal import FTINY, PI, NormDat
 
 # NormDat.brdf: which of m_brdf.c's materials (0: another)
 BRDF_BRTDF, BRDF_PLASTIC, BRDF_METAL, BRDF_TRANS = 1, 2, 3, 4
-# color.h bright(): the luminance of an RGB colour (Radiance's default primaries)
-CIE_RGB = wp.constant(wp.vec3(0.265074126, 0.670114631, 0.064811243))
 
 
 @wp.func
@@ -121,7 +120,7 @@ def dirbrdf(nd: NormDat, ldir: wp.vec3, omega: float, fval: wp.vec3) -> wp.vec3:
             c = nd.mcolor * (ldot * omega / PI)
         else:
             c = nd.tcolor * (-ldot * omega / PI)
-        if wp.dot(CIE_RGB, fval) <= FTINY:
+        if wp.dot(CIE_RGB, fval) <= FTINY:     # bright()
             return c
     else:                               # grey fractions of the colour; metfunc's reflection and
         if ldot > 0.0:                  # transfunc's transmission coloured by it
