@@ -36,7 +36,7 @@ FTINY = 1e-6
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
     MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2, \
-    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST = range(23)
+    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST, MAT_WGMDF = range(24)
 BRDF_FUNCS = (MAT_PFUNC, MAT_MFUNC, MAT_TFUNC)     # m_brdf2's types (their data forms the same kinds)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
@@ -47,7 +47,8 @@ _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow":
          "plastic2": MAT_PLASTIC2, "metal2": MAT_METAL2, "trans2": MAT_TRANS2, "BRTDfunc": MAT_BRTDF,
          "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2,
          "plasfunc": MAT_PFUNC, "metfunc": MAT_MFUNC, "transfunc": MAT_TFUNC,
-         "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC, "mist": MAT_MIST}
+         "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC, "mist": MAT_MIST,
+         "WGMDfunc": MAT_WGMDF}
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 MAXMISTSRC = 13              # light sources mist lists may name, in all, and mist materials that set an albedo:
 MAXMIST = 255                # a ray's medium state holds a bit per source and one of those (medium.py)
@@ -57,10 +58,10 @@ _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotligh
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
           "antimatter": (0,), "ashik2": (8,), **{t: None for t in ("plasfunc", "metfunc", "transfunc",
                                                                   "plasdata", "metdata", "transdata")},
-          "mist": (0, 1, 2, 3, 4, 5, 6, 7)}
+          "mist": (0, 1, 2, 3, 4, 5, 6, 7), "WGMDfunc": None}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
-           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6}
+           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6, "WGMDfunc": 10 ** 6}
 _HASDATA = ("plasdata", "metdata", "transdata")
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -92,6 +93,8 @@ class MaterialTable:
         self.istransp: set[int] = set()         # BRTDfunc rows whose transmission is not "0" (otspecial.h)
         self.dirrow: dict[int, int] = {}        # the pattern row of a material's directional function (m_brdf.c
                                                 # dirbrdf): BRTDfunc's where not "0", plasfunc's and the others'
+        self.wgmd: dict[int, tuple] = {}        # WGMDfunc row -> the rows of its rs_mod's, ts_mod's and td_mod's
+                                                # chains (its own where "inherit" or its modifier's name)
         self.mists: dict[int, tuple] = {}       # mist row -> (its source names, as objerror names it)
         self.alt2: dict[int, int] = {}          # a mixture of materials' background row (alt: its foreground's)
         self.clips: dict[int, list[int]] = {}   # antimatter row -> the rows it clips (m_clip's modset); its
@@ -149,6 +152,8 @@ class MaterialTable:
                         funcrow = self._orientation(scene, src_obj, reals, _KIND[name] in ANISOTROPIC)
                     if _KIND[name] == MAT_BRTDF:
                         funcrow = self._brtd(scene, src_obj, reals)
+                    if _KIND[name] == MAT_WGMDF:
+                        funcrow = self._wgmd_rows(scene, src_obj, reals)
                     if _KIND[name] in BRDF_FUNCS:
                         self._brdf2(scene, src_obj, reals, name)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
@@ -157,8 +162,11 @@ class MaterialTable:
                     self.described.append(scene.describe(src_obj))
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
-                    if _KIND[name] in ORIENTED or _KIND[name] == MAT_BRTDF:
+                    if _KIND[name] in ORIENTED or _KIND[name] in (MAT_BRTDF, MAT_WGMDF):
                         self.funcrow[idx] = funcrow
+                    if _KIND[name] == MAT_WGMDF:
+                        main = int(omod[src_obj]) if alias_mod is None else alias_mod
+                        self.wgmd[idx] = self._wgmd_chains(scene, src_obj, reals, pre, main, idx)
                     if _KIND[name] == MAT_CLIP:
                         self._antimatter(scene, src_obj, idx)
                     if _KIND[name] == MAT_MIST:         # m_mist: its sources, found once the sources are
@@ -250,6 +258,53 @@ class MaterialTable:
         if any(f != "0" for f in sargs[6:9]) and (sargs[6] != "0" or any(r != 0.0 for r in reals[:9])):
             self.dirrow[len(self.rows)] = self.patterns.row(scene, m, BRTD_DIRECTIONAL)
         return first
+
+    def _wgmd_rows(self, scene: Scene, m: int, reals) -> int:
+        """WGMDfunc's argument checks and its expressions' three pattern rows (m_wgmdf.c: getfunc(m, 12, 0xEEE, 1):
+        the specular reflection's coefficient and roughnesses, the transmission's, the orientation ux uy uz), the
+        first returned."""
+        from .patterns.table import WGMD_ORIENTATION, WGMD_REFLECTION, WGMD_TRANSMISSION
+        sargs = [str(a) for a in scene.sargs[m]]
+        if len(sargs) < 13 or len(reals) < 9:
+            raise RadError(f"{scene.describe(m)}: bad number of arguments", scene.where(m))
+        if sargs[5] != "0":
+            self.istransp.add(len(self.rows))   # otspecial.h istransp: a transmission not "0"
+        first = self.patterns.row(scene, m, WGMD_REFLECTION)
+        assert self.patterns.row(scene, m, WGMD_TRANSMISSION) == first + 1
+        assert self.patterns.row(scene, m, WGMD_ORIENTATION) == first + 2
+        return first
+
+    def _wgmd_chains(self, scene: Scene, m: int, reals, pre: list[int], main: int, idx: int) -> tuple:
+        """The rows whose pattern chains are WGMDfunc's rs_mod, ts_mod and td_mod (m_wgmdf.c fill_modval): the
+        material's own row for "inherit" (ALIASMOD) or its own modifier's name; else a row of its own, whose chain
+        is the patterns on the way to the material (rayshade applied them to the ray) and then the named
+        modifier's (void: none).  An unknown name is rpict's fatal error where the component is used (a
+        specular expression not the constant 0, a diffuse transmittance above 0)."""
+        sargs = [str(a) for a in scene.sargs[m]]
+        main_name = "void" if main == ot.OVOID else scene.names[main]
+        rows = []
+        for k, what in ((0, "specular reflection"), (4, "specular transmission"), (8, "diffuse transmission")):
+            name = sargs[k]
+            if name == "inherit" or name == main_name:
+                rows.append(idx)
+                continue
+            if name == "void":
+                chain = list(pre)
+            else:
+                mod = scene.lastmod(m, name)
+                if mod == ot.OVOID:
+                    needed = max(reals[6:9]) > FTINY if k == 8 else not _constant_zero(sargs[k + 1])
+                    if needed:
+                        raise RadError(f"{scene.describe(m)}: unknown {what} modifier '{name}'", scene.where(m))
+                    rows.append(idx)
+                    continue
+                chain = list(pre) + self._note_modifiers(scene, mod)
+            self.rows.append((MAT_WGMDF, reals.copy(), m))
+            self.chains.append(chain)
+            self.modnames.append(self.modnames[idx])
+            self.described.append(self.described[idx])
+            rows.append(len(self.rows) - 1)
+        return tuple(rows)
 
     def _brdf2(self, scene: Scene, m: int, reals, name: str) -> None:
         """m_brdf2's argument checks and the row of its directional function (of the source: plasfunc's,
@@ -556,6 +611,8 @@ class SceneGPU:
                                                # BRTDfunc's seventh to ninth arguments, plasfunc's and its kin's)
     mat_color3: wp.array(dtype=wp.vec3)        # BRTDfunc: the diffuse transmittance (mat_color2 the back's
                                                # diffuse reflectance, mat_color the front's)
+    mat_wgmd: wp.array(dtype=wp.vec3i)         # WGMDfunc: the rows whose chains are its rs_mod's, ts_mod's and
+                                               # td_mod's (mat_funcrow: its rs expressions, then ts's, ux uy uz)
     mat_warned: wp.array(dtype=wp.int32)       # written by the kernels (1): a row's material met a case rpict
                                                # warns of (an orientation along the normal), read after the
                                                # render (cli.py _material_warnings)
@@ -913,8 +970,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
-        own_funcs = np.array([k in ORIENTED or k == MAT_BRTDF or k in BRDF_FUNCS for k, _, _ in table_rows]
-                             + [False], bool)
+        own_funcs = np.array([k in ORIENTED or k in (MAT_BRTDF, MAT_WGMDF) or k in BRDF_FUNCS
+                              for k, _, _ in table_rows] + [False], bool)
+        for row, aux in table.wgmd.items():     # WGMDfunc's components' chains count as its own
+            chained[row] |= chained[list(aux)].any()
         for _ in range(len(table.alt2)):        # a mixture of materials shades its sides' rows: theirs count
             for mix, back in table.alt2.items():
                 fore = table.alt[mix]
@@ -935,7 +994,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_distant")
         if uses(srcs.mat):
             features.add("pattern_sources")
-        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE, MAT_BRTDF)
+        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE, MAT_BRTDF, MAT_WGMDF)
                for (k, _, _), c in zip(table_rows, table.chains)):
             features.add("pattern_transmit")      # what shadow rays keep through them
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
@@ -950,10 +1009,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_text")          # brighttext, colortext, mixtext
         kind_name = {v: n for n, v in _KIND.items()}
         for k in sorted(textured - {MAT_PLASTIC, MAT_METAL, MAT_TRANS, *ORIENTED, MAT_BRTDF, *BRDF_FUNCS, MAT_GLASS,
-                                    MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE}):
+                                    MAT_MIRROR, MAT_DIELECTRIC, MAT_INTERFACE, MAT_WGMDF}):
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
-                           "their anisotropic types, ashik2, BRTDfunc, plasfunc and its kin, glass, mirror, "
-                           "dielectric and interface here)")
+                           "their anisotropic types, ashik2, BRTDfunc, plasfunc and its kin, WGMDfunc, glass, "
+                           "mirror, dielectric and interface here)")
     if table.dirrow:
         features.add("dirfunc")                   # directional functions of the light source (m_brdf.c dirbrdf)
     if vsrcs:
@@ -1066,6 +1125,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             color2[i], color3[i] = reals[3:6], reals[6:9]
             ttrans[i] = float(i in table.istransp)
             funcrow[i] = table.funcrow[i]
+        if k == MAT_WGMDF:                      # m_wgmdf: diffuse front, back, transmitted; its components' rows
+            color2[i], color3[i] = reals[3:6], reals[6:9]
+            ttrans[i] = float(i in table.istransp)
+            funcrow[i] = table.funcrow.get(i, -1)      # (-1 for its components' rows, which only hold chains)
         if k in BRDF_FUNCS:                     # m_brdf2: specularity (transfunc: transmissivity, its specular
             spec[i] = reals[3]                  # fraction)
             if k == MAT_TFUNC:
@@ -1103,6 +1166,10 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_funcrow = i1(funcrow)
     g.mat_dirrow = i1(dirrow)
     g.mat_color3 = f3(color3)
+    wgmd = np.full((nm, 3), -1, np.int32)
+    for i, aux in table.wgmd.items():
+        wgmd[i] = aux
+    g.mat_wgmd = _arr(wgmd, wp.vec3i, device)
     g.mat_warned = wp.zeros(nm + 1, dtype=wp.int32, device=device)
     _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)
     alt = np.full(nm, -1, np.int32)
@@ -1182,6 +1249,14 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                          modifier_names=list(table.modnames), material_names=list(table.described),
                          origin=origin,
                          bvh_seconds=bvh_seconds)
+
+
+def _constant_zero(expr: str) -> bool:
+    """m_wgmdf.c set_scomp's test of a specular coefficient: a number no more than FTINY."""
+    try:
+        return float(expr) <= FTINY
+    except ValueError:
+        return False
 
 
 def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:

@@ -22,7 +22,7 @@ from __future__ import annotations
 import warp as wp
 
 from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
-                      MAT_MIX, MAT_SPOT, MAT_TRANS, NO_ALT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
+                      MAT_MIX, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
@@ -30,6 +30,7 @@ from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
+from .materials.wgmdf import WgmdDat, dirwgmdf
 from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
 from .patterns.apply import FuncHit
 from .trace import FHUGE, Hit, surface_offset
@@ -104,7 +105,7 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
-                  mix_coefficient=None, raytexture=None, has_mist: bool = False):
+                  mix_coefficient=None, raytexture=None, has_mist: bool = False, wgmd_shadow=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
@@ -112,10 +113,12 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
     sets glass's coefficients (o_mesh's perturbation); ``raytexture`` (patterns.apply): where some glass
     has a texture, whose perturbed normal sets its coefficients as m_glass's pdot (the shadow ray goes on
     unbent); ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are
-    mixed; ``has_mist``: mist volumes, whose boundaries pass shadow rays (shadow_path changes their medium)."""
+    mixed; ``has_mist``: mist volumes, whose boundaries pass shadow rays (shadow_path changes their medium);
+    ``wgmd_shadow`` (materials.wgmdf make_wgmd_hit): where the scene has WGMDfunc, what shadow rays keep."""
     has_brdf = brtd_value is not None
     has_textures = raytexture is not None
     has_mixmat = mix_coefficient is not None
+    has_wgmd = wgmd_shadow is not None
 
     @wp.func
     def transmit_row(scene: SceneGPU, h: Hit, m0: int, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
@@ -142,6 +145,9 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             t = trans_shadow(tcol, scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
                              scene.mat_tspec[m], wp.abs(rod))
             return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
+        if wp.static(has_wgmd):
+            if scene.mat_kind[m] == MAT_WGMDF:
+                return wgmd_shadow(scene, m, h, o, d, bv)
         if wp.static(has_brdf):
             if scene.mat_kind[m] == MAT_BRTDF:
                 # m_brdf's transmitted ray for a shadow ray: unperturbed, its expressions at this hit (NxP: the
@@ -214,7 +220,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
-                raytexture=None, dir_function=None, has_mist: bool = False):
+                raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -226,13 +232,15 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ``raytexture``: where some glass has a texture (make_transmit); ``dir_function`` (patterns.apply
     make_dirfunc_funcs): where some material has a directional function of the source (BRTDfunc's, plasfunc's
     and its kin's: m_brdf.c, whose materials then need dirbrdf); ``has_mist``: mist volumes (m_mist), whose
-    boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter).
+    boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter);
+    ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's).
     Returns (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     has_dirfunc = dir_function is not None
+    has_wgmd = wgmd_shadow is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient, raytexture, has_mist)
+                             mix_coefficient, raytexture, has_mist, wgmd_shadow)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,
@@ -439,10 +447,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
                      dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
-                     smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
+                     smed: ShadowMedium, fh: FuncHit, wd: WgmdDat) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
         (value, number of shadow rays traced).  org is off the surface by off, on the ray's side; ``fh`` the
-        hit as the material's directional function sees it (row -1: none)."""
+        hit as the material's directional function sees it (row -1: none); ``wd`` a WGMDfunc hit (nd.wgmd)."""
         sd = source_direction(scene, s, org, cu, cv, su, sv, sw, np1, dj, rng)
         dom = sd[3]
         if dom <= 0.0:
@@ -466,6 +474,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if nd.ashik != 0:
                 coef = dirashik(nd, rdir, d, dom)           # ashik2
                 own = 1
+        if wp.static(has_wgmd):
+            if nd.wgmd != 0:
+                coef = dirwgmdf(wd, rdir, d, dom, dj)       # WGMDfunc
+                own = 1
         if own == 0:
             coef = dirnorm(nd, rdir, d, dom)                 # plastic, metal, trans
         if wp.max(coef) <= 0.0:
@@ -480,10 +492,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
                ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float,
-               smed: ShadowMedium, fh: FuncHit) -> wp.vec4:
+               smed: ShadowMedium, fh: FuncHit, wd: WgmdDat) -> wp.vec4:
         """Direct light at org, a point off the surface by off (trace.surface_offset) on the ray's side:
         (value, number of shadow rays), for a ray of antimatter state (clip, inside) in medium smed, at a hit
-        that ``fh`` shows to the material's directional function."""
+        that ``fh`` shows to the material's directional function (and ``wd`` to WGMDfunc's)."""
         total = wp.vec4(0.0)
         for s in range(scene.nsrc):
             kind = scene.src_kind[s]
@@ -520,7 +532,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if single != 0:
                 rng = wp.rand_init(seed + 7919 * s + 104729, tid)
                 total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed, fh)
+                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed, fh, wd)
                 continue
             path = int(0)
             depth = int(0)
@@ -537,7 +549,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh, wd)
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))

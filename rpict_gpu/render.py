@@ -38,7 +38,7 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_TFUNC, SceneGPU)
+                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_TFUNC, MAT_WGMDF, SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
@@ -47,6 +47,8 @@ from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
+from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
+                              wgmd_trans_sample)
 from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medium, medium_state, ray_albedo,
                      ray_gecc, shadow_extinction, spawn_weight, state_mist, state_scatters, state_slights)
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
@@ -97,10 +99,16 @@ def make_source_ray_kernel(features: frozenset):
         from .direct import make_transmit
         pattern, texture = _pattern_funcs_for(features)
         brtd = make_brtd_func(*_pattern_flags(features)) if "BRTDfunc" in features else None
+        wgmd_shadow = None
+        if "WGMDfunc" in features:
+            from .materials.wgmdf import make_wgmd_hit
+            wgmd_shadow = make_wgmd_hit(texture, make_brtd_func(*_pattern_flags(features)),
+                                        "smooth_normals" in features)[1]
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
                                  "smooth_normals" in features,
                                  make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
-                                 texture if "glass_textures" in features else None, "mist" in features)
+                                 texture if "glass_textures" in features else None, "mist" in features,
+                                 wgmd_shadow)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features,
@@ -126,7 +134,8 @@ def make_kernel(features: frozenset) -> list:
     has_brdf = "BRTDfunc" in features
     has_brdf2 = bool(features & {"plasfunc", "metfunc", "transfunc"})     # m_brdf2 (their data forms too)
     has_dirfunc = "dirfunc" in features                # directional functions of the source (m_brdf.c dirbrdf)
-    has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features  # two sides
+    has_wgmd = "WGMDfunc" in features                  # m_wgmdf (materials/wgmdf.py)
+    has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
@@ -150,6 +159,7 @@ def make_kernel(features: frozenset) -> list:
     brtd_value = make_brtd_func(*_pattern_flags(features))
     mix_coefficient = make_mix_func(*_pattern_flags(features))
     func_hit, dir_function = make_dirfunc_funcs(*_pattern_flags(features))
+    wgmd_hit, wgmd_shadow = make_wgmd_hit(raytexture, brtd_value, has_smooth) if has_wgmd else (None, None)
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -163,7 +173,7 @@ def make_kernel(features: frozenset) -> list:
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
-                         dir_function if has_dirfunc else None, has_mist)
+                         dir_function if has_dirfunc else None, has_mist, wgmd_shadow)
 
     @wp.func
     def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
@@ -430,7 +440,7 @@ def make_kernel(features: frozenset) -> list:
                         kind = scene.mat_kind[m]
             if irrad_hit != 0 and (kind == MAT_GLASS or kind == MAT_TRANS or kind == MAT_TRANS2
                                    or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE or kind == MAT_MIST
-                                   or (kind == MAT_BRTDF and scene.mat_trans[m] > 0.0)):
+                                   or ((kind == MAT_BRTDF or kind == MAT_WGMDF) and scene.mat_trans[m] > 0.0)):
                 passes = 1                              # -i: raytirrad passes transparent materials (istransp)
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
@@ -447,7 +457,8 @@ def make_kernel(features: frozenset) -> list:
             pcol = wp.vec3(1.0)                         # raytexture, before flipsurface: the colour factor
             ptex = wp.vec3(0.0)                         # and the normal's perturbation (one call per hit)
             uv = wp.vec2(0.0)
-            if wp.static(has_patterns or has_aniso or has_brdf or has_brdf2):
+            mpert = wp.vec3(0.0)                        # a mesh's smoothing, part of ptex
+            if wp.static(has_patterns or has_aniso or has_brdf or has_brdf2 or has_wgmd):
                 uv = hit_uv(scene, h)
             if wp.static(has_patterns):
                 tx = raytexture(scene, m, h.inst, uv, d, h.normal, p, tacc + h.t, rod)
@@ -458,7 +469,8 @@ def make_kernel(features: frozenset) -> list:
                     # o_mesh: the corner normals interpolated, as a perturbation
                     ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
                                       + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
-                    ptex = ptex + ni - h.normal
+                    mpert = ni - h.normal
+                    ptex = ptex + mpert
             if wp.static(has_mist):
                 if kind == MAT_MIST:
                     # m_mist: the ray goes on (TRANS), into the mist with its extinction (times its patterns),
@@ -631,6 +643,9 @@ def make_kernel(features: frozenset) -> list:
             is_brdf2 = int(0)
             if wp.static(has_brdf2):
                 is_brdf2 = int(kind == MAT_PFUNC or kind == MAT_MFUNC or kind == MAT_TFUNC)
+            is_wgmd = int(0)
+            if wp.static(has_wgmd):
+                is_wgmd = int(kind == MAT_WGMDF)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -645,6 +660,7 @@ def make_kernel(features: frozenset) -> list:
                 is_brdf = 0
                 is_ashik = 0
                 is_brdf2 = 0
+                is_wgmd = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -663,6 +679,7 @@ def make_kernel(features: frozenset) -> list:
                     a6 = scene.mat_trans[m]
                     a7 = scene.mat_tspec[m]
             nd = NormDat()
+            wd = WgmdDat()
             fh = no_func_hit()                          # the hit as a directional function sees it
             uvec = wp.vec3(0.0)
             if wp.static(has_aniso or has_ashik):
@@ -713,11 +730,23 @@ def make_kernel(features: frozenset) -> list:
                     nd = brdf2_setup(b, mcolor, spec, scene.mat_trans[m], scene.mat_tspec[m], snorm, sdot, pn)
                     fh = func_hit(scene, scene.mat_dirrow[m], h.inst, uv, d, pn, p_hit, tacc + h.t, rod, snorm, sdot,
                                   mcolor)
-            if is_aniso == 0 and is_brdf == 0 and is_ashik == 0 and is_brdf2 == 0:
+            if wp.static(has_wgmd):
+                if is_wgmd != 0:
+                    # m_wgmdf: each component from its own modifier and expressions (the surface as hit)
+                    hrod = rod
+                    if flipped != 0:
+                        hrod = -rod
+                    wd = wgmd_hit(scene, m, h.inst, uv, d, h.normal, p_hit, tacc + h.t, hrod, 0, pcol, ptex, mpert,
+                                  h.flat, opts.st, int(adepth == 0))
+                    nd = wgmd_normdat(wd, pn)
+                    if wd.badorient != 0:
+                        scene.mat_warned[m] = 1
+            own_setup = is_aniso + is_brdf + is_ashik + is_brdf2 + is_wgmd
+            if own_setup == 0:
                 # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
                 nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st,
                                   a6, a7, pn, pert)
-            if hastexture != 0 and nd.refl != 0 and is_aniso == 0 and is_brdf == 0 and is_ashik == 0 and is_brdf2 == 0:
+            if hastexture != 0 and nd.refl != 0 and own_setup == 0:
                 if wp.dot(nd.vrefl, pn) <= FTINY:       # mirror would penetrate
                     nd.vrefl = wp.normalize(d + pn * (2.0 * rod))
             # ambient from this side, then (trans) from the other side: multambient
@@ -733,6 +762,12 @@ def make_kernel(features: frozenset) -> list:
                     if nd.tblt != 0:
                         ac = nd.tcolor * nd.trans
                     sgn = -1.0
+                anrm = snorm * sgn                      # the hemisphere's (and the records') normal
+                if wp.static(has_wgmd):
+                    if is_wgmd != 0:                    # WGMDfunc: the diffuse components' own
+                        anrm = wd.rd_n
+                        if side == 1:
+                            anrm = -wd.td_n
                 if wp.max(ac) > 0.0:
                     sampled = int(0)
                     if wp.static(has_ambient):
@@ -743,7 +778,7 @@ def make_kernel(features: frozenset) -> list:
                         if adepth < opts.ambounce and opts.ambdiv > 0 and listed_out == 0:
                             onrm = pn * sgn
                             if wp.static(has_cache):
-                                a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, snorm * sgn, ac,
+                                a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, anrm, ac,
                                                     coef, base, rweight, rlvl, adepth, side, pix, slot, cext,
                                                     mstate)
                                 sampled = int(a4[3])
@@ -753,7 +788,7 @@ def make_kernel(features: frozenset) -> list:
                                 nw = hemi_divisions(ac, rweight, rweight, opts.ambdiv, opts)
                                 n = int(nw[0])
                                 if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
-                                    request_hemisphere(q, p_hit, onrm, snorm * sgn, ac, wp.cw_mul(base, coef),
+                                    request_hemisphere(q, p_hit, onrm, anrm, ac, wp.cw_mul(base, coef),
                                                        w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot,
                                                        cext, mstate)
                                     sampled = 1
@@ -772,11 +807,11 @@ def make_kernel(features: frozenset) -> list:
                     if sampled == 0:                    # dumbamb: the constant -av
                         color = color + wp.cw_mul(coef, wp.cw_mul(ac, opts.av))
             if wp.static(has_sources):
-                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY and fh.row < 0) and \
-                        opts.ambmode != AMB_SEEDS:
+                if not (nd.pure != 0 and nd.rdiff <= FTINY and nd.tdiff <= FTINY and fh.row < 0 and is_wgmd == 0) \
+                        and opts.ambmode != AMB_SEEDS:
                     smed = shadow_medium(opts, cext, mstate, ray_albedo(mstate, opts.ma, scene.mist_albedo))
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv, clip, inside, off, smed, fh)
+                                  opts.bv, clip, inside, off, smed, fh, wd)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
@@ -802,7 +837,10 @@ def make_kernel(features: frozenset) -> list:
                 for trial in range(ntries):
                     r0 = wp.randf(rng)
                     r1 = wp.randf(rng)
-                    if is_ashik != 0:
+                    if is_wgmd != 0:
+                        if wp.static(has_wgmd):
+                            child = wgmd_refl_sample(wd, d, pn, r0, r1, opts.ss)
+                    elif is_ashik != 0:
                         if wp.static(has_ashik):
                             # ashiksamp: the specular colour is the sample's whole coefficient; its
                             # nstarget samples (each 1 / nstarget) average to one accepted sample's value
@@ -826,8 +864,12 @@ def make_kernel(features: frozenset) -> list:
                 # trans: the transmitted ray, pure (TRANS) or one sample (SPECULAR)
                 tchild = wp.vec3(0.0)
                 tinc = int(0)
+                tpure = nd.pure                         # (WGMDfunc's two specular parts differ)
+                if wp.static(has_wgmd):
+                    if is_wgmd != 0:
+                        tpure = int((wd.flags & SP_TPURE) != 0)
                 if nd.tran != 0 and nd.tblt == 0:
-                    if nd.pure != 0:
+                    if tpure != 0:
                         tchild = nd.prdir
                     else:
                         rngt = wp.rand_init(opts.seed + 1499 * step + 7, tid)
@@ -841,6 +883,9 @@ def make_kernel(features: frozenset) -> list:
                                     tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
                             else:
                                 tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
+                            if wp.static(has_wgmd):
+                                if is_wgmd != 0:
+                                    tchild = wgmd_trans_sample(wd, pn, r0, r1, opts.ss)
                             if wp.length_sq(tchild) > 0.0:
                                 break
                         tinc = 1

@@ -53,6 +53,11 @@ PATTERN_TYPES = {"brightfunc": dict(nexpr=1, ff=1, min=2), "colorfunc": dict(nex
 ORIENTATION = dict(nexpr=3, ff=3, min=4, name="orientation")
 BRTD_REFLECTION = dict(nexpr=3, ff=9, min=10, name="reflection")
 BRTD_TRANSMISSION = dict(nexpr=3, first=3, ff=9, min=10, name="transmission")
+# WGMDfunc's (m_wgmdf.c: getfunc(m, 12, 0xEEE, 1)): the specular reflection's coefficient, u and v roughness; the
+# specular transmission's; the orientation vector
+WGMD_REFLECTION = dict(nexpr=3, first=1, ff=12, min=13, name="wgmd reflection")
+WGMD_TRANSMISSION = dict(nexpr=3, first=5, ff=12, min=13, name="wgmd transmission")
+WGMD_ORIENTATION = dict(nexpr=3, first=9, ff=12, min=13, name="wgmd orientation")
 # a material's directional function of the light source (m_brdf.c dirbrdf: funvalue(name, 4, lddx) of the
 # direction to the source in function space and its solid angle, LIGHT_CHANNELS): BRTDfunc's three (its seventh
 # to ninth string arguments, "0" for none); plasfunc's, metfunc's and transfunc's one (getfunc(m, 1, 0, 0));
