@@ -529,20 +529,23 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 dv2 = dv2 * dv2
                 du2_0 = dv2 * wp.length_sq(scene.src_su[s])
                 dv2_0 = dv2 * wp.length_sq(scene.src_sv[s])
-            if single != 0:
-                rng = wp.rand_init(seed + 7919 * s + 104729, tid)
-                total = total + sample_value(scene, s, nd, org, rdir, 0, 0, MAXSPART, MAXSPART,
-                                             MAXSPART, 1, dj, rng, bv, clip, inside, off, smed, fh, wd)
-                continue
+            # the partition's leaves, depth first (a source sampled whole: one leaf); one call site of
+            # sample_value, which holds the shadow rays and the material's coefficient (compiled once)
             path = int(0)
             depth = int(0)
             nleaf = int(0)
-            root = flat_cell(0, 0, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
-            npart = 2
-            if root.leaf != 0:
-                npart = 1
+            npart = int(1)
+            if single == 0:
+                root = flat_cell(0, 0, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
+                if root.leaf == 0:
+                    npart = 2
             for _ in range(2 * MAXSPART):
-                c = flat_cell(path, depth, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
+                c = Cell()
+                c.su = MAXSPART
+                c.sv = MAXSPART
+                c.leaf = 1
+                if single == 0:
+                    c = flat_cell(path, depth, org, sloc, scene.src_su[s], scene.src_sv[s], du2_0, dv2_0, cyl)
                 if c.leaf == 0:
                     depth = depth + 1        # descend to the lower half
                     continue
@@ -550,6 +553,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
                                              MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh, wd)
+                if single != 0:
+                    break
                 # next: climb while we are an upper half, then take the sibling
                 while depth > 0 and ((path >> (depth - 1)) & 1) == 1:
                     path = path & ~(1 << (depth - 1))
