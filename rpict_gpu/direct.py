@@ -122,9 +122,10 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
 
     @wp.func
     def transmit_row(scene: SceneGPU, h: Hit, m0: int, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
-        """What a shadow ray keeps passing surface ``h`` of material row m0 that is not its
-        source: (factor, 1) for void, another source's illum, or glass
-        (m_glass's transmission, unrefracted); (0, 0) if it is opaque."""
+        """What a shadow ray keeps passing surface ``h`` of material row m0 that is not its source: (factor, 1)
+        for void, another source's illum, mist, trans (its specular transmission), BRTDfunc (its transmission
+        expressions), WGMDfunc (its pure transmission) or glass (m_glass's transmission, unrefracted); (0, 0) if
+        it is opaque."""
         m = m0
         if m >= 0 and scene.mat_kind[m] == MAT_ILLUM:
             m = scene.mat_alt[m]             # passillum: another source's illum is its alternate
@@ -132,86 +133,100 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             m = scene.mat_alt[m]             # m_mirror: a shadow ray sees the alternate material
         if m < 0:
             return wp.vec4(1.0, 1.0, 1.0, 1.0)
+        kind = scene.mat_kind[m]
         if wp.static(has_mist):
-            if scene.mat_kind[m] == MAT_MIST:
+            if kind == MAT_MIST:
                 return wp.vec4(1.0, 1.0, 1.0, 1.0)
-        if scene.mat_kind[m] == MAT_TRANS:
-            rod = -wp.dot(d, h.normal)
-            if bv == 0 and rod < 0.0:
-                return wp.vec4(1.0, 1.0, 1.0, 1.0)       # raytrans
-            tcol = scene.mat_color[m]
-            if wp.static(has_patterns):
-                tcol = wp.cw_mul(tcol, material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod))
-            t = trans_shadow(tcol, scene.mat_spec[m], scene.mat_rough[m], scene.mat_trans[m],
-                             scene.mat_tspec[m], wp.abs(rod))
-            return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
         if wp.static(has_wgmd):
-            if scene.mat_kind[m] == MAT_WGMDF:
+            if kind == MAT_WGMDF:
                 return wgmd_shadow(scene, m, h, o, d, bv)
+        shades = int(kind == MAT_TRANS)
         if wp.static(has_brdf):
-            if scene.mat_kind[m] == MAT_BRTDF:
+            if kind == MAT_BRTDF:
+                shades = 1
+        if wp.static(has_glass):
+            if kind == MAT_GLASS:
+                shades = 1
+        if shades == 0:
+            return wp.vec4(0.0)                  # opaque
+        rod = -wp.dot(d, h.normal)
+        if bv == 0 and (rod < 0.0 or (kind == MAT_GLASS and rod <= 0.0)) and kind != MAT_BRTDF:
+            return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans (m_brdf has no back-face test)
+        # the patterns' colour (r->pcol) and, for glass, the normal's perturbation (r->pert): one raytexture
+        # call for all three materials (each call site compiles the scene's patterns again)
+        pcol = wp.vec3(1.0)
+        pert = wp.vec3(0.0)
+        if wp.static(has_textures):
+            tx = raytexture(scene, m, h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t, h.t, rod)
+            pcol = tx.col
+            pert = tx.pert
+        elif wp.static(has_patterns):
+            pcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
+        if kind == MAT_TRANS:
+            t = trans_shadow(wp.cw_mul(scene.mat_color[m], pcol), scene.mat_spec[m], scene.mat_rough[m],
+                             scene.mat_trans[m], scene.mat_tspec[m], wp.abs(rod))
+            return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
+        if wp.static(has_brdf):
+            if kind == MAT_BRTDF:
                 # m_brdf's transmitted ray for a shadow ray: unperturbed, its expressions at this hit (NxP: the
                 # normal turned to the ray; a texture's perturbation of it is not applied here)
-                rod = -wp.dot(d, h.normal)
                 pn = h.normal
                 if rod < 0.0:
                     pn = -pn
-                bcol = wp.vec3(1.0)
-                if wp.static(has_patterns):
-                    bcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
                 t = brtd_value(scene, scene.mat_funcrow[m] + 1, h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t,
-                               h.t, rod, pn, wp.abs(rod), bcol)
+                               h.t, rod, pn, wp.abs(rod), pcol)
                 return wp.vec4(t[0], t[1], t[2], float(wp.max(t) > 0.0))
-        if wp.static(has_glass):
-            if scene.mat_kind[m] == MAT_GLASS:
-                rod = -wp.dot(d, h.normal)
-                if bv == 0 and rod <= 0.0:
-                    return wp.vec4(1.0, 1.0, 1.0, 1.0)   # raytrans
-                gdot = wp.abs(rod)
-                gp = wp.vec3(0.0)                       # the normal's perturbation (r->pert)
-                gcol = wp.vec3(1.0)                     # and the patterns' colour (r->pcol)
-                if wp.static(has_textures):             # raytexture: both at once
-                    tx = raytexture(scene, m, h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t, h.t, rod)
-                    gp = tx.pert
-                    gcol = tx.col
-                elif wp.static(has_patterns):
-                    gcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
-                if wp.static(has_smooth):
-                    if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
-                        ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
-                                          + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
-                        gp = gp + ni - h.normal
-                if wp.static(has_smooth or has_textures):
-                    gn = h.normal
-                    if rod < 0.0:                       # flipsurface
-                        gn = -gn
-                        gp = -gp
-                    if wp.length_sq(gp) > 1.0e-12:      # m_glass's pdot, from raynormal
-                        gdot = raynormal(gn, gp, d, wp.abs(rod))[3]
-                gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
-                gc.trans = wp.cw_mul(gc.trans, gcol)    # m_glass: the coefficient times the patterns
-                return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
+        if wp.static(has_glass):                # glass (the only kind left)
+            gdot = wp.abs(rod)
+            gp = pert
+            if wp.static(has_smooth):
+                if h.face >= 0 and wp.length_sq(scene.tri_n0[h.face]) > 0.0:
+                    ni = wp.normalize(h.u * scene.tri_n0[h.face] + h.v * scene.tri_n1[h.face]
+                                      + (1.0 - h.u - h.v) * scene.tri_n2[h.face])
+                    gp = gp + ni - h.normal
+            if wp.static(has_smooth or has_textures):
+                gn = h.normal
+                if rod < 0.0:                       # flipsurface
+                    gn = -gn
+                    gp = -gp
+                if wp.length_sq(gp) > 1.0e-12:      # m_glass's pdot, from raynormal
+                    gdot = raynormal(gn, gp, d, wp.abs(rod))[3]
+            gc = glass_coefs(scene.mat_color[m], scene.mat_spec[m], gdot)
+            gc.trans = wp.cw_mul(gc.trans, pcol)    # m_glass: the coefficient times the patterns
+            return wp.vec4(gc.trans[0], gc.trans[1], gc.trans[2], 1.0)
         return wp.vec4(0.0)
 
     @wp.func
     def transmit(scene: SceneGPU, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
         """transmit_row for the surface's material; a mixture of materials (raymixture) keeps its sides'
-        transmissions mixed by its coefficient (a side that is itself a mixture: opaque here)."""
+        transmissions mixed by its coefficient (a side that is itself a mixture: opaque here).  One call site
+        of transmit_row (a loop over the sides)."""
         m = h.mat
+        nsides = int(1)
+        c = float(1.0)
         if wp.static(has_mixmat):
             if m >= 0 and scene.mat_kind[m] == MAT_MIX:
                 uv = wp.vec2(0.0)
                 c = mix_coefficient(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, o + d * h.t, h.t,
                                     -wp.dot(d, h.normal))
-                f = wp.vec4(0.0)
-                b = wp.vec4(0.0)
-                if c > 1.0e-6:
-                    f = transmit_row(scene, h, scene.mat_alt[m], o, d, bv)
-                if c < 1.0 - 1.0e-6:
-                    b = transmit_row(scene, h, scene.mat_alt2[m], o, d, bv)
-                t = f * c + b * (1.0 - c)
-                return wp.vec4(t[0], t[1], t[2], wp.max(f[3], b[3]))
-        return transmit_row(scene, h, m, o, d, bv)
+                nsides = 2
+        t = wp.vec3(0.0)
+        passed = float(0.0)
+        for k in range(nsides):
+            mk = m
+            w = float(1.0)
+            if nsides == 2:                     # the foreground, then the background
+                mk = scene.mat_alt[m]
+                w = c
+                if k == 1:
+                    mk = scene.mat_alt2[m]
+                    w = 1.0 - c
+                if w <= 1.0e-6:
+                    continue
+            f = transmit_row(scene, h, mk, o, d, bv)
+            t = t + wp.vec3(f[0], f[1], f[2]) * w
+            passed = wp.max(passed, f[3])
+        return wp.vec4(t[0], t[1], t[2], passed)
 
     return transmit
 
@@ -348,37 +363,45 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         clip = clip0
         inside = inside0
         med = smed
+        # the segments, each to a mirror and the last to the source: one loop, so that shadow_path and the
+        # patterns are compiled once here
+        nseg = int(1)
         if wp.static(has_virtual):
-            for _ in range(MAXRELAY):
-                if scene.src_next[src] < 0:
-                    break
-                seg = shadow_path(scene, o, d, scene.src_obj[src], 0, bv, src, clip, inside, med)
-                if wp.max(seg.trans) <= 0.0:
-                    return wp.vec3(0.0)
-                rod = -wp.dot(seg.d, seg.n)
+            nseg = MAXRELAY + 1 + 0 * s
+        for k in range(nseg):
+            final = int(1)
+            if wp.static(has_virtual):
+                final = int(scene.src_next[src] < 0 or k == MAXRELAY)
+            distant = int(0)
+            if final != 0:
+                distant = int(scene.src_kind[src] == SRC_DISTANT)
+            sp = shadow_path(scene, o, d, scene.src_obj[src], distant, bv, src, clip, inside, med)
+            f = wp.cw_mul(f, sp.trans)
+            if wp.max(f) <= 0.0:
+                break
+            rod = float(1.0)
+            if sp.t < FHUGE:
+                rod = -wp.dot(sp.d, sp.n)
+            pm = scene.src_mat[src]             # the source's own patterns (m_light's raytexture)
+            col = wp.vec3(1.0)
+            if final == 0:
                 if rod <= 0.0:
-                    return wp.vec3(0.0)          # the mirror's back is black
-                m = scene.src_relay_mat[src]
-                mc = scene.mat_color[m]
-                if wp.static(has_mirror_patterns):
-                    mc = wp.cw_mul(mc, material_pattern(scene, m, -1, seg.d, seg.n, seg.p, seg.t, rod))
-                f = wp.cw_mul(f, wp.cw_mul(seg.trans, mc))
-                d = wp.normalize(seg.d + seg.n * (2.0 * rod))
-                o = seg.p
-                clip = seg.clip
-                inside = seg.inside
-                med = seg.med                   # (the medium goes on past the mirror)
-                src = scene.src_next[src]
-        sp = shadow_path(scene, o, d, scene.src_obj[src], int(scene.src_kind[src] == SRC_DISTANT), bv, src,
-                         clip, inside, med)
-        t = wp.cw_mul(f, sp.trans)
-        if wp.static(has_patterns):              # the source's own patterns (m_light's raytexture)
-            if wp.max(t) > 0.0:
-                rod = float(1.0)
-                if sp.t < FHUGE:
-                    rod = -wp.dot(sp.d, sp.n)
-                t = wp.cw_mul(t, material_pattern(scene, scene.src_mat[src], -1, sp.d, sp.n, sp.p, sp.t, rod))
-        return t
+                    f = wp.vec3(0.0)            # the mirror's back is black
+                    break
+                pm = scene.src_relay_mat[src]   # the mirror's colour and patterns
+                col = scene.mat_color[pm]
+            if wp.static(has_patterns or has_mirror_patterns):
+                col = wp.cw_mul(col, material_pattern(scene, pm, -1, sp.d, sp.n, sp.p, sp.t, rod))
+            f = wp.cw_mul(f, col)
+            if final != 0:
+                break
+            d = wp.normalize(sp.d + sp.n * (2.0 * rod))
+            o = sp.p
+            clip = sp.clip
+            inside = sp.inside
+            med = sp.med                        # (the medium goes on past the mirror)
+            src = scene.src_next[src]
+        return f
 
     @wp.func
     def source_direction(scene: SceneGPU, s: int, org: wp.vec3, cu: int, cv: int, su: int, sv: int, sw: int,
