@@ -230,7 +230,10 @@ def make_kernel(features: frozenset) -> list:
                 return wp.vec3(0.0)
         return scene.mat_color[m]
 
-    @wp.func
+    # out of line (CUDA __noinline__): the pixel kernel (a pixel's path, or an -az seed's) and the hemisphere
+    # kernel call one compiled copy, not three inlined ones (NVRTC's time grows faster than the code it is
+    # given: the office's ambient module 19 s -> 6 s; one call per path: docs/benchmarks.md)
+    @wp.func(inline=False)
     def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
                    pix: int, slot: int, cext0: wp.vec3, mstate0: int) -> PathResult:
