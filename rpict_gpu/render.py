@@ -710,9 +710,15 @@ def make_kernel(features: frozenset) -> list:
                     if flipped != 0:
                         orod = -rod
                     fr = scene.mat_funcrow[m]
-                    refl = brtd_value(scene, fr, h.inst, uv, d, h.normal, p_hit, tacc + h.t, orod, snorm, sdot, pcol)
-                    trn = brtd_value(scene, fr + 1, h.inst, uv, d, h.normal, p_hit, tacc + h.t, orod, snorm, sdot,
-                                     pcol)
+                    refl = wp.vec3(0.0)                 # the reflection's expressions, then the transmission's
+                    trn = wp.vec3(0.0)                  # (a loop: the scene's programs compiled once here)
+                    for k in range(fr * 0 + 2):
+                        v = brtd_value(scene, fr + k, h.inst, uv, d, h.normal, p_hit, tacc + h.t, orod, snorm, sdot,
+                                       pcol)
+                        if k == 0:
+                            refl = v
+                        else:
+                            trn = v
                     tdir = d                            # bent by a texture, except for ambient descendants
                     if hastexture != 0 and adepth == 0 and wp.length(d - pert) > 0.0:
                         tdir = wp.normalize(d - pert)

@@ -214,14 +214,6 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             return res
 
         @wp.func
-        def apply_rows(scene: SceneGPU, k0: int, k1: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3,
-                       p: wp.vec3, t: float, rod: float) -> Texture:
-            out = no_texture()
-            for k in range(k0, k1):
-                out = apply_row(scene, scene.pat_chain[k], out, inst, uv, d, n, p, t, rod)
-            return out
-
-        @wp.func
         def raytexture(scene: SceneGPU, m: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                        t: float, rod: float) -> Texture:
             out = no_texture()
@@ -241,8 +233,17 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
                         v = row_value(scene, r, inst, uv, d, n, p, t, rod)
                         if wp.isfinite(v[0]):
                             c = wp.clamp(v[0], 0.0, 1.0)
-                            fore = apply_rows(scene, k, k + nf, inst, uv, d, n, p, t, rod)
-                            back = apply_rows(scene, k + nf, k + nf + nb, inst, uv, d, n, p, t, rod)
+                            fore = no_texture()
+                            back = no_texture()
+                            for j in range(k, k + nf + nb):     # one loop over both sides' rows (one call
+                                cur = back                      # of apply_row: the programs compiled once)
+                                if j < k + nf:
+                                    cur = fore
+                                cur = apply_row(scene, scene.pat_chain[j], cur, inst, uv, d, n, p, t, rod)
+                                if j < k + nf:
+                                    fore = cur
+                                else:
+                                    back = cur
                             out.col = wp.cw_mul(out.col, c * fore.col + (1.0 - c) * back.col)
                             out.pert = out.pert + c * fore.pert + (1.0 - c) * back.pert
                         k += nf + nb
