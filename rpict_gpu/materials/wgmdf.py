@@ -22,7 +22,7 @@ import warp as wp
 
 from ..compile import SceneGPU
 from ..trace import Hit
-from .aniso import agaussamp_dir, agaussamp_trans
+from .aniso import agaussamp_dir, agaussamp_trans, gaussian_reflection, gaussian_transmission
 from .ashikhmin import CIE_RGB
 from .normal import FRESTHRESH, FTINY, PI, NormDat, perpendicular, raynormal
 
@@ -255,13 +255,7 @@ def dirwgmdf(wd: WgmdDat, rdir: wp.vec3, ldir: wp.vec3, omega: float, dstrsrc: f
                 au2 = (1.0 - dstrsrc) * omega * (0.25 / PI)
             av2 = au2 + wd.rs_va * wd.rs_va
             au2 = au2 + wd.rs_ua * wd.rs_ua
-            h = ldir - rdir
-            du = wp.dot(wd.rs_u, h)
-            dv = wp.dot(wd.rs_v, h)
-            dn = wp.dot(wd.rs_n, h)
-            dn = dn * dn
-            e = (du * du / au2 + dv * dv / av2) / dn
-            dtmp = wp.exp(-e) * wp.dot(h, h) / (PI * dn * dn * wp.sqrt(au2 * av2))
+            dtmp = gaussian_reflection(wd.rs_u, wd.rs_v, wd.rs_n, au2, av2, ldir, rdir)
             if dtmp > FTINY:
                 val = val + wd.rs_col * (dtmp * ldot * omega)
     if (wd.flags & (SP_TRAN | SP_TPURE)) == SP_TRAN:
@@ -269,18 +263,7 @@ def dirwgmdf(wd: WgmdDat, rdir: wp.vec3, ldir: wp.vec3, omega: float, dstrsrc: f
         if ldot < 0.0:                              # rough transmission
             au2 = omega * (1.0 / PI) + wd.ts_ua * wd.ts_ua
             av2 = omega * (1.0 / PI) + wd.ts_va * wd.ts_va
-            h = ldir - wd.prdir                     # "half vector"
-            dtmp = wp.dot(h, h)
-            if dtmp > FTINY * FTINY:
-                dn = wp.dot(h, wd.ts_n)
-                dtmp = 1.0 - dn * dn / dtmp
-            if dtmp > FTINY * FTINY:
-                du = wp.dot(h, wd.ts_u)
-                dv = wp.dot(h, wd.ts_v)
-                dtmp = wp.exp(-(du * du / au2 + dv * dv / av2) / dtmp)
-            else:
-                dtmp = 1.0
-            dtmp = dtmp * (1.0 / PI) * wp.sqrt(-ldot / (wd.ts_dot * au2 * av2))
+            dtmp = gaussian_transmission(wd.ts_u, wd.ts_v, wd.ts_n, wd.ts_dot, au2, av2, ldir, wd.prdir, ldot)
             if dtmp > FTINY:
                 val = val + wd.ts_col * (dtmp * omega)
     return val
