@@ -101,7 +101,6 @@ def make_source_ray_kernel(features: frozenset):
         brtd = make_brtd_func(*_pattern_flags(features)) if "BRTDfunc" in features else None
         wgmd_shadow = None
         if "WGMDfunc" in features:
-            from .materials.wgmdf import make_wgmd_hit
             wgmd_shadow = make_wgmd_hit(texture, make_brtd_func(*_pattern_flags(features)),
                                         "smooth_normals" in features)[1]
         transmit = make_transmit("glass" in features, pattern, "pattern_transmit" in features, brtd,
@@ -885,16 +884,16 @@ def make_kernel(features: frozenset) -> list:
                         for trial in range(10):
                             r0 = wp.randf(rngt)
                             r1 = wp.randf(rngt)
-                            if wp.static(has_aniso):
+                            if is_wgmd != 0:
+                                if wp.static(has_wgmd):
+                                    tchild = wgmd_trans_sample(wd, pn, r0, r1, opts.ss)
+                            elif wp.static(has_aniso):
                                 if is_aniso != 0:
                                     tchild = agaussamp_trans(nd, pn, r0, r1, opts.ss)
                                 else:
                                     tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
                             else:
                                 tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
-                            if wp.static(has_wgmd):
-                                if is_wgmd != 0:
-                                    tchild = wgmd_trans_sample(wd, pn, r0, r1, opts.ss)
                             if wp.length_sq(tchild) > 0.0:
                                 break
                         tinc = 1

@@ -175,8 +175,6 @@ def wgmd_normdat(wd: WgmdDat, ron: wp.vec3) -> NormDat:
     nd = NormDat()
     nd.wgmd = 1
     nd.ron = ron
-    nd.pnorm = wd.rs_n
-    nd.pdot = wd.rs_dot
     nd.mcolor = wd.rd_col
     nd.rdiff = 0.0
     if wp.max(wd.rd_col) > FTINY:
@@ -185,7 +183,6 @@ def wgmd_normdat(wd: WgmdDat, ron: wp.vec3) -> NormDat:
     nd.refl = int((wd.flags & SP_REFL) != 0)
     nd.pure = int((wd.flags & SP_RPURE) != 0)
     nd.rblt = int((wd.flags & SP_RBLT) != 0)
-    nd.flat = int((wd.flags & SP_FLAT) != 0)
     nd.vrefl = wd.vrefl
     nd.tcolor = wd.td_col
     nd.tdiff = 0.0
@@ -199,10 +196,6 @@ def wgmd_normdat(wd: WgmdDat, ron: wp.vec3) -> NormDat:
     nd.tran = int((wd.flags & SP_TRAN) != 0)
     nd.tscolor = wd.ts_col
     nd.prdir = wd.prdir
-    nd.u = wd.rs_u
-    nd.v = wd.rs_v
-    nd.alpha2 = wd.rs_ua * wd.rs_ua
-    nd.valpha2 = wd.rs_va * wd.rs_va
     return nd
 
 
