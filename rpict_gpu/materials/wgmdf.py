@@ -37,39 +37,13 @@ def fresne_wgmd(ci: float) -> float:
 
 
 @wp.struct
-class WgmdDat:
-    """m_wgmdf.c WGMDDAT: each component's colour and normal (turned toward the ray), the specular ones' dot
-    product, in-plane axes and roughnesses, the flags and the transmitted direction."""
-
-    rd_col: wp.vec3
-    rd_n: wp.vec3
-    td_col: wp.vec3
-    td_n: wp.vec3
-    rs_col: wp.vec3
-    rs_n: wp.vec3
-    rs_dot: float
-    rs_u: wp.vec3
-    rs_v: wp.vec3
-    rs_ua: float
-    rs_va: float
-    ts_col: wp.vec3
-    ts_n: wp.vec3
-    ts_dot: float
-    ts_u: wp.vec3
-    ts_v: wp.vec3
-    ts_ua: float
-    ts_va: float
-    flags: int
-    prdir: wp.vec3
-    vrefl: wp.vec3      # the mirror direction (SP_RPURE)
-    badorient: int      # set_scomp's "bad orientation vector"
-
-
-@wp.struct
 class SpecComp:
-    """set_scomp's result for one specular component."""
+    """set_scomp's result for one specular component: its colour, its normal (turned toward the ray) and dot
+    product, in-plane axes and roughnesses."""
 
     col: wp.vec3
+    n: wp.vec3
+    dot: float
     u: wp.vec3
     v: wp.vec3
     ua: float
@@ -78,13 +52,32 @@ class SpecComp:
     badorient: int
 
 
+@wp.struct
+class WgmdDat:
+    """m_wgmdf.c WGMDDAT: each diffuse component's colour and normal (turned toward the ray), the specular ones
+    (rs, ts), the flags and the transmitted and mirror directions."""
+
+    rd_col: wp.vec3
+    rd_n: wp.vec3
+    td_col: wp.vec3
+    td_n: wp.vec3
+    rs: SpecComp
+    ts: SpecComp
+    flags: int
+    prdir: wp.vec3
+    vrefl: wp.vec3      # the mirror direction (SP_RPURE)
+    badorient: int      # set_scomp's "bad orientation vector"
+
+
 @wp.func
-def spec_comp(pcol: wp.vec3, vals: wp.vec3, pnorm: wp.vec3, ulocal: wp.vec3) -> SpecComp:
+def spec_comp(pcol: wp.vec3, vals: wp.vec3, pnorm: wp.vec3, pdot: float, ulocal: wp.vec3) -> SpecComp:
     """set_scomp: ``pcol`` the component's pattern colour, ``vals`` its expressions' values (coefficient,
-    u and v roughness; 0 where one was not finite), ``pnorm`` its perturbed normal, ``ulocal`` the material's
-    orientation vector."""
+    u and v roughness; 0 where one was not finite), ``pnorm`` and ``pdot`` its perturbed normal and its dot
+    product, ``ulocal`` the material's orientation vector."""
     c = SpecComp()
     c.col = wp.vec3(0.0)
+    c.n = pnorm
+    c.dot = pdot
     if wp.max(pcol) <= FTINY or vals[0] <= FTINY:
         return c                                    # black pattern, negligible coefficient
     c.col = pcol * vals[0]
@@ -113,54 +106,45 @@ def spec_comp(pcol: wp.vec3, vals: wp.vec3, pnorm: wp.vec3, ulocal: wp.vec3) -> 
 
 
 @wp.func
-def wgmd_setup(rd_col: wp.vec3, rd_n: wp.vec3, td_col: wp.vec3, td_n: wp.vec3, rs: SpecComp, rs_n: wp.vec3,
-               rs_dot: float, rs_tex: int, ts: SpecComp, ts_n: wp.vec3, ts_dot: float, ts_tex: int,
-               rdir: wp.vec3, ron: wp.vec3, ts_pert: wp.vec3, flat: int, specthresh: float, bend: int) -> WgmdDat:
+def wgmd_setup(rd_col: wp.vec3, rd_n: wp.vec3, td_col: wp.vec3, td_n: wp.vec3, rs: SpecComp, rs_tex: int,
+               ts: SpecComp, ts_tex: int, rdir: wp.vec3, ron: wp.vec3, ts_pert: wp.vec3, flat: int, specthresh: float,
+               bend: int) -> WgmdDat:
     """m_wgmdf after its components are set: the flags, mirror-Fresnel, the -st thresholds, the transmitted
     and mirror directions.  ``ron`` is the surface normal turned toward the ray, ``ts_pert`` the transmission
     normal's tilt from the surface as hit (m_wgmdf bends the ray by it as it is, not turned: on a back face the
     other way from m_normal); ``bend`` 0 for shadow and ambient rays (no bending)."""
     wd = WgmdDat()
-    wd.rd_col = rd_col
-    wd.rd_n = rd_n
-    wd.td_col = td_col
-    wd.td_n = td_n
-    wd.rs_col = rs.col
-    wd.rs_n = rs_n
-    wd.rs_dot = rs_dot
-    wd.rs_u = rs.u
-    wd.rs_v = rs.v
-    wd.rs_ua = rs.ua
-    wd.rs_va = rs.va
-    wd.ts_col = ts.col
-    wd.ts_n = ts_n
-    wd.ts_dot = ts_dot
-    wd.ts_u = ts.u
-    wd.ts_v = ts.v
-    wd.ts_ua = ts.ua
-    wd.ts_va = ts.va
-    wd.flags = rs.flags | (ts.flags * SP_TRAN)      # (SP_REFL, SP_RPURE) * 2 = (SP_TRAN, SP_TPURE)
-    wd.badorient = wp.max(rs.badorient, ts.badorient)
+    flags = rs.flags | (ts.flags * SP_TRAN)         # (SP_REFL, SP_RPURE) * 2 = (SP_TRAN, SP_TPURE)
     if rs_tex == 0 and flat != 0:
-        wd.flags = wd.flags | SP_FLAT
-    if (wd.flags & SP_RPURE) != 0 and wp.dot(CIE_RGB, wd.rs_col) >= FRESTHRESH:
-        fest = fresne_wgmd(wp.abs(rs_dot))          # mirror-Fresnel dims the rest
-        wd.rs_col = wd.rs_col + fest * (wp.vec3(1.0) - wd.rs_col)
-        wd.rd_col = wd.rd_col * (1.0 - fest)
-        wd.ts_col = wd.ts_col * (1.0 - fest)
-        wd.td_col = wd.td_col * (1.0 - fest)
-    if (wd.flags & (SP_REFL | SP_RPURE)) == SP_REFL and specthresh >= wp.dot(CIE_RGB, wd.rs_col) - FTINY:
-        wd.flags = wd.flags | SP_RBLT
-    if (wd.flags & (SP_TRAN | SP_TPURE)) == SP_TRAN and specthresh >= wp.dot(CIE_RGB, wd.ts_col) - FTINY:
-        wd.flags = wd.flags | SP_TBLT
+        flags = flags | SP_FLAT
+    rsc = rs
+    tsc = ts
+    wd.rd_col = rd_col
+    wd.td_col = td_col
+    if (flags & SP_RPURE) != 0 and wp.dot(CIE_RGB, rs.col) >= FRESTHRESH:
+        fest = fresne_wgmd(wp.abs(rs.dot))          # mirror-Fresnel dims the rest
+        rsc.col = rs.col + fest * (wp.vec3(1.0) - rs.col)
+        tsc.col = ts.col * (1.0 - fest)
+        wd.rd_col = rd_col * (1.0 - fest)
+        wd.td_col = td_col * (1.0 - fest)
+    if (flags & (SP_REFL | SP_RPURE)) == SP_REFL and specthresh >= wp.dot(CIE_RGB, rsc.col) - FTINY:
+        flags = flags | SP_RBLT
+    if (flags & (SP_TRAN | SP_TPURE)) == SP_TRAN and specthresh >= wp.dot(CIE_RGB, tsc.col) - FTINY:
+        flags = flags | SP_TBLT
+    wd.rd_n = rd_n
+    wd.td_n = td_n
+    wd.rs = rsc
+    wd.ts = tsc
+    wd.flags = flags
+    wd.badorient = wp.max(rs.badorient, ts.badorient)
     wd.prdir = rdir
-    if (wd.flags & SP_TRAN) != 0 and ts_tex != 0 and bend != 0:
+    if (flags & SP_TRAN) != 0 and ts_tex != 0 and bend != 0:
         pd = rdir - ts_pert                         # perturbed, unless that turns it back
         if wp.dot(pd, ron) < 0.0:
             wd.prdir = wp.normalize(pd)
     wd.vrefl = rdir
-    if (wd.flags & SP_RPURE) != 0:
-        mv = rdir + rs_n * (2.0 * rs_dot)
+    if (flags & SP_RPURE) != 0:
+        mv = rdir + rs.n * (2.0 * rs.dot)
         if rs_tex != 0 and wp.dot(mv, ron) <= 0.0:  # would penetrate: the unperturbed mirror
             mv = rdir + ron * (2.0 * wp.abs(wp.dot(rdir, ron)))
         wd.vrefl = wp.normalize(mv)
@@ -179,7 +163,7 @@ def wgmd_normdat(wd: WgmdDat, ron: wp.vec3) -> NormDat:
     nd.rdiff = 0.0
     if wp.max(wd.rd_col) > FTINY:
         nd.rdiff = 1.0
-    nd.scolor = wd.rs_col
+    nd.scolor = wd.rs.col
     nd.refl = int((wd.flags & SP_REFL) != 0)
     nd.pure = int((wd.flags & SP_RPURE) != 0)
     nd.rblt = int((wd.flags & SP_RBLT) != 0)
@@ -191,10 +175,10 @@ def wgmd_normdat(wd: WgmdDat, ron: wp.vec3) -> NormDat:
         nd.tdiff = 1.0
     nd.tblt = int((wd.flags & SP_TBLT) != 0)
     if nd.tblt != 0:                                # ambient of td + ts
-        nd.tcolor = wd.td_col + wd.ts_col
+        nd.tcolor = wd.td_col + wd.ts.col
         nd.trans = 1.0
     nd.tran = int((wd.flags & SP_TRAN) != 0)
-    nd.tscolor = wd.ts_col
+    nd.tscolor = wd.ts.col
     nd.prdir = wd.prdir
     return nd
 
@@ -204,11 +188,11 @@ def wgmd_refl_sample(wd: WgmdDat, rdir: wp.vec3, ron: wp.vec3, rv0: float, rv1: 
                      specjitter: float) -> wp.vec3:
     """agaussamp's reflected sample about the reflection's normal and axes (zero if below the surface)."""
     nd = NormDat()
-    nd.pnorm = wd.rs_n
-    nd.u = wd.rs_u
-    nd.v = wd.rs_v
-    nd.alpha2 = wd.rs_ua * wd.rs_ua
-    nd.valpha2 = wd.rs_va * wd.rs_va
+    nd.pnorm = wd.rs.n
+    nd.u = wd.rs.u
+    nd.v = wd.rs.v
+    nd.alpha2 = wd.rs.ua * wd.rs.ua
+    nd.valpha2 = wd.rs.va * wd.rs.va
     return agaussamp_dir(nd, rdir, ron, rv0, rv1, specjitter)
 
 
@@ -217,10 +201,10 @@ def wgmd_trans_sample(wd: WgmdDat, ron: wp.vec3, rv0: float, rv1: float, specjit
     """agaussamp's transmitted sample about prdir with the transmission's axes (zero if not through)."""
     nd = NormDat()
     nd.prdir = wd.prdir
-    nd.u = wd.ts_u
-    nd.v = wd.ts_v
-    nd.alpha2 = wd.ts_ua * wd.ts_ua
-    nd.valpha2 = wd.ts_va * wd.ts_va
+    nd.u = wd.ts.u
+    nd.v = wd.ts.v
+    nd.alpha2 = wd.ts.ua * wd.ts.ua
+    nd.valpha2 = wd.ts.va * wd.ts.va
     return agaussamp_trans(nd, ron, rv0, rv1, specjitter)
 
 
@@ -230,8 +214,8 @@ def dirwgmdf(wd: WgmdDat, rdir: wp.vec3, ldir: wp.vec3, omega: float, dstrsrc: f
     (``dstrsrc``: -dj, which narrows a flat surface's allowance for the source's size)."""
     val = wp.vec3(0.0)
     fresadj = float(1.0)
-    if (wd.flags & SP_RPURE) != 0 and wp.dot(CIE_RGB, wd.rs_col) >= FRESTHRESH:
-        fresadj = 1.0 - fresne_wgmd(wp.abs(wp.dot(wd.rs_n, ldir)))
+    if (wd.flags & SP_RPURE) != 0 and wp.dot(CIE_RGB, wd.rs.col) >= FRESTHRESH:
+        fresadj = 1.0 - fresne_wgmd(wp.abs(wp.dot(wd.rs.n, ldir)))
     if wp.max(wd.rd_col) > FTINY:
         ldot = wp.dot(wd.rd_n, ldir)
         if ldot > 0.0:                              # diffuse reflection
@@ -241,24 +225,24 @@ def dirwgmdf(wd: WgmdDat, rdir: wp.vec3, ldir: wp.vec3, omega: float, dstrsrc: f
         if ldot < 0.0:                              # diffuse transmission
             val = val + wd.td_col * (-ldot * omega * (1.0 / PI) * fresadj)
     if (wd.flags & (SP_REFL | SP_RPURE)) == SP_REFL:
-        ldot = wp.dot(wd.rs_n, ldir)
+        ldot = wp.dot(wd.rs.n, ldir)
         if ldot > 0.0:                              # the anisotropic Gaussian (W-G-M-D)
             au2 = float(0.0)
             if (wd.flags & SP_FLAT) != 0:           # the source's size, if flat
                 au2 = (1.0 - dstrsrc) * omega * (0.25 / PI)
-            av2 = au2 + wd.rs_va * wd.rs_va
-            au2 = au2 + wd.rs_ua * wd.rs_ua
-            dtmp = gaussian_reflection(wd.rs_u, wd.rs_v, wd.rs_n, au2, av2, ldir, rdir)
+            av2 = au2 + wd.rs.va * wd.rs.va
+            au2 = au2 + wd.rs.ua * wd.rs.ua
+            dtmp = gaussian_reflection(wd.rs.u, wd.rs.v, wd.rs.n, au2, av2, ldir, rdir)
             if dtmp > FTINY:
-                val = val + wd.rs_col * (dtmp * ldot * omega)
+                val = val + wd.rs.col * (dtmp * ldot * omega)
     if (wd.flags & (SP_TRAN | SP_TPURE)) == SP_TRAN:
-        ldot = wp.dot(wd.ts_n, ldir)
+        ldot = wp.dot(wd.ts.n, ldir)
         if ldot < 0.0:                              # rough transmission
-            au2 = omega * (1.0 / PI) + wd.ts_ua * wd.ts_ua
-            av2 = omega * (1.0 / PI) + wd.ts_va * wd.ts_va
-            dtmp = gaussian_transmission(wd.ts_u, wd.ts_v, wd.ts_n, wd.ts_dot, au2, av2, ldir, wd.prdir, ldot)
+            au2 = omega * (1.0 / PI) + wd.ts.ua * wd.ts.ua
+            av2 = omega * (1.0 / PI) + wd.ts.va * wd.ts.va
+            dtmp = gaussian_transmission(wd.ts.u, wd.ts.v, wd.ts.n, wd.ts.dot, au2, av2, ldir, wd.prdir, ldot)
             if dtmp > FTINY:
-                val = val + wd.ts_col * (dtmp * omega)
+                val = val + wd.ts.col * (dtmp * omega)
     return val
 
 
@@ -299,11 +283,7 @@ def make_wgmd_hit(raytexture, brtd_value, has_smooth: bool):
         ulocal = wp.vec3(0.0)
         rs = SpecComp()
         ts = SpecComp()
-        rs_n = rd_n
-        ts_n = rd_n
         td_n = rd_n
-        rs_dot = rdn[3]
-        ts_dot = rdn[3]
         rs_tex = int(0)
         ts_tex = int(0)
         ts_tilt = wp.vec3(0.0)
@@ -341,14 +321,10 @@ def make_wgmd_hit(raytexture, brtd_value, has_smooth: bool):
             elif j == 1:
                 ulocal = scene.pat_fm[fr + 2] * v
             elif j == 2:
-                rs = spec_comp(col, v, cnv, ulocal)
-                rs_n = cnv
-                rs_dot = cn[3]
+                rs = spec_comp(col, v, cnv, cn[3], ulocal)
                 rs_tex = hastex
             elif j == 3:
-                ts = spec_comp(col, v, cnv, ulocal)
-                ts_n = cnv
-                ts_dot = cn[3]
+                ts = spec_comp(col, v, cnv, cn[3], ulocal)
                 ts_tex = hastex
                 ts_tilt = (cnv - ron) * sgn
             else:
@@ -360,8 +336,8 @@ def make_wgmd_hit(raytexture, brtd_value, has_smooth: bool):
         td_col = wp.vec3(0.0)
         if wp.max(scene.mat_color3[m]) > FTINY:
             td_col = wp.cw_mul(scene.mat_color3[m], td_pat)
-        return wgmd_setup(wp.cw_mul(rd_col, rd_pat), rd_n, td_col, td_n, rs, rs_n, rs_dot, rs_tex, ts, ts_n, ts_dot,
-                          ts_tex, d, ron, ts_tilt, flat, specthresh, bend)
+        return wgmd_setup(wp.cw_mul(rd_col, rd_pat), rd_n, td_col, td_n, rs, rs_tex, ts, ts_tex, d, ron, ts_tilt,
+                          flat, specthresh, bend)
 
     @wp.func
     def wgmd_shadow(scene: SceneGPU, m: int, h: Hit, o: wp.vec3, d: wp.vec3, bv: int) -> wp.vec4:
@@ -385,6 +361,6 @@ def make_wgmd_hit(raytexture, brtd_value, has_smooth: bool):
         wd = wgmd_hit(scene, m, h.inst, uv, d, h.normal, p, h.t, rod, 1, wp.vec3(1.0), mpert, mpert, h.flat, 0.0, 0)
         if (wd.flags & SP_TPURE) == 0:
             return wp.vec4(0.0)                     # the second
-        return wp.vec4(wd.ts_col[0], wd.ts_col[1], wd.ts_col[2], 1.0)
+        return wp.vec4(wd.ts.col[0], wd.ts.col[1], wd.ts.col[2], 1.0)
 
     return wgmd_hit, wgmd_shadow
