@@ -226,6 +226,10 @@ RAY_CHANNELS = {"Dx": 1, "Dy": 2, "Dz": 3, "Nx": 4, "Ny": 5, "Nz": 6, "Px": 7, "
 # what m_brdf.c setbrdfunc sets for BRTDfunc's expressions: the perturbed normal, its dot product and the
 # material's colour (its patterns), given here as further channels
 BRTD_CHANNELS = {"NxP": 28, "NyP": 29, "NzP": 30, "RdotP": 31, "CrP": 32, "CgP": 33, "CbP": 34}
+# what m_direct.c redirect sets for prism1's and prism2's expressions: the direction to the light source a
+# shadow ray is relayed toward, in function space (0 for other rays); the channels a directional function's
+# light direction is given in
+PRISM_CHANNELS = {"DxA": 35, "DyA": 36, "DzA": 37}
 
 
 def ray_definitions(searchpath: str | None = None) -> Definitions:
@@ -235,5 +239,7 @@ def ray_definitions(searchpath: str | None = None) -> Definitions:
         d.defs[name] = Definition(name, None, "=", ("chan", n), "", "rt/func.c")
     for name, n in BRTD_CHANNELS.items():
         d.defs[name] = Definition(name, None, "=", ("chan", n), "", "rt/m_brdf.c")
+    for name, n in PRISM_CHANNELS.items():
+        d.defs[name] = Definition(name, None, "=", ("chan", n), "", "rt/m_direct.c")
     d.load(INITFILE, searchpath, context="")
     return d

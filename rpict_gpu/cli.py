@@ -303,8 +303,9 @@ def run(argv: list[str]) -> int:
 def _material_warnings(opts, compiled_scenes) -> None:
     """What the kernels flagged (SceneGPU.mat_warned), as rpict's objerror warnings, once per material for
     the run (rpict repeats them at every hit): aniso.c getacoords' and ashikhmin.c getacoords_as' fallback
-    where the orientation vector lies along the normal."""
-    from .compile import MAT_ASHIK2
+    where the orientation vector lies along the normal; m_direct.c redirect's where a prism's direction is
+    not finite or zero."""
+    from .compile import MAT_ASHIK2, PRISMS
     first = compiled_scenes[0]
     done = first.__dict__.setdefault("_warned_rows", set())      # (the same rows on every device)
     flagged = set()
@@ -312,6 +313,9 @@ def _material_warnings(opts, compiled_scenes) -> None:
         flagged.update(int(r) for r in np.flatnonzero(c.gpu.mat_warned.numpy()[: len(c.material_names)]))
     for row in sorted(flagged - done):
         done.add(row)
+        if first.material_kinds[row] in PRISMS:
+            _warn(opts, f"{first.material_names[row]}: compute error")                 # objerror
+            continue
         what = "bad" if first.material_kinds[row] == MAT_ASHIK2 else "illegal"
         _warn(opts, f"{what} orientation vector for {first.material_names[row]}")    # objerror
 

@@ -36,7 +36,7 @@ FTINY = 1e-6
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
     MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2, \
-    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST, MAT_WGMDF = range(24)
+    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST, MAT_WGMDF, MAT_PRISM1, MAT_PRISM2 = range(26)
 BRDF_FUNCS = (MAT_PFUNC, MAT_MFUNC, MAT_TFUNC)     # m_brdf2's types (their data forms the same kinds)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
@@ -48,7 +48,9 @@ _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow":
          "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2,
          "plasfunc": MAT_PFUNC, "metfunc": MAT_MFUNC, "transfunc": MAT_TFUNC,
          "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC, "mist": MAT_MIST,
-         "WGMDfunc": MAT_WGMDF}
+         "WGMDfunc": MAT_WGMDF, "prism1": MAT_PRISM1, "prism2": MAT_PRISM2}
+PRISMS = (MAT_PRISM1, MAT_PRISM2)            # m_direct's light-redirecting types (materials/prism.py)
+RELAYS = (MAT_MIRROR, *PRISMS)              # the types that relay light sources (virtuals.py)
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
 MAXMISTSRC = 13              # light sources mist lists may name, in all, and mist materials that set an albedo:
 MAXMIST = 255                # a ray's medium state holds a bit per source and one of those (medium.py)
@@ -58,10 +60,11 @@ _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotligh
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
           "antimatter": (0,), "ashik2": (8,), **{t: None for t in ("plasfunc", "metfunc", "transfunc",
                                                                   "plasdata", "metdata", "transdata")},
-          "mist": (0, 1, 2, 3, 4, 5, 6, 7), "WGMDfunc": None}
+          "mist": (0, 1, 2, 3, 4, 5, 6, 7), "WGMDfunc": None, "prism1": None, "prism2": None}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
-           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6, "WGMDfunc": 10 ** 6}
+           "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6, "WGMDfunc": 10 ** 6,
+           "prism1": 10 ** 6, "prism2": 10 ** 6}
 _HASDATA = ("plasdata", "metdata", "transdata")
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -156,13 +159,15 @@ class MaterialTable:
                         funcrow = self._wgmd_rows(scene, src_obj, reals)
                     if _KIND[name] in BRDF_FUNCS:
                         self._brdf2(scene, src_obj, reals, name)
+                    if _KIND[name] in PRISMS:
+                        funcrow = self._prism_rows(scene, src_obj, _KIND[name])
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
                     self.described.append(scene.describe(src_obj))
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
-                    if _KIND[name] in ORIENTED or _KIND[name] in (MAT_BRTDF, MAT_WGMDF):
+                    if _KIND[name] in ORIENTED or _KIND[name] in (MAT_BRTDF, MAT_WGMDF, *PRISMS):
                         self.funcrow[idx] = funcrow
                     if _KIND[name] == MAT_WGMDF:
                         main = int(omod[src_obj]) if alias_mod is None else alias_mod
@@ -305,6 +310,15 @@ class MaterialTable:
             self.described.append(self.described[idx])
             rows.append(len(self.rows) - 1)
         return tuple(rows)
+
+    def _prism_rows(self, scene: Scene, m: int, kind: int) -> int:
+        """prism1's or prism2's pattern rows (m_direct.c getdfunc): for each redirection its coefficient's row and
+        its direction's, in order; the first returned.  m_direct checks no real arguments (its function file
+        reads them)."""
+        from .patterns.table import PRISM1, PRISM2
+        rows = [self.patterns.row(scene, m, layout) for layout in (PRISM1 if kind == MAT_PRISM1 else PRISM2)]
+        assert rows == list(range(rows[0], rows[0] + len(rows)))
+        return rows[0]
 
     def _brdf2(self, scene: Scene, m: int, reals, name: str) -> None:
         """m_brdf2's argument checks and the row of its directional function (of the source: plasfunc's,
@@ -651,7 +665,8 @@ class SceneGPU:
     src_circ: wp.array(dtype=wp.int32)
     src_mat: wp.array(dtype=wp.int32)
     src_next: wp.array(dtype=wp.int32)         # virtual sources (virtuals.py): the source relayed to (-1 real)
-    src_relay_mat: wp.array(dtype=wp.int32)    # the relaying mirror's material row (src_obj is the mirror)
+    src_relay_mat: wp.array(dtype=wp.int32)    # the relay's material row (src_obj is the mirror or prism)
+    src_pn: wp.array(dtype=wp.int32)           # and, for a prism2, which of its two redirections made it (sa.sv.pn)
     src_aim: wp.array(dtype=wp.vec3)           # a spotlight's aim (reflected for a virtual source)
     nsrc: int                                  # real and virtual sources (the real ones first)
     ndsrc: int
@@ -915,14 +930,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     srcs = light_sources(scene, tris, ana, mat_of, table.rows, notices)
     vsrcs, relay_list = [], []
     if dr > 0 and len(srcs.kind):
-        from .virtuals import relays, virtual_sources
+        from .virtuals import relays
         relay_list = relays(scene, tris, mat_of, table.rows, notices)
-        aims = np.zeros((len(srcs.kind), 3))
-        for i, m in enumerate(srcs.mat):
-            k, reals, _ = table.rows[m]
-            if k == MAT_SPOT and np.linalg.norm(reals[4:7]) > 0:
-                aims[i] = np.asarray(reals[4:7], np.float64) / np.linalg.norm(reals[4:7])
-        vsrcs = virtual_sources(srcs, relay_list, dr, SRC_DISTANT, {SRC_FLAT}, aims)
     # everything in world space: top-level surfaces, then instances and meshes
     geo = Geometry()
     geo.add_triangles(tris.vertices, tris.indices, obj_mat[tris.obj], tris.obj)
@@ -970,7 +979,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
-        own_funcs = np.array([k in ORIENTED or k in (MAT_BRTDF, MAT_WGMDF) or k in BRDF_FUNCS
+        own_funcs = np.array([k in ORIENTED or k in (MAT_BRTDF, MAT_WGMDF, *PRISMS) or k in BRDF_FUNCS
                               for k, _, _ in table_rows] + [False], bool)
         for row, aux in table.wgmd.items():     # WGMDfunc's components' chains count as its own
             chained[row] |= chained[list(aux)].any()
@@ -1015,8 +1024,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                            "mirror, dielectric and interface here)")
     if table.dirrow:
         features.add("dirfunc")                   # directional functions of the light source (m_brdf.c dirbrdf)
-    if vsrcs:
-        features.add("virtual_sources")
     if len(srcs.kind):
         features.add("sources")
         if np.any(srcs.kind == SRC_CYL):
@@ -1104,6 +1111,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if k == MAT_MIX:                        # a mixture of materials: its coefficient's pattern row
             funcrow[i] = table.funcrow[i]
             continue
+        if k in PRISMS:                         # m_direct: its expressions' rows, nothing else
+            funcrow[i] = table.funcrow[i]
+            continue
         if k == MAT_MIST:                       # m_mist: its extinction (0 without; its albedo and eccentricity
             if len(reals) > 2:                  # in mist_albedo, mist_gecc)
                 color[i] = reals[:3]
@@ -1172,6 +1182,21 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mat_wgmd = _arr(wgmd, wp.vec3i, device)
     g.mat_warned = wp.zeros(nm + 1, dtype=wp.int32, device=device)
     _pattern_arrays(g, table, patterns, nm, f1, i1, device, origin)
+    if relay_list:
+        # the virtual sources: after the patterns are on the device, whose prisms' expressions say where theirs are
+        from .virtuals import virtual_sources
+        aims = np.zeros((len(srcs.kind), 3))
+        for i, m in enumerate(srcs.mat):
+            k, reals, _ = table.rows[m]
+            if k == MAT_SPOT and np.linalg.norm(reals[4:7]) > 0:
+                aims[i] = np.asarray(reals[4:7], np.float64) / np.linalg.norm(reals[4:7])
+        project = None
+        if any(r.kind in PRISMS for r in relay_list):
+            from .materials.prism import prism_projector
+            project = prism_projector(g, tris, features, origin, device)
+        vsrcs = virtual_sources(srcs, relay_list, dr, SRC_DISTANT, {SRC_FLAT}, aims, project)
+        if vsrcs:
+            features.add("virtual_sources")
     alt = np.full(nm, -1, np.int32)
     for r, a in table.alt.items():
         alt[r] = a
@@ -1221,6 +1246,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     # spotlight's aim, reflected (real sources: -1, -1, their own material's aim)
     g.src_next = i1(np.r_[np.full(nreal, -1), [v.of for v in vsrcs]])
     g.src_relay_mat = i1(np.r_[np.full(nreal, -1), [relay_list[v.relay].mat for v in vsrcs]])
+    g.src_pn = i1(np.r_[np.full(nreal, 0), [v.pn for v in vsrcs]])     # which of a prism2's redirections
     aim = np.concatenate([spot[srcs.mat, :3].reshape(-1, 3) if nreal else np.zeros((0, 3)),
                           np.array([v.spot_aim for v in vsrcs]).reshape(-1, 3)])
     g.src_aim = f3(aim)

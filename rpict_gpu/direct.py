@@ -22,7 +22,8 @@ from __future__ import annotations
 import warp as wp
 
 from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
-                      MAT_MIX, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
+                      MAT_MIX, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
+                      SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso
@@ -235,7 +236,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
-                raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None):
+                raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -248,12 +249,14 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     make_dirfunc_funcs): where some material has a directional function of the source (BRTDfunc's, plasfunc's
     and its kin's: m_brdf.c, whose materials then need dirbrdf); ``has_mist``: mist volumes (m_mist), whose
     boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter);
-    ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's).
-    Returns (direct, source_scatter)."""
+    ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's);
+    ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism
+    (materials/prism.py), which redirects its shadow rays.  Returns (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     has_dirfunc = dir_function is not None
     has_wgmd = wgmd_shadow is not None
+    has_prism = redirect is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
                              mix_coefficient, raytexture, has_mist, wgmd_shadow)
 
@@ -354,8 +357,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     def source_seen(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, s: int, bv: int, clip0: int,
                     inside0: int, smed: ShadowMedium) -> wp.vec3:
         """What of source s a shadow ray from org in direction d_in sees.  A virtual source's ray must
-        reach the mirror that made it, where it is reflected (srcvalue, m_mirror: the mirror's colour and
-        patterns, its textures ignored) toward the source that one relays, to -dr mirrors."""
+        reach the relay that made it, where it is reflected (srcvalue, m_mirror: the mirror's colour and
+        patterns, its textures ignored) or redirected (m_direct: the prism's coefficient and direction for
+        this ray, told the direction of the source it relays) toward the source that one relays, to -dr
+        relays."""
         o = org
         d = d_in
         f = wp.vec3(1.0)
@@ -384,18 +389,38 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rod = -wp.dot(sp.d, sp.n)
             pm = scene.src_mat[src]             # the source's own patterns (m_light's raytexture)
             col = wp.vec3(1.0)
+            ndir = sp.d + sp.n * (2.0 * rod)    # a mirror's reflection
             if final == 0:
-                if rod <= 0.0:
-                    f = wp.vec3(0.0)            # the mirror's back is black
-                    break
-                pm = scene.src_relay_mat[src]   # the mirror's colour and patterns
-                col = scene.mat_color[pm]
+                rm = scene.src_relay_mat[src]
+                is_prism = int(0)
+                if wp.static(has_prism):
+                    if scene.mat_kind[rm] == MAT_PRISM1 or scene.mat_kind[rm] == MAT_PRISM2:
+                        is_prism = 1
+                        nxt = scene.src_next[src]   # m_direct redirect: DxA.. the direction to the relayed source
+                        ldir = scene.src_loc[nxt]
+                        if scene.src_kind[nxt] != SRC_DISTANT:
+                            ldir = wp.normalize(scene.src_loc[nxt] - sp.p)
+                        rv = redirect(scene, scene.mat_funcrow[rm] + 2 * scene.src_pn[src], -1, sp.d, sp.n, sp.p,
+                                      sp.t, rod, ldir)
+                        ndir = wp.vec3(rv[1], rv[2], rv[3])
+                        if rv[0] <= 0.0 or wp.length_sq(ndir) <= 0.0:
+                            f = wp.vec3(0.0)        # no ray (rayorigin) or a compute error
+                            break
+                        col = wp.vec3(rv[0])        # (its patterns do not apply)
+                        pm = -1
+                if is_prism == 0:
+                    if rod <= 0.0:
+                        f = wp.vec3(0.0)        # the mirror's back is black
+                        break
+                    pm = rm                     # the mirror's colour and patterns
+                    col = scene.mat_color[pm]
             if wp.static(has_patterns or has_mirror_patterns):
-                col = wp.cw_mul(col, material_pattern(scene, pm, -1, sp.d, sp.n, sp.p, sp.t, rod))
+                if pm >= 0:
+                    col = wp.cw_mul(col, material_pattern(scene, pm, -1, sp.d, sp.n, sp.p, sp.t, rod))
             f = wp.cw_mul(f, col)
             if final != 0:
                 break
-            d = wp.normalize(sp.d + sp.n * (2.0 * rod))
+            d = wp.normalize(ndir)
             o = sp.p
             clip = sp.clip
             inside = sp.inside

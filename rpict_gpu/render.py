@@ -38,7 +38,7 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_TFUNC, MAT_WGMDF, SceneGPU)
+                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_PRISM1, MAT_PRISM2, MAT_TFUNC, MAT_WGMDF, SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
@@ -54,7 +54,7 @@ from .medium import (NO_MEDIUM, ShadowMedium, extinction_factor, has_global_medi
 from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_clip, rand_at, rayorigin, row_black,
                       row_cext, row_coef, row_dir, row_org, row_medium, stack_rows, stack_rows_clip)
 from .patterns.apply import (make_brtd_func, make_dirfunc_funcs, make_mix_func, make_orientation_func,
-                             make_pattern_funcs, no_func_hit)
+                             make_pattern_funcs, make_redirect_func, no_func_hit)
 from .patterns.table import program_for
 from .trace import FHUGE, Hit, distant_hit, make_intersect, surface_offset
 
@@ -111,7 +111,10 @@ def make_source_ray_kernel(features: frozenset):
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features,
-                                           "mist" in features)
+                                           "mist" in features,
+                                           make_redirect_func(*_pattern_flags(features))
+                                           if "virtual_sources" in features and features & {"prism1", "prism2"}
+                                           else None)
     return _kernels[key]
 
 
@@ -143,6 +146,7 @@ def make_kernel(features: frozenset) -> list:
     has_media = has_dielectric or has_medium           # rays carry an extinction
     has_ambient = "ambient" in features
     has_mirror = "mirror" in features
+    has_prism = "prism1" in features or "prism2" in features    # m_direct (materials/prism.py)
     has_clip = "antimatter" in features
     has_mixmat = "mixture" in features                 # mixtures of materials (raymixture)
     has_state = has_clip or has_mixmat                 # stack rows with their state (raytree.ray_row_clip)
@@ -159,6 +163,7 @@ def make_kernel(features: frozenset) -> list:
     mix_coefficient = make_mix_func(*_pattern_flags(features))
     func_hit, dir_function = make_dirfunc_funcs(*_pattern_flags(features))
     wgmd_hit, wgmd_shadow = make_wgmd_hit(raytexture, brtd_value, has_smooth) if has_wgmd else (None, None)
+    redirect = make_redirect_func(*_pattern_flags(features))
     # every kernel of a feature set in one module, compiled once (the name is stable across runs)
     module = "rpict_gpu_render_" + hashlib.sha1(",".join(sorted(features)).encode()).hexdigest()[:16]
     # no adjoints: nothing here is differentiated (the module's default would emit one for every function)
@@ -172,7 +177,8 @@ def make_kernel(features: frozenset) -> list:
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
-                         dir_function if has_dirfunc else None, has_mist, wgmd_shadow)
+                         dir_function if has_dirfunc else None, has_mist, wgmd_shadow,
+                         redirect if has_prism and "virtual_sources" in features else None)
 
     @wp.func
     def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
@@ -531,6 +537,45 @@ def make_kernel(features: frozenset) -> list:
                     d = wp.normalize(mdir)
                     tmax = FHUGE
                     limited = 0
+                    continue
+            if wp.static(has_prism):
+                if (kind == MAT_PRISM1 or kind == MAT_PRISM2) and irrad_hit == 0:
+                    # m_direct (materials/prism.py): no shading, one TRANS ray per redirection (prism2: the
+                    # first waits on the stack, the second goes on), each with its coefficient and direction
+                    nproj = 1 + int(kind == MAT_PRISM2)
+                    going = int(0)
+                    for k in range(nproj):              # (one call of the expressions)
+                        rv = redirect(scene, scene.mat_funcrow[m] + 2 * k, h.inst, d, h.normal, p, tacc + h.t,
+                                      rod, wp.vec3(0.0))
+                        ndir = wp.vec3(rv[1], rv[2], rv[3])
+                        if wp.length_sq(ndir) <= 0.0:
+                            scene.mat_warned[m] = 1     # "compute error" (cli.py warns once)
+                            continue
+                        ndir = wp.normalize(ndir)
+                        o = rayorigin(wp.vec3(rv[0]), w_spawn, rlvl, opts, rand_at(opts, 53 + k, step, tid))
+                        if o.ok == 0:
+                            continue
+                        norg = p + h.normal * off
+                        if wp.dot(ndir, h.normal) < 0.0:
+                            norg = p - h.normal * off
+                        ncoef = coef * (rv[0] * o.scale)
+                        if k < nproj - 1:
+                            if sp < STACK:
+                                st[sp] = new_row(norg, ndir, ncoef, cext, mstate, o.w, rlvl, black_src, adepth,
+                                                 clip, inside, 0)
+                                sp = sp + 1
+                        else:
+                            going = 1
+                            coef = ncoef
+                            rweight = o.w
+                            org = norg
+                            d = ndir
+                    if going == 0:
+                        end_path = 1
+                        continue
+                    tmax = FHUGE
+                    limited = 0
+                    tacc = tacc + h.t                   # depth: through it (r->rt = r->rot + nr.rt)
                     continue
             if wp.static(has_dielectric):
                 if kind == MAT_DIELECTRIC or kind == MAT_INTERFACE:     # m_dielectric

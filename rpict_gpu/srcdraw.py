@@ -22,7 +22,7 @@ import warp as wp
 from radparse.view import VL_GOOD, View, viewloc
 
 from .camera import ViewGPU, viewray
-from .compile import MAT_MIST, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
+from .compile import MAT_MIST, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
 from .materials.antimatter import shadow_antimatter
 from .medium import NO_MEDIUM, ShadowMedium, extinction_factor, mist_crossing, shadow_medium_at
 from .trace import FHUGE, distant_hit
@@ -166,12 +166,15 @@ def small_sources(view: View, sources, hres: int, psample: int, illum=None) -> l
 
 def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern, has_patterns: bool,
                        has_virtual: bool = False, has_mirror_patterns: bool = False, has_clip: bool = False,
-                       has_mist: bool = False):
+                       has_mist: bool = False, redirect=None):
     """``material_pattern``: the scene's patterns, applied to the sources' colours where ``has_patterns``
     (some light source has patterns: rayvalue's shadow ray shades the source with them); ``has_virtual``:
     virtual sources, whose rays are relayed by their mirrors (m_mirror, with its patterns where
     ``has_mirror_patterns``) toward the sources they relay; ``has_clip``: antimatter (materials/antimatter.py);
-    ``has_mist``: mist volumes, whose boundaries change what the rays are absorbed by (medium.mist_crossing)."""
+    ``has_mist``: mist volumes, whose boundaries change what the rays are absorbed by (medium.mist_crossing);
+    ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism, which
+    redirects its rays (m_direct, materials/prism.py)."""
+    has_prism = redirect is not None
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, smed: ShadowMedium, out: wp.array(dtype=wp.vec3)):
@@ -211,6 +214,25 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                             out[k] = wp.cw_mul(tr, c)
                 return
             if h.obj == scene.src_obj[s]:
+                if wp.static(has_prism):
+                    if scene.src_next[s] >= 0:
+                        m = scene.src_relay_mat[s]
+                        if scene.mat_kind[m] == MAT_PRISM1 or scene.mat_kind[m] == MAT_PRISM2:
+                            nxt = scene.src_next[s]         # the prism of a virtual source: redirected
+                            ldir = scene.src_loc[nxt]
+                            if scene.src_kind[nxt] != SRC_DISTANT:
+                                ldir = wp.normalize(scene.src_loc[nxt] - (o + d * h.t))
+                            rv = redirect(scene, scene.mat_funcrow[m] + 2 * scene.src_pn[s], -1, d, h.normal,
+                                          o + d * h.t, h.t, -wp.dot(d, h.normal), ldir)
+                            ndir = wp.vec3(rv[1], rv[2], rv[3])
+                            if rv[0] <= 0.0 or wp.length_sq(ndir) <= 0.0:
+                                return
+                            tr = tr * rv[0]
+                            o = o + d * h.t
+                            d = wp.normalize(ndir)
+                            tmax = FHUGE
+                            s = nxt
+                            continue
                 if wp.dot(d, h.normal) >= 0.0:
                     return                                   # the back of the source or mirror
                 if wp.static(has_virtual):

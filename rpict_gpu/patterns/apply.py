@@ -93,6 +93,11 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
         @wp.func
         def dir_function(scene: SceneGPU, fh: FuncHit, ldir: wp.vec3, omega: float) -> wp.vec3:
             return wp.vec3(0.0)
+
+        @wp.func
+        def redirect(scene: SceneGPU, r: int, inst: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float, rod: float,
+                     ldir: wp.vec3) -> wp.vec4:
+            return wp.vec4(0.0)
     else:
         @wp.func
         def pattern_ray(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
@@ -185,6 +190,32 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             return wp.vec3(0.0)
 
         @wp.func
+        def redirect(scene: SceneGPU, r: int, inst: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float, rod: float,
+                     ldir: wp.vec3) -> wp.vec4:
+            """m_direct.c redirect: a prism's coefficient (row r) and the direction (row r + 1, through its forward
+            transform and an instance's, not normalized) of its redirection of this ray, with DxA DyA DzA the
+            direction ``ldir`` (world space) to the source a shadow ray is relayed toward (0 for other rays);
+            all 0 where not finite (rpict: a "compute error" warning, no ray).  One program call (a loop)."""
+            pr = pattern_ray(scene, r, inst, wp.vec2(0.0), d, n, p, t, rod)
+            pr.l = pr.i * ldir[0] + pr.j * ldir[1] + pr.k * ldir[2]     # nsdir . xfm / sca
+            coef = float(0.0)
+            w = wp.vec3(0.0)
+            for k in range(2):
+                v = program(scene.pat_prog[r + k], pr, scene.pat_args, scene.pat_arg0[r + k],
+                            scene.pat_nargs[r + k], scene.pdat)
+                if k == 0:
+                    coef = v[0]
+                else:
+                    w = v
+            w = scene.pat_fm[r + 1] * w                                 # . fxp->xfm
+            if wp.static(placed):
+                if inst >= 0:                                           # then . rox->f.xfm
+                    w = wp.transpose(scene.inst_m[inst]) * w
+            if wp.isfinite(coef) and wp.isfinite(w[0]) and wp.isfinite(w[1]) and wp.isfinite(w[2]):
+                return wp.vec4(coef, w[0], w[1], w[2])
+            return wp.vec4(0.0)
+
+        @wp.func
         def mix_coefficient(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3,
                             t: float, rod: float) -> float:
             """A mixture's coefficient (row r) for this ray, bounded to [0, 1] as raymixture does; 0 (the
@@ -257,7 +288,7 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
         return raytexture(scene, m, inst, wp.vec2(0.0), d, n, p, t, rod).col
 
     _funcs[(id(program), mix, placed, text)] = (program, (material_pattern, raytexture), orientation, brtd_value,
-                                                mix_coefficient, (func_hit, dir_function))
+                                                mix_coefficient, (func_hit, dir_function), redirect)
     return material_pattern, raytexture
 
 
@@ -289,3 +320,11 @@ def make_dirfunc_funcs(program, mix: bool = False, placed: bool = False, text: b
     sample, for the same program as make_pattern_funcs."""
     make_pattern_funcs(program, mix, placed, text)
     return _funcs[(id(program), mix, placed, text)][5]
+
+
+def make_redirect_func(program, mix: bool = False, placed: bool = False, text: bool = False):
+    """``redirect(scene, r, inst, d, n, p, t, rod, ldir)``: a prism's redirection of a ray, (coefficient,
+    direction), from its pattern rows r and r + 1 (patterns.table.PRISM1, PRISM2), for the same program as
+    make_pattern_funcs."""
+    make_pattern_funcs(program, mix, placed, text)
+    return _funcs[(id(program), mix, placed, text)][6]

@@ -58,6 +58,14 @@ BRTD_TRANSMISSION = dict(nexpr=3, first=3, ff=9, min=10, name="transmission")
 WGMD_REFLECTION = dict(nexpr=3, first=1, ff=12, min=13, name="wgmd reflection")
 WGMD_TRANSMISSION = dict(nexpr=3, first=5, ff=12, min=13, name="wgmd transmission")
 WGMD_ORIENTATION = dict(nexpr=3, first=9, ff=12, min=13, name="wgmd orientation")
+# prism1's and prism2's (m_direct.c getdfunc: getfunc(m, 4, 0xf, 1), getfunc(m, 8, 0xff, 1)): for each of their
+# one or two redirections, the coefficient, then the direction dx dy dz
+PRISM1 = (dict(nexpr=1, ff=4, min=5, name="prism coefficient 1"),
+          dict(nexpr=3, first=1, ff=4, min=5, name="prism direction 1"))
+PRISM2 = (dict(nexpr=1, ff=8, min=9, name="prism coefficient 1"),
+          dict(nexpr=3, first=1, ff=8, min=9, name="prism direction 1"),
+          dict(nexpr=1, first=4, ff=8, min=9, name="prism coefficient 2"),
+          dict(nexpr=3, first=5, ff=8, min=9, name="prism direction 2"))
 # a material's directional function of the light source (m_brdf.c dirbrdf: funvalue(name, 4, lddx) of the
 # direction to the source in function space and its solid angle, LIGHT_CHANNELS): BRTDfunc's three (its seventh
 # to ninth string arguments, "0" for none); plasfunc's, metfunc's and transfunc's one (getfunc(m, 1, 0, 0));
