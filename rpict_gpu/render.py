@@ -547,14 +547,14 @@ def make_kernel(features: frozenset) -> list:
                     for k in range(nproj):              # (one call of the expressions)
                         rv = redirect(scene, scene.mat_funcrow[m] + 2 * k, h.inst, d, h.normal, p, tacc + h.t,
                                       rod, wp.vec3(0.0))
+                        o = rayorigin(wp.vec3(rv[0]), w_spawn, rlvl, opts, rand_at(opts, 53 + k, step, tid))
+                        if o.ok == 0:
+                            continue
                         ndir = wp.vec3(rv[1], rv[2], rv[3])
                         if wp.length_sq(ndir) <= 0.0:
                             scene.mat_warned[m] = 1     # "compute error" (cli.py warns once)
                             continue
                         ndir = wp.normalize(ndir)
-                        o = rayorigin(wp.vec3(rv[0]), w_spawn, rlvl, opts, rand_at(opts, 53 + k, step, tid))
-                        if o.ok == 0:
-                            continue
                         norg = p + h.normal * off
                         if wp.dot(ndir, h.normal) < 0.0:
                             norg = p - h.normal * off

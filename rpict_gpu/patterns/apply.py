@@ -195,7 +195,8 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             """m_direct.c redirect: a prism's coefficient (row r) and the direction (row r + 1, through its forward
             transform and an instance's, not normalized) of its redirection of this ray, with DxA DyA DzA the
             direction ``ldir`` (world space) to the source a shadow ray is relayed toward (0 for other rays);
-            all 0 where not finite (rpict: a "compute error" warning, no ray).  One program call (a loop)."""
+            all 0 where not finite (no ray; rpict also warns of a "compute error", as the renderer does only for a
+            zero direction).  One program call (a loop)."""
             pr = pattern_ray(scene, r, inst, wp.vec2(0.0), d, n, p, t, rod)
             pr.l = pr.i * ldir[0] + pr.j * ldir[1] + pr.k * ldir[2]     # nsdir . xfm / sca
             coef = float(0.0)
