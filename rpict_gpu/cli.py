@@ -314,7 +314,7 @@ def _material_warnings(opts, compiled_scenes) -> None:
     for row in sorted(flagged - done):
         done.add(row)
         if first.material_kinds[row] in PRISMS:
-            _warn(opts, f"{first.material_names[row]}: compute error")                 # objerror
+            _warn(opts, f"compute error for {first.material_names[row]}")              # objerror
             continue
         what = "bad" if first.material_kinds[row] == MAT_ASHIK2 else "illegal"
         _warn(opts, f"{what} orientation vector for {first.material_names[row]}")    # objerror

@@ -11,12 +11,13 @@ sources); by mean at -ab 1; and the "compute error" warning."""
 from __future__ import annotations
 
 import shutil
+import subprocess
 
 import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import SCENES, rpict_and_ours, run
+from radiance_tools import BIN, SCENES, env, rpict_and_ours, run
 
 RT = SCENES / "radiance-test"
 SKY = """
@@ -84,7 +85,7 @@ def room(tmp_path_factory):
     (d / "windows.rad").write_text(WINDOWS)
     (d / "room.oct").write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "rect_opening.rad",
                                       "front_cap.rad", "sky.rad", "windows.rad"], cwd=d))
-    bad = WINDOWS.replace("coef1 dx1 dy1 dz1 prism.cal", "coef1 0 0 0 prism.cal", 1)   # prism1: no direction
+    bad = WINDOWS.replace("7 coef1 dx1 dy1 dz1 prism.cal -rz 90", "5 1 0 0 0 .", 1)     # prism1: no direction
     (d / "bad.rad").write_text(bad)
     (d / "bad.oct").write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "rect_opening.rad",
                                      "front_cap.rad", "sky.rad", "bad.rad"], cwd=d))
@@ -120,9 +121,14 @@ def test_prisms_ambient_matches_rpict(room):
 
 
 def test_prism_compute_error(room, capsys):
-    """A prism whose direction is zero: no ray (black there, as rpict), and rpict's objerror warning, once."""
-    ours, theirs = rpict_and_ours(COMMON + WINDOW + ["-ab", "0", "-dr", "0"], "bad.oct", room)
+    """A prism whose direction is zero: no ray (black there, as rpict), and rpict's objerror warning, once (rpict
+    repeats it at every ray)."""
+    args = COMMON + WINDOW + ["-ab", "0", "-dr", "0"]
+    theirs = subprocess.run([str(BIN / "rpict"), *args, "bad.oct"], cwd=room, env=env(), capture_output=True)
+    warning = {line for line in theirs.stderr.decode().splitlines() if "warning" in line}
+    assert len(warning) == 1, warning
+    ours, theirs = rpict_and_ours(args, "bad.oct", room)
     err = capsys.readouterr().err
-    assert err.count('prism1mat": compute error') == 1, err
+    assert err.count(warning.pop().replace("rpict:", "rpict-gpu:")) == 1, err
     e = radcompare.errors(ours, theirs)
     assert int((e > 0.1).sum()) <= 2
