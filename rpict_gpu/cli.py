@@ -305,7 +305,7 @@ def _material_warnings(opts, compiled_scenes) -> None:
     the run (rpict repeats them at every hit): aniso.c getacoords' and ashikhmin.c getacoords_as' fallback
     where the orientation vector lies along the normal; m_direct.c redirect's where a prism's direction is
     not finite or zero."""
-    from .compile import MAT_ASHIK2, PRISMS
+    from .compile import MAT_ASHIK2, MAT_BSDF, PRISMS
     first = compiled_scenes[0]
     done = first.__dict__.setdefault("_warned_rows", set())      # (the same rows on every device)
     flagged = set()
@@ -315,6 +315,9 @@ def _material_warnings(opts, compiled_scenes) -> None:
         done.add(row)
         if first.material_kinds[row] in PRISMS:
             _warn(opts, f"compute error for {first.material_names[row]}")              # objerror
+            continue
+        if first.material_kinds[row] == MAT_BSDF:
+            _warn(opts, f"Illegal orientation vector for {first.material_names[row]}")  # m_bsdf's objerror
             continue
         what = "bad" if first.material_kinds[row] == MAT_ASHIK2 else "illegal"
         _warn(opts, f"{what} orientation vector for {first.material_names[row]}")    # objerror

@@ -22,7 +22,7 @@ from __future__ import annotations
 import warp as wp
 
 from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
-                      MAT_MIX, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
+                      MAT_MIX, MAT_BSDF, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
                       SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
@@ -30,6 +30,7 @@ from .materials.aniso import diraniso
 from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
+from .materials.bsdf import BsdfDat, dir_bsdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .materials.wgmdf import WgmdDat, dirwgmdf
 from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
@@ -149,6 +150,8 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             if kind == MAT_GLASS:
                 shades = 1
         if shades == 0:
+            if kind == MAT_BSDF and bv == 0 and wp.dot(d, h.normal) > 0.0:
+                return wp.vec4(1.0, 1.0, 1.0, 1.0)   # m_bsdf: a back face under -bv- is passed (raytrans)
             return wp.vec4(0.0)                  # opaque
         rod = -wp.dot(d, h.normal)
         if bv == 0 and (rod < 0.0 or (kind == MAT_GLASS and rod <= 0.0)) and kind != MAT_BRTDF:
@@ -236,7 +239,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_patterns: bool, has_transmit_patterns: bool, has_aniso: bool = False, brtd_value=None,
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
-                raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None):
+                raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None,
+                has_bsdf: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -251,7 +255,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter);
     ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's);
     ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism
-    (materials/prism.py), which redirects its shadow rays.  Returns (direct, source_scatter)."""
+    (materials/prism.py), which redirects its shadow rays; ``has_bsdf``: BSDF materials (dir_bsdf).  Returns
+    (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     has_dirfunc = dir_function is not None
@@ -495,7 +500,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     def sample_value(scene: SceneGPU, s: int, nd: NormDat, org: wp.vec3, rdir: wp.vec3,
                      cu: int, cv: int, su: int, sv: int, sw: int, np1: int,
                      dj: float, rng: wp.uint32, bv: int, clip: int, inside: int, off: float,
-                     smed: ShadowMedium, fh: FuncHit, wd: WgmdDat) -> wp.vec4:
+                     smed: ShadowMedium, fh: FuncHit, wd: WgmdDat, bd: BsdfDat) -> wp.vec4:
         """One source sample (nextssamp), its coefficient and shadow test:
         (value, number of shadow rays traced).  org is off the surface by off, on the ray's side; ``fh`` the
         hit as the material's directional function sees it (row -1: none); ``wd`` a WGMDfunc hit (nd.wgmd)."""
@@ -526,6 +531,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
             if nd.wgmd != 0:
                 coef = dirwgmdf(wd, rdir, d, dom, dj)       # WGMDfunc
                 own = 1
+        if wp.static(has_bsdf):
+            if nd.bsdf != 0:
+                coef = dir_bsdf(scene.bsdf, bd, d, dom, int(wp.randi(rng)))      # BSDF
+                own = 1
         if own == 0:
             coef = dirnorm(nd, rdir, d, dom)                 # plastic, metal, trans
         if wp.max(coef) <= 0.0:
@@ -540,7 +549,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     @wp.func
     def direct(scene: SceneGPU, nd: NormDat, org: wp.vec3, rdir: wp.vec3, rweight: float,
                ds: float, dj: float, seed: int, tid: int, bv: int, clip: int, inside: int, off: float,
-               smed: ShadowMedium, fh: FuncHit, wd: WgmdDat) -> wp.vec4:
+               smed: ShadowMedium, fh: FuncHit, wd: WgmdDat, bd: BsdfDat) -> wp.vec4:
         """Direct light at org, a point off the surface by off (trace.surface_offset) on the ray's side:
         (value, number of shadow rays), for a ray of antimatter state (clip, inside) in medium smed, at a hit
         that ``fh`` shows to the material's directional function (and ``wd`` to WGMDfunc's)."""
@@ -600,7 +609,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 rng = wp.rand_init(seed + 7919 * s + 131 * nleaf + 104729, tid)
                 nleaf = nleaf + 1
                 total = total + sample_value(scene, s, nd, org, rdir, c.cu, c.cv, c.su, c.sv,
-                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh, wd)
+                                             MAXSPART, npart, dj, rng, bv, clip, inside, off, smed, fh, wd, bd)
                 if single != 0:
                     break
                 # next: climb while we are an upper half, then take the sibling

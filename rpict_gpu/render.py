@@ -38,13 +38,15 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_PRISM1, MAT_PRISM2, MAT_TFUNC, MAT_WGMDF, SceneGPU)
+                      MAT_BSDF, MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_PRISM1, MAT_PRISM2, MAT_TFUNC, MAT_WGMDF,
+                      SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
 from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
+from .materials.bsdf import BsdfDat, bsdf_sample, bsdf_setup
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
@@ -137,7 +139,9 @@ def make_kernel(features: frozenset) -> list:
     has_brdf2 = bool(features & {"plasfunc", "metfunc", "transfunc"})     # m_brdf2 (their data forms too)
     has_dirfunc = "dirfunc" in features                # directional functions of the source (m_brdf.c dirbrdf)
     has_wgmd = "WGMDfunc" in features                  # m_wgmdf (materials/wgmdf.py)
-    has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd
+    has_bsdf = "BSDF" in features                      # m_bsdf (materials/bsdf.py)
+    has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd \
+        or has_bsdf
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
     has_ashik = "ashik2" in features
     has_dielectric = "dielectric" in features or "interface" in features
@@ -178,7 +182,7 @@ def make_kernel(features: frozenset) -> list:
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
                          dir_function if has_dirfunc else None, has_mist, wgmd_shadow,
-                         redirect if has_prism and "virtual_sources" in features else None)
+                         redirect if has_prism and "virtual_sources" in features else None, has_bsdf)
 
     @wp.func
     def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
@@ -693,6 +697,9 @@ def make_kernel(features: frozenset) -> list:
             is_wgmd = int(0)
             if wp.static(has_wgmd):
                 is_wgmd = int(kind == MAT_WGMDF)
+            is_bsdf = int(0)
+            if wp.static(has_bsdf):
+                is_bsdf = int(kind == MAT_BSDF)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -708,6 +715,7 @@ def make_kernel(features: frozenset) -> list:
                 is_ashik = 0
                 is_brdf2 = 0
                 is_wgmd = 0
+                is_bsdf = 0
             snorm = pn                                  # the shading normal, pnorm
             sdot = rod
             hastexture = int(0)
@@ -727,6 +735,9 @@ def make_kernel(features: frozenset) -> list:
                     a7 = scene.mat_tspec[m]
             nd = NormDat()
             wd = WgmdDat()
+            bd = BsdfDat()
+            bs_r = wp.vec4(0.0)                         # BSDF: its sampled reflected and transmitted rays
+            bs_t = wp.vec4(0.0)
             fh = no_func_hit()                          # the hit as a directional function sees it
             uvec = wp.vec3(0.0)
             if wp.static(has_aniso or has_ashik):
@@ -794,7 +805,48 @@ def make_kernel(features: frozenset) -> list:
                     nd = wgmd_normdat(wd, pn)
                     if wd.badorient != 0:
                         scene.mat_warned[m] = 1
-            own_setup = is_aniso + is_brdf + is_ashik + is_brdf2 + is_wgmd
+            if wp.static(has_bsdf):
+                if is_bsdf != 0:
+                    # m_bsdf: the up vector (its expressions, the surface as hit), the frame about the perturbed
+                    # front normal, the specular samples (or their parts below -st, folded into the diffuse)
+                    hrod = rod
+                    n_front = snorm
+                    if flipped != 0:
+                        hrod = -rod
+                        n_front = -snorm
+                    up = orientation(scene, scene.mat_funcrow[m] + 1, h.inst, uv, d, h.normal, p_hit, tacc + h.t,
+                                     hrod)
+                    bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], scene.mat_color[m], scene.mat_color2[m],
+                                    scene.mat_color3[m], pcol, 1 - flipped, n_front, up, d, rweight, opts.ss)
+                    if bd.ok == 0:
+                        scene.mat_warned[m] = 1         # "Illegal orientation vector": black
+                        end_path = 1
+                        continue
+                    rng_b = wp.rand_init(opts.seed + 1613 * step + 11, tid)
+                    unsamp_r = float(0.0)
+                    unsamp_t = float(0.0)
+                    for k in range(2):                  # reflection, then transmission (one call site)
+                        bsv = bsdf_sample(scene.bsdf, bd, k, opts.st, rng_b)
+                        if k == 0:
+                            bs_r = bsv
+                        else:
+                            bs_t = bsv
+                    if wp.length_sq(wp.vec3(bs_r[0], bs_r[1], bs_r[2])) == 0.0:
+                        unsamp_r = bs_r[3]
+                    if wp.length_sq(wp.vec3(bs_t[0], bs_t[1], bs_t[2])) == 0.0:
+                        unsamp_t = bs_t[3]
+                    nd = NormDat()
+                    nd.bsdf = 1
+                    nd.mcolor = bd.rdiff + wp.vec3(unsamp_r)        # no pattern on reflection's part
+                    nd.rdiff = 1.0
+                    nd.tcolor = bd.tdiff + bd.pcol * unsamp_t
+                    nd.tdiff = 1.0
+                    nd.scolor = wp.vec3(bs_r[3])
+                    nd.tscolor = bd.pcol * bs_t[3]
+                    nd.pnorm = snorm
+                    nd.pdot = sdot
+                    nd.ron = pn
+            own_setup = is_aniso + is_brdf + is_ashik + is_brdf2 + is_wgmd + is_bsdf
             if own_setup == 0:
                 # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)
                 nd = normal_setup(is_metal, mcolor, spec, rough, snorm, sdot, d, h.flat * (1 - hastexture), opts.st,
@@ -864,7 +916,7 @@ def make_kernel(features: frozenset) -> list:
                         and opts.ambmode != AMB_SEEDS:
                     smed = shadow_medium(opts, cext, mstate, ray_albedo(mstate, opts.ma, scene.mist_albedo))
                     dres = direct(scene, nd, p, d, rweight, opts.ds, opts.dj, opts.seed + 31 * step, tid,
-                                  opts.bv, clip, inside, off, smed, fh, wd)
+                                  opts.bv, clip, inside, off, smed, fh, wd, bd)
                     color = color + wp.cw_mul(coef, wp.vec3(dres[0], dres[1], dres[2]))
                     nrays = nrays + int(dres[3])
             # the specular children: reflected (REFLECTED or SPECULAR) and, for trans, transmitted
@@ -911,6 +963,10 @@ def make_kernel(features: frozenset) -> list:
                     wgmd = 2.0 / (1.0 + rod / wp.dot(child, pn))
                 child_black = 1
             ccoef = nd.scolor * wgmd
+            if wp.static(has_bsdf):
+                if is_bsdf != 0 and bs_r[3] > 0.0 and wp.length_sq(wp.vec3(bs_r[0], bs_r[1], bs_r[2])) > 0.0:
+                    child = wp.vec3(bs_r[0], bs_r[1], bs_r[2])  # sample_sdcomp's RSPECULAR ray
+                    child_black = 1
             clvl = rlvl + 1                             # REFLECTED, SPECULAR count toward -lr
             corg = p
             if wp.static(has_trans):
@@ -941,6 +997,10 @@ def make_kernel(features: frozenset) -> list:
                                 tchild = gaussamp_trans(nd, pn, r0, r1, opts.ss)
                             if wp.length_sq(tchild) > 0.0:
                                 break
+                        tinc = 1
+                if wp.static(has_bsdf):
+                    if is_bsdf != 0 and bs_t[3] > 0.0 and wp.length_sq(wp.vec3(bs_t[0], bs_t[1], bs_t[2])) > 0.0:
+                        tchild = wp.vec3(bs_t[0], bs_t[1], bs_t[2])     # its TSPECULAR ray
                         tinc = 1
                 tcoef = nd.tscolor
                 torg = p_hit - pn * off

@@ -51,6 +51,7 @@ class NormDat:
     brdf: int       # BRTDfunc (materials.brdf)
     ashik: int      # ashik2 (materials.ashikhmin): alpha2 and valpha2 are then the u and v powers
     wgmd: int       # WGMDfunc (materials.wgmdf): its light-source coefficient is dirwgmdf's
+    bsdf: int       # BSDF (materials.bsdf): its light-source coefficient is dir_bsdf's
     badorient: int  # plastic2/metal2/trans2/ashik2: the orientation lay along the normal where the two
                     # roughnesses differ (getacoords' "illegal", getacoords_as' "bad orientation vector")
 

@@ -1,0 +1,519 @@
+"""BSDF: materials whose scattering is a Klems matrix from an XML file (rt/m_bsdf.c, common/bsdf.c, bsdf_m.c).
+
+The files are read by radparse/bsdf.py; ``bsdf_tables`` puts every file a scene uses on the device
+(``BsdfTables``): each matrix's values (with libBSDF's position-specific perturbation), the cumulative
+distributions sampling reads (for an incident patch, and for an outgoing one: libBSDF's reciprocity), and the
+angle bases.  On the device, as libBSDF:
+
+- ``patch_index``/``patch_dir``: fo_getndx and fo_getvec, a matrix's incident and outgoing sides by the sign
+  flips of fi/bi/fo/bo_getndx;
+- ``bsdf_eval`` (SDevalBSDF), ``bsdf_size`` (SDsizeBSDF), ``comp_hemi`` (a matrix's part of SDdirectHemi),
+  ``comp_sample`` (SDsampComponent);
+- ``bsdf_setup``: m_bsdf's hit (its frame from the normal and the up vector, the view direction in it, the
+  diffuse parts), ``bsdf_sample``: sample_sdf's specular ray or the part below -st it folds into the diffuse,
+  ``dir_bsdf``: direct_specular_OK and dir_bsdf for a light source.
+
+Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF passes them).  Not here yet: aBSDF, a non-zero
+thickness (proxies), colour (CIE-X, CIE-Z data are used as grey), tensor trees.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import warp as wp
+
+FTINY = 1.0e-6
+PI = 3.14159265358979323846
+FLIP = {"fi": (-1.0, -1.0, 1.0), "bi": (-1.0, -1.0, -1.0), "fo": (1.0, 1.0, 1.0), "bo": (1.0, 1.0, -1.0)}
+
+
+@wp.struct
+class BsdfTables:
+    """Every BSDF file of a scene: per file its four matrices (rf, rb, tf, tb: -1 none) and Lambertian parts;
+    per matrix its values and distributions; per angle basis its latitudes and patches."""
+    file_comp: wp.array(dtype=wp.vec4i)         # rf, rb, tf, tb
+    file_lamb: wp.array(dtype=wp.vec4)          # rLambFront, rLambBack, tLambFront, tLambBack (cieY)
+    comp_val0: wp.array(dtype=wp.int32)         # values[o * ninc + i] from here
+    comp_ninc: wp.array(dtype=wp.int32)
+    comp_nout: wp.array(dtype=wp.int32)
+    comp_binc: wp.array(dtype=wp.int32)         # the bases
+    comp_bout: wp.array(dtype=wp.int32)
+    comp_finc: wp.array(dtype=wp.vec3)          # the sign flips to a front exiting direction (fi_getndx ...)
+    comp_fout: wp.array(dtype=wp.vec3)
+    comp_fwd0: wp.array(dtype=wp.int32)         # per incident patch: nout + 1 cumulative values in cdf
+    comp_rev0: wp.array(dtype=wp.int32)         # per outgoing patch: ninc + 1 (reciprocity)
+    comp_tot0: wp.array(dtype=wp.int32)         # per incident patch, then per outgoing: the distribution's total
+    comp_maxhemi: wp.array(dtype=float)
+    values: wp.array(dtype=float)
+    cdf: wp.array(dtype=float)
+    total: wp.array(dtype=float)
+    basis_lat0: wp.array(dtype=wp.int32)        # the basis's latitudes from here, nlat + 1 (the last: 90, 0)
+    basis_nlat: wp.array(dtype=wp.int32)
+    basis_patch0: wp.array(dtype=wp.int32)      # its patches' latitudes from here
+    lat_tmin: wp.array(dtype=float)             # degrees
+    lat_nphis: wp.array(dtype=wp.int32)
+    lat_first: wp.array(dtype=wp.int32)         # the latitude's first patch
+    lat_ohm: wp.array(dtype=float)              # a patch's projected solid angle
+    patch_lat: wp.array(dtype=wp.int32)
+
+
+def bsdf_tables(files: list, device) -> BsdfTables:
+    """The device tables of radparse.bsdf BSDFs (in the order of ``files``)."""
+    from radparse.bsdf import SIDES
+    t = BsdfTables()
+    bases: list = []
+    lat0, nlat, patch0, tmin, nphis, first, ohm, plat = [], [], [], [], [], [], [], []
+
+    def basis(b) -> int:
+        for k, x in enumerate(bases):
+            if x is b:
+                return k
+        bases.append(b)
+        lat0.append(len(tmin))
+        nlat.append(len(b.nphis))
+        patch0.append(len(plat))
+        f = b.first()
+        per = b.ohm()
+        for k in range(len(b.nphis)):
+            tmin.append(b.tmin[k])
+            nphis.append(b.nphis[k])
+            first.append(int(f[k]))
+            ohm.append(float(per[f[k]]))
+        tmin.append(b.tmin[-1])
+        nphis.append(0)
+        first.append(b.nangles)
+        ohm.append(0.0)
+        plat.extend(int(lat0[-1] + x) for x in b.lat_of())
+        return len(bases) - 1
+
+    fcomp, flamb = [], []
+    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax = ([] for _ in range(11))
+    values, cdf, total = [np.zeros(0)], [np.zeros(0)], [np.zeros(0)]
+    nval = ncdf = ntot = 0
+    for sd in files:
+        ids = []
+        for side in ("rf", "rb", "tf", "tb"):
+            m = getattr(sd, side)
+            if m is None:
+                ids.append(-1)
+                continue
+            ids.append(len(cval0))
+            nout, ninc = m.raw.shape
+            cval0.append(nval)
+            cninc.append(ninc)
+            cnout.append(nout)
+            cbinc.append(basis(m.inc))
+            cbout.append(basis(m.out))
+            cfinc.append(FLIP[SIDES[side][0]])
+            cfout.append(FLIP[SIDES[side][1]])
+            cmax.append(m.max_hemi)
+            values.append(m.value.reshape(-1))
+            nval += nout * ninc
+            # make_cdist: forward (an incident patch, over outgoing ones, by their solid angles) and reverse
+            fwd = np.cumsum(np.c_[np.zeros(ninc), (m.raw * m.out.ohm()[:, None]).T], axis=1)    # (ninc, nout+1)
+            rev = np.cumsum(np.c_[np.zeros(nout), m.raw * m.inc.ohm()[None, :]], axis=1)        # (nout, ninc+1)
+            tot = np.r_[fwd[:, -1], rev[:, -1]]
+            cfwd0.append(ncdf)
+            crev0.append(ncdf + fwd.size)
+            norm = lambda c: c / np.where(c[:, -1:] > 0.0, c[:, -1:], 1.0)  # noqa: E731
+            cdf.append(np.r_[norm(fwd).reshape(-1), norm(rev).reshape(-1)])
+            ncdf += fwd.size + rev.size
+            ctot0.append(ntot)
+            total.append(tot)
+            ntot += len(tot)
+        fcomp.append(ids)
+        flamb.append([sd.r_lamb_front, sd.r_lamb_back, sd.t_lamb_front, sd.t_lamb_back])
+    f32 = lambda a: wp.array(np.asarray(a, np.float32).reshape(-1), dtype=float, device=device)  # noqa: E731
+    i32 = lambda a: wp.array(np.asarray(a, np.int32).reshape(-1), dtype=wp.int32, device=device)  # noqa: E731
+    v3 = lambda a: wp.array(np.asarray(a, np.float32).reshape(-1, 3), dtype=wp.vec3, device=device)  # noqa: E731
+    t.file_comp = wp.array(np.asarray(fcomp, np.int32).reshape(-1, 4), dtype=wp.vec4i, device=device)
+    t.file_lamb = wp.array(np.asarray(flamb, np.float32).reshape(-1, 4), dtype=wp.vec4, device=device)
+    t.comp_val0, t.comp_ninc, t.comp_nout = i32(cval0), i32(cninc), i32(cnout)
+    t.comp_binc, t.comp_bout = i32(cbinc), i32(cbout)
+    t.comp_finc, t.comp_fout = v3(cfinc), v3(cfout)
+    t.comp_fwd0, t.comp_rev0, t.comp_tot0 = i32(cfwd0), i32(crev0), i32(ctot0)
+    t.comp_maxhemi = f32(cmax)
+    t.values, t.cdf, t.total = f32(np.concatenate(values)), f32(np.concatenate(cdf)), f32(np.concatenate(total))
+    t.basis_lat0, t.basis_nlat, t.basis_patch0 = i32(lat0), i32(nlat), i32(patch0)
+    t.lat_tmin, t.lat_nphis, t.lat_first, t.lat_ohm = f32(tmin), i32(nphis), i32(first), f32(ohm)
+    t.patch_lat = i32(plat)
+    return t
+
+
+def empty_tables(device) -> BsdfTables:
+    return bsdf_tables([], device)
+
+
+@wp.func
+def patch_index(t: BsdfTables, b: int, v: wp.vec3) -> int:
+    """fo_getndx: the patch of basis b a front exiting direction is in (-1 behind or along the surface)."""
+    if v[2] < 0.0 or v[2] > 1.00001:
+        return -1
+    pol = wp.acos(wp.clamp(v[2], -1.0, 1.0)) * (180.0 / PI)
+    azi = wp.atan2(v[1], v[0]) * (180.0 / PI)
+    if azi < 0.0:
+        azi = azi + 360.0
+    l0 = t.basis_lat0[b]
+    nl = t.basis_nlat[b]
+    if t.lat_tmin[l0 + nl] <= pol:
+        return -1
+    li = int(0)
+    while li + 1 < nl and t.lat_tmin[l0 + li + 1] <= pol:
+        li = li + 1
+    n = t.lat_nphis[l0 + li]
+    k = int(azi / 360.0 * float(n) + 0.5)
+    if k >= n:
+        k = 0
+    return t.lat_first[l0 + li] + k
+
+
+@wp.func
+def patch_ohm(t: BsdfTables, b: int, ndx: int) -> float:
+    """io_getohm: a patch's projected solid angle (-1 for no patch)."""
+    if ndx < 0:
+        return -1.0
+    return t.lat_ohm[t.patch_lat[t.basis_patch0[b] + ndx]]
+
+
+@wp.func
+def patch_dir(t: BsdfTables, b: int, ndx: int, r0: float, r1: float) -> wp.vec3:
+    """fo_getvec: a direction in patch ndx, uniform in projected solid angle for uniform r0, r1."""
+    la = t.patch_lat[t.basis_patch0[b] + ndx]
+    c0 = wp.cos(t.lat_tmin[la] * (PI / 180.0))
+    c1 = wp.cos(t.lat_tmin[la + 1] * (PI / 180.0))
+    cz = wp.sqrt((1.0 - r0) * c0 * c0 + r0 * c1 * c1)
+    azi = 2.0 * PI * (float(ndx - t.lat_first[la]) + r1 - 0.5) / float(t.lat_nphis[la])
+    sz = wp.sqrt(wp.max(0.0, 1.0 - cz * cz))
+    return wp.vec3(wp.cos(azi) * sz, wp.sin(azi) * sz, cz)
+
+
+@wp.func
+def inc_index(t: BsdfTables, c: int, v: wp.vec3) -> int:
+    return patch_index(t, t.comp_binc[c], wp.cw_mul(v, t.comp_finc[c]))
+
+
+@wp.func
+def out_index(t: BsdfTables, c: int, v: wp.vec3) -> int:
+    return patch_index(t, t.comp_bout[c], wp.cw_mul(v, t.comp_fout[c]))
+
+
+@wp.func
+def comp_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> float:
+    """SDgetMtxBSDF: the matrix's value for this pair of directions, or for the pair reversed."""
+    i = inc_index(t, c, vin)
+    o = out_index(t, c, vout)
+    if i < 0 and o < 0:
+        i = inc_index(t, c, vout)
+        o = out_index(t, c, vin)
+    if i < 0 or o < 0:
+        return 0.0
+    return t.values[t.comp_val0[c] + o * t.comp_ninc[c] + i]
+
+
+@wp.func
+def side_comps(t: BsdfTables, f: int, front: int) -> wp.vec2i:
+    """The reflection and transmission matrices seen from one side: rf and tf (else tb) in front, rb and tb
+    (else tf) behind."""
+    cc = t.file_comp[f]
+    if front != 0:
+        tc = cc[2]
+        if tc < 0:
+            tc = cc[3]
+        return wp.vec2i(cc[0], tc)
+    tc = cc[3]
+    if tc < 0:
+        tc = cc[2]
+    return wp.vec2i(cc[1], tc)
+
+
+@wp.func
+def bsdf_eval(t: BsdfTables, f: int, vin: wp.vec3, vout: wp.vec3) -> float:
+    """SDevalBSDF (grey): the Lambertian part over pi plus the matrix of the pair's sides."""
+    inf = int(vin[2] > 0.0)
+    outf = int(vout[2] > 0.0)
+    lamb = t.file_lamb[f]
+    sc = side_comps(t, f, inf)
+    lv = float(0.0)
+    c = int(-1)
+    if inf != 0 and outf != 0:
+        lv = lamb[0]
+        c = sc[0]
+    elif inf == 0 and outf == 0:
+        lv = lamb[1]
+        c = sc[0]
+    elif inf != 0:
+        lv = lamb[2]
+        c = sc[1]
+    else:
+        lv = lamb[3]
+        c = sc[1]
+    v = lv / PI
+    if c >= 0:
+        v = v + comp_value(t, c, vin, vout)
+    return v
+
+
+@wp.func
+def bsdf_size(t: BsdfTables, f: int, v1: wp.vec3, v2: wp.vec3, both: int) -> wp.vec2:
+    """SDsizeBSDF: (min, max) projected solid angle of the patches the directions fall in, over the matrices of
+    v1's side (``both``: of the pair v1, v2 only, reflection or transmission; else v2 is v1); pi for all
+    diffuse."""
+    sc = side_comps(t, f, int(v1[2] > 0.0))
+    lo = float(10.0)
+    hi = float(0.0)
+    found = int(0)
+    for k in range(2):
+        c = sc[k]
+        if both != 0:
+            if (v1[2] > 0.0) != (v2[2] > 0.0):
+                if k == 0:
+                    c = -1
+            elif k == 1:
+                c = -1
+        if c < 0:
+            continue
+        found = 1
+        out_psa = patch_ohm(t, t.comp_bout[c], out_index(t, c, v1))     # SDqueryMtxProjSA
+        inc_psa = patch_ohm(t, t.comp_binc[c], inc_index(t, c, v2))
+        if both != 0 and out_psa <= 0.0 and inc_psa <= 0.0:
+            inc_psa = patch_ohm(t, t.comp_bout[c], out_index(t, c, v2))
+            out_psa = patch_ohm(t, t.comp_binc[c], inc_index(t, c, v1))
+        hi = wp.max(hi, wp.max(inc_psa, out_psa))
+        if inc_psa > 0.0 and inc_psa < lo:
+            lo = inc_psa
+        if out_psa > 0.0 and out_psa < lo:
+            lo = out_psa
+    if found == 0:
+        return wp.vec2(PI, PI)
+    if both == 0 and lo > hi:
+        lo = hi
+    return wp.vec2(lo, hi)
+
+
+@wp.func
+def comp_dist(t: BsdfTables, c: int, vin: wp.vec3) -> wp.vec3i:
+    """SDgetMtxCDist: (start of the cumulative distribution in cdf, its length, reversed) for an incident
+    direction: its incident patch's, else (reciprocity) its outgoing patch's; length 0 for none."""
+    i = inc_index(t, c, vin)
+    if i >= 0:
+        return wp.vec3i(t.comp_fwd0[c] + i * (t.comp_nout[c] + 1), t.comp_nout[c], 0)
+    o = out_index(t, c, vin)
+    if o >= 0:
+        return wp.vec3i(t.comp_rev0[c] + o * (t.comp_ninc[c] + 1), t.comp_ninc[c], 1)
+    return wp.vec3i(0, 0, 0)
+
+
+@wp.func
+def comp_total(t: BsdfTables, c: int, vin: wp.vec3) -> float:
+    """The distribution's total for an incident direction (cTotal: its directional-hemispherical part)."""
+    i = inc_index(t, c, vin)
+    if i >= 0:
+        return t.total[t.comp_tot0[c] + i]
+    o = out_index(t, c, vin)
+    if o >= 0:
+        return t.total[t.comp_tot0[c] + t.comp_ninc[c] + o]
+    return 0.0
+
+
+@wp.func
+def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> wp.vec4:
+    """SDsampComponent: a direction drawn from the matrix's distribution for incident vin (SDsampMtxCDist's
+    search, then a point in the patch) and its value cTotal (w; 0: nothing to sample)."""
+    cd = comp_dist(t, c, vin)
+    tot = comp_total(t, c, vin)
+    if cd[1] == 0 or tot <= 1.0e-6:
+        return wp.vec4(0.0)
+    lo = int(0)
+    hi = cd[1]
+    i = (hi + lo) >> 1
+    while i != lo:
+        if x >= t.cdf[cd[0] + i]:
+            lo = i
+        else:
+            hi = i
+        i = (hi + lo) >> 1
+    span = t.cdf[cd[0] + hi] - t.cdf[cd[0] + lo]
+    r0 = float(0.5)
+    if span > 0.0:
+        r0 = wp.clamp((x - t.cdf[cd[0] + lo]) / span, 0.0, 1.0)
+    b = t.comp_bout[c]
+    flip = t.comp_fout[c]
+    if cd[2] != 0:
+        b = t.comp_binc[c]
+        flip = t.comp_finc[c]
+    v = wp.cw_mul(patch_dir(t, b, lo, r0, r1), flip)
+    return wp.vec4(v[0], v[1], v[2], tot)
+
+
+@wp.struct
+class BsdfDat:
+    """m_bsdf's BSDFDAT at a hit: the file, the local frame (x, y, z: the front normal), the view direction
+    in it, sqrt of the projected solid angles there, the diffuse parts (times the patterns) and the patterns."""
+    f: int
+    x: wp.vec3
+    y: wp.vec3
+    z: wp.vec3
+    vray: wp.vec3
+    sr_min: float
+    sr_max: float
+    rdiff: wp.vec3
+    tdiff: wp.vec3
+    pcol: wp.vec3
+    pnorm: wp.vec3      # the perturbed normal toward the ray
+    rweight: float
+    ss: float           # -ss
+    front: int          # the ray hit the front
+    ok: int             # 0: an illegal orientation (m_bsdf returns black)
+
+
+@wp.func
+def to_local(bd: BsdfDat, v: wp.vec3) -> wp.vec3:
+    """SDmapDir with toloc."""
+    return wp.normalize(wp.vec3(wp.dot(bd.x, v), wp.dot(bd.y, v), wp.dot(bd.z, v)))
+
+
+@wp.func
+def to_world(bd: BsdfDat, v: wp.vec3) -> wp.vec3:
+    """SDmapDir with fromloc (toloc is orthonormal)."""
+    return wp.normalize(bd.x * v[0] + bd.y * v[1] + bd.z * v[2])
+
+
+@wp.func
+def bsdf_jitter(bd: BsdfDat, sr_psa: float, ss: float, r0: float, r1: float) -> wp.vec3:
+    """bsdf_jitter: the view direction moved within sr_psa (times -ss below 1)."""
+    s = sr_psa
+    if ss < 1.0:
+        s = s * ss
+    if s <= FTINY:
+        return bd.vray
+    return wp.normalize(bd.vray + wp.vec3(s * (0.5 - r0), s * (0.5 - r1), 0.0))
+
+
+@wp.func
+def bsdf_setup(t: BsdfTables, f: int, extra: wp.vec3, extra_back: wp.vec3, extra_t: wp.vec3, pcol: wp.vec3,
+               front: int, n_front: wp.vec3, up: wp.vec3, d: wp.vec3, rweight: float, ss: float) -> BsdfDat:
+    """m_bsdf's set-up: the diffuse parts (the file's Lambertian ones plus the material's reals, times the
+    patterns), the frame (SDcompXform: z the perturbed front normal ``n_front``, x = up x z), the view
+    direction and the patch sizes there (SDsizeBSDF)."""
+    bd = BsdfDat()
+    bd.f = f
+    lamb = t.file_lamb[f]
+    if front != 0:
+        bd.rdiff = wp.vec3(lamb[0]) + extra
+        bd.tdiff = wp.vec3(lamb[2]) + extra_t
+    else:
+        bd.rdiff = wp.vec3(lamb[1]) + extra_back
+        bd.tdiff = wp.vec3(lamb[3]) + extra_t
+    bd.rdiff = wp.cw_mul(bd.rdiff, pcol)
+    bd.tdiff = wp.cw_mul(bd.tdiff, pcol)
+    bd.pcol = pcol
+    bd.front = front
+    bd.rweight = rweight
+    bd.ss = ss
+    bd.z = n_front
+    xv = wp.cross(up, n_front)
+    bd.ok = int(wp.length(xv) > 0.0)
+    if bd.ok == 0:
+        return bd
+    bd.x = wp.normalize(xv)
+    bd.y = wp.cross(bd.z, bd.x)
+    bd.vray = to_local(bd, -d)
+    sz = bsdf_size(t, f, bd.vray, bd.vray, 0)
+    bd.sr_min = wp.sqrt(sz[0])
+    bd.sr_max = wp.sqrt(sz[1])
+    bd.pnorm = n_front
+    if front == 0:
+        bd.pnorm = -n_front
+    return bd
+
+
+@wp.func
+def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, rng: wp.uint32) -> wp.vec4:
+    """sample_sdf for reflection (xmit 0) or transmission: with the matrix's directional-hemispherical part b
+    above -st, one sampled direction (world) and its coefficient (w: cTotal; times the patterns for
+    transmission, by the caller); below it, the part folded into the diffuse (returned as w with a zero
+    direction: grey for reflection, times the patterns for transmission)."""
+    sc = side_comps(t, bd.f, bd.front)
+    c = sc[xmit]
+    if c < 0:
+        return wp.vec4(0.0)
+    b = float(0.0)
+    r0 = wp.randf(rng)
+    r1 = wp.randf(rng)
+    if t.comp_maxhemi[c] > FTINY:
+        b = wp.max(0.0, comp_total(t, c, bsdf_jitter(bd, bd.sr_max, bd.ss, r0, r1)))      # SDdirectHemi
+    if b <= st + FTINY:
+        if b > FTINY:
+            return wp.vec4(0.0, 0.0, 0.0, b)
+        return wp.vec4(0.0)
+    r2 = wp.randf(rng)
+    r3 = wp.randf(rng)
+    s = comp_sample(t, c, bsdf_jitter(bd, bd.sr_min, bd.ss, r2, r3), wp.randf(rng), wp.randf(rng))
+    if s[3] <= FTINY:
+        return wp.vec4(0.0)
+    w = to_world(bd, wp.vec3(s[0], s[1], s[2]))
+    return wp.vec4(w[0], w[1], w[2], s[3])
+
+
+@wp.func
+def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int) -> wp.vec3:
+    """dir_bsdf: the coefficient of a light source in direction ldir of solid angle omega: the diffuse parts,
+    then direct_specular_OK's average of the BSDF over jittered view directions less its diffuse part."""
+    out = wp.vec3(0.0)
+    ldot = wp.dot(bd.pnorm, ldir)
+    if ldot >= -FTINY and ldot <= FTINY:
+        return out
+    if ldot > 0.0:
+        out = bd.rdiff * (ldot * omega / PI)
+    else:
+        out = bd.tdiff * (-ldot * omega / PI)
+    if bd.ok == 0:
+        return out
+    vsrc = to_local(bd, ldir)
+    sc = side_comps(t, bd.f, int(bd.vray[2] > 0.0))
+    lamb = t.file_lamb[bd.f]
+    case = int(vsrc[2] > 0.0) * 2 + int(bd.vray[2] > 0.0)
+    c = sc[1]
+    lv = lamb[2]
+    if case == 3 or case == 0:
+        c = sc[0]
+        lv = lamb[0]
+        if case == 0:
+            lv = lamb[1]
+    elif case == 2:
+        lv = lamb[3]
+    if c < 0:
+        return out                              # all diffuse
+    diffy = float(0.0)
+    if lv > FTINY:
+        diffy = lv / PI
+    ss = bd.ss
+    rng = wp.rand_init(seed, 7919)
+    tomega = bsdf_size(t, bd.f, bd.vray, vsrc, 1)[0]
+    tsr = wp.sqrt(tomega)
+    nsamp = int(1)
+    if tsr > 0.0:
+        nsamp = wp.max(1, int(4.0 * ss * bd.rweight + 0.5))
+    acc = float(0.0)
+    scnt = int(0)
+    for _ in range(nsamp):
+        vjit = bsdf_jitter(bd, tsr, ss, wp.randf(rng), wp.randf(rng))
+        v = bsdf_eval(t, bd.f, vjit, vsrc)
+        if v - diffy <= FTINY:
+            scnt = scnt + 1
+            continue
+        if bsdf_size(t, bd.f, vjit, vsrc, 1)[0] < 0.12 * tomega:
+            continue                            # not safe to include
+        acc = acc + v
+        scnt = scnt + 1
+    if scnt == 0:
+        return out
+    spec = wp.max(0.0, acc / float(scnt) - diffy)
+    sv = wp.vec3(spec)
+    if ldot < 0.0:
+        sv = wp.cw_mul(sv, bd.pcol) * (-ldot * omega)
+    else:
+        sv = sv * (ldot * omega)
+    return out + sv

@@ -1,0 +1,142 @@
+"""BSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on Warp's CPU
+device.
+
+A room whose west wall is a BSDF window (a file real wrapBSDF makes here from matrices: a transmission with a
+peak along the view and a floor, front and back reflections with floors of their own, so that every component has
+a Lambertian part), with a sky and a sun outside and a lamp inside, and on the floor a panel of radiance-test's
+sawtooth.xml (genBSDF's front reflection only) with added diffuse reflectance.  Per pixel with -st 1 -ss 0 (the
+matrices' specular parts below the threshold, folded into the diffuse; no jitter: deterministic), from inside,
+from outside and toward the panel, and with -bv-; by mean with the default sampling (-st .15 -ss 1: one
+sampled reflected and transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1; and the
+errors."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import radcompare
+from radiance_tools import BIN, SCENES, env, rpict_and_ours, run
+from radparse.bsdf import KLEMS
+from rpict_gpu.cli import run as rpict_gpu
+
+ROOM = """
+void plastic white 0 0 5 .6 .6 .6 0 0
+void plastic floor 0 0 5 .3 .25 .2 0 0
+floor polygon f 0 0 12  0 0 0  0 4 0  4 4 0  4 0 0
+white polygon c 0 0 12  0 0 3  4 0 3  4 4 3  0 4 3
+white polygon w1 0 0 12  0 0 0  4 0 0  4 0 3  0 0 3
+white polygon w2 0 0 12  0 4 0  0 4 3  4 4 3  4 4 0
+white polygon w3 0 0 12  4 0 0  4 4 0  4 4 3  4 0 3
+void BSDF win
+6 0 window.xml 0 0 1 .
+0
+0
+win polygon window 0 0 12  0 0 0  0 0 3  0 4 3  0 4 0
+void BSDF saw
+6 0 sawtooth.xml -1 0 0 .
+0
+3 .05 .05 .05
+saw polygon panel 0 0 12  2 .5 .01  3.5 .5 .01  3.5 2 .01  2 2 .01
+void light lamp 0 0 3 40 40 40
+lamp sphere bulb 0 0 4 3 1.2 2.5 .15
+void glow skyglow 0 0 4 2 2.5 3 0
+skyglow source sky 0 0 4 -1 0 .3 180
+void light sunl 0 0 3 1e5 1e5 1e5
+sunl source sun 0 0 4 -0.8 -0.3 0.5 0.53
+"""
+INSIDE = ["-vp", "3.5", "2", "1.6", "-vd", "-1", "0", "0", "-vu", "0", "0", "1", "-vh", "60", "-vv", "50"]
+OUTSIDE = ["-vp", "-3", "2", "1.6", "-vd", "1", "0", "-.1", "-vu", "0", "0", "1", "-vh", "60", "-vv", "50"]
+PANEL = ["-vp", "1", "3.5", "2", "-vd", "1", "-1", "-1", "-vu", "0", "0", "1", "-vh", "60", "-vv", "60"]
+COMMON = ["-ps", "1", "-pj", "0", "-x", "48", "-y", "48"]
+FLAT = ["-st", "1", "-ss", "0"]
+
+
+def _window(d) -> None:
+    """window.xml: Klems Full matrices through real wrapBSDF (rows: outgoing patches)."""
+    b = KLEMS["lbnl/klems full"]
+    n, ohm = b.nangles, b.ohm()
+    rng = np.random.default_rng(7)
+    mats = {"tf": 0.06 + 0.15 * np.eye(n) / ohm[None, :] + rng.uniform(0, 0.02, (n, n)),
+            "rf": 0.1 + rng.uniform(0, 0.2, (n, n)), "rb": 0.05 + rng.uniform(0, 0.1, (n, n))}
+    for k, m in mats.items():
+        np.savetxt(d / f"{k}.txt", m, fmt="%.6g")
+    (d / "window.xml").write_bytes(run(["wrapBSDF", "-a", "kf", "-tf", "tf.txt", "-rf", "rf.txt", "-rb", "rb.txt"],
+                                       cwd=d))
+
+
+@pytest.fixture(scope="module")
+def room(tmp_path_factory):
+    d = tmp_path_factory.mktemp("bsdf")
+    _window(d)
+    shutil.copy(SCENES / "radiance-test" / "sawtooth.xml", d / "sawtooth.xml")
+    (d / "room.rad").write_text(ROOM)
+    (d / "room.oct").write_bytes(run(["oconv", "room.rad"], cwd=d))
+    return d
+
+
+@pytest.mark.parametrize("view,extra", [(INSIDE, FLAT), (OUTSIDE, FLAT), (PANEL, FLAT), (INSIDE, ["-bv-"])],
+                         ids=["inside", "outside", "panel", "backfaces-invisible"])
+def test_bsdf_matches_rpict(room, view, extra):
+    """Per pixel: radcompare's relative error RMS at most 0.01, at most 2 of the 2304 pixels beyond 0.1
+    (measured at 64 x 64: RMS 0.0002 or less, none beyond)."""
+    ours, theirs = rpict_and_ours(COMMON + view + ["-ab", "0", *extra], "room.oct", room)
+    assert radcompare.mean_radiance(theirs).max() > 0.01
+    radcompare.assert_matches(ours, theirs, mean_tol=0.01, per_pixel=False)
+    e = radcompare.errors(ours, theirs)
+    assert float(np.sqrt(np.mean(e * e))) <= 0.01
+    assert int((e > 0.1).sum()) <= 2
+
+
+@pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL], ids=["inside", "outside", "panel"])
+def test_bsdf_sampled_matches_rpict(room, view):
+    """The default -st and -ss: sampled specular rays and jittered source evaluations; the mean within 2% (the
+    noise of a 48 x 48 picture; measured at 64 x 64: 0.1%, 0.4%, 0.7%)."""
+    ours, theirs = rpict_and_ours(COMMON + view + ["-ab", "0"], "room.oct", room)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
+
+
+def test_bsdf_ambient_matches_rpict(room):
+    """-ab 1 (no cache): ambient from both sides of the window, about its perturbed normal; the mean within 3%
+    (measured at 48 x 48 with -ad 256: 0.15%)."""
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", *PANEL, "-ab", "1", "-aa", "0", "-ad", "128"]
+    radcompare.assert_matches(*rpict_and_ours(args, "room.oct", room), mean_tol=0.03, per_pixel=False)
+
+
+def test_bsdf_illegal_orientation(room, capsys):
+    """An up vector along the normal: rpict's warning (once here; rpict repeats it at every ray), and black."""
+    text = ROOM.replace("6 0 sawtooth.xml -1 0 0 .", "6 0 sawtooth.xml 0 0 1 .")
+    (room / "bad.rad").write_text(text)
+    (room / "bad.oct").write_bytes(run(["oconv", "bad.rad"], cwd=room))
+    args = COMMON + PANEL + ["-ab", "0"] + FLAT
+    theirs = subprocess.run([str(BIN / "rpict"), *args, "bad.oct"], cwd=room, env=env(), capture_output=True)
+    warning = {line for line in theirs.stderr.decode().splitlines() if "warning" in line}
+    assert len(warning) == 1, warning
+    ours, theirs = rpict_and_ours(args, "bad.oct", room)
+    assert capsys.readouterr().err.count(warning.pop().replace("rpict:", "rpict-gpu:")) == 1
+    e = radcompare.errors(ours, theirs)
+    assert float(np.sqrt(np.mean(e * e))) <= 0.01
+
+
+@pytest.mark.parametrize("replace,message", [("sawtooth.xml -1", "missing.xml -1"), ("sawtooth.xml -1", "tt.xml -1")],
+                         ids=["missing", "tensor-tree"])
+def test_bsdf_bad_file(room, capsys, replace, message):
+    """A BSDF file not found, or one of tensor-tree data: one line, fatal, nothing on stdout."""
+    (room / "tt.xml").write_text("<WindowElement><Optical><Layer><DataDefinition><IncidentDataStructure>TensorTree3"
+                                 "</IncidentDataStructure></DataDefinition></Layer></Optical></WindowElement>")
+    (room / "b2.rad").write_text(ROOM.replace(*((replace, message))))
+    (room / "b2.oct").write_bytes(run(["oconv", "b2.rad"], cwd=room))
+    import os
+    here = os.getcwd()
+    os.chdir(room)
+    try:
+        rc = rpict_gpu([*COMMON, *PANEL, "-o", "never.hdr", "b2.oct"])
+    finally:
+        os.chdir(here)
+    err = capsys.readouterr().err
+    assert rc != 0 and not (room / "never.hdr").exists()
+    lines = [ln for ln in err.splitlines() if "fatal" in ln]
+    assert len(lines) == 1 and ("cannot find" in lines[0] or "tensor-tree" in lines[0]), err
