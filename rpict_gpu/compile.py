@@ -37,7 +37,7 @@ FTINY = 1e-6
 # material kinds the kernel knows (MAT_*)
 MAT_VOID, MAT_PLASTIC, MAT_METAL, MAT_LIGHT, MAT_GLOW, MAT_SPOT, MAT_ILLUM, MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, \
     MAT_MIRROR, MAT_INTERFACE, MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2, MAT_BRTDF, MAT_CLIP, MAT_MIX, MAT_ASHIK2, \
-    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST, MAT_WGMDF, MAT_PRISM1, MAT_PRISM2, MAT_BSDF = range(27)
+    MAT_PFUNC, MAT_MFUNC, MAT_TFUNC, MAT_MIST, MAT_WGMDF, MAT_PRISM1, MAT_PRISM2, MAT_BSDF, MAT_ABSDF = range(28)
 BRDF_FUNCS = (MAT_PFUNC, MAT_MFUNC, MAT_TFUNC)     # m_brdf2's types (their data forms the same kinds)
 ANISOTROPIC = (MAT_PLASTIC2, MAT_METAL2, MAT_TRANS2)
 ORIENTED = (*ANISOTROPIC, MAT_ASHIK2)       # the types with an orientation vector (ux uy uz funcfile)
@@ -49,7 +49,8 @@ _KIND = {"plastic": MAT_PLASTIC, "metal": MAT_METAL, "light": MAT_LIGHT, "glow":
          "antimatter": MAT_CLIP, "mixture": MAT_MIX, "ashik2": MAT_ASHIK2,
          "plasfunc": MAT_PFUNC, "metfunc": MAT_MFUNC, "transfunc": MAT_TFUNC,
          "plasdata": MAT_PFUNC, "metdata": MAT_MFUNC, "transdata": MAT_TFUNC, "mist": MAT_MIST,
-         "WGMDfunc": MAT_WGMDF, "prism1": MAT_PRISM1, "prism2": MAT_PRISM2, "BSDF": MAT_BSDF}
+         "WGMDfunc": MAT_WGMDF, "prism1": MAT_PRISM1, "prism2": MAT_PRISM2, "BSDF": MAT_BSDF, "aBSDF": MAT_ABSDF}
+BSDFS = (MAT_BSDF, MAT_ABSDF)               # m_bsdf's types (materials/bsdf.py)
 PRISMS = (MAT_PRISM1, MAT_PRISM2)            # m_direct's light-redirecting types (materials/prism.py)
 RELAYS = (MAT_MIRROR, *PRISMS)              # the types that relay light sources (virtuals.py)
 MAXCLIP = 23                 # materials antimatter may clip, in all (their bits must be exact in a float)
@@ -61,11 +62,12 @@ _NARGS = {"plastic": (5,), "metal": (5,), "light": (3,), "glow": (4,), "spotligh
           "plastic2": (6,), "metal2": (6,), "trans2": (8,), "BRTDfunc": None,     # None: checked by its type
           "antimatter": (0,), "ashik2": (8,), **{t: None for t in ("plasfunc", "metfunc", "transfunc",
                                                                   "plasdata", "metdata", "transdata")},
-          "mist": (0, 1, 2, 3, 4, 5, 6, 7), "WGMDfunc": None, "prism1": None, "prism2": None, "BSDF": None}
+          "mist": (0, 1, 2, 3, 4, 5, 6, 7), "WGMDfunc": None, "prism1": None, "prism2": None, "BSDF": None,
+          "aBSDF": None}
 # at most: illum's and mirror's alternate material; the anisotropic types' ux uy uz funcfile [transform]
 _NSARGS = {"illum": 1, "mirror": 1, "plastic2": 10 ** 6, "metal2": 10 ** 6, "trans2": 10 ** 6,
            "BRTDfunc": 10 ** 6, "antimatter": 10 ** 6, "ashik2": 10 ** 6, "mist": 10 ** 6, "WGMDfunc": 10 ** 6,
-           "prism1": 10 ** 6, "prism2": 10 ** 6, "BSDF": 10 ** 6}
+           "prism1": 10 ** 6, "prism2": 10 ** 6, "BSDF": 10 ** 6, "aBSDF": 10 ** 6}
 _HASDATA = ("plasdata", "metdata", "transdata")
 
 # source kinds: SFLAT (polygons, rings), spheres, distant sources, SCYL cylinders
@@ -165,18 +167,18 @@ class MaterialTable:
                         self._brdf2(scene, src_obj, reals, name)
                     if _KIND[name] in PRISMS:
                         funcrow = self._prism_rows(scene, src_obj, _KIND[name])
-                    if _KIND[name] == MAT_BSDF:
-                        funcrow = self._bsdf_rows(scene, src_obj, reals)
+                    if _KIND[name] in BSDFS:
+                        funcrow = self._bsdf_rows(scene, src_obj, reals, _KIND[name] == MAT_BSDF)
                     self.rows.append((_KIND[name], reals.copy(), src_obj))
                     self.chains.append(chain)
                     self.modnames.append(scene.names[start])
                     self.described.append(scene.describe(src_obj))
                     idx = len(self.rows) - 1
                     self._cache[key] = idx
-                    if _KIND[name] in ORIENTED or _KIND[name] in (MAT_BRTDF, MAT_WGMDF, MAT_BSDF, *PRISMS):
+                    if _KIND[name] in ORIENTED or _KIND[name] in (MAT_BRTDF, MAT_WGMDF, *BSDFS, *PRISMS):
                         self.funcrow[idx] = funcrow
-                    if _KIND[name] == MAT_BSDF:
-                        self.bsdf_of[idx] = self._bsdf_file(scene, src_obj)
+                    if _KIND[name] in BSDFS:
+                        self.bsdf_of[idx] = self._bsdf_file(scene, src_obj, int(_KIND[name] == MAT_BSDF))
                     if _KIND[name] == MAT_WGMDF:
                         main = int(omod[src_obj]) if alias_mod is None else alias_mod
                         self.wgmd[idx] = self._wgmd_chains(scene, src_obj, reals, pre, main, idx)
@@ -328,31 +330,31 @@ class MaterialTable:
         assert rows == list(range(rows[0], rows[0] + len(rows)))
         return rows[0]
 
-    def _bsdf_rows(self, scene: Scene, m: int, reals) -> int:
-        """BSDF's argument checks (m_bsdf.c: 6+ string arguments, 0, 3, 6 or 9 reals) and its expressions' rows
-        (getfunc(m, 5, 0x1d, 1)): the thickness, then the up vector ux uy uz; the first returned.  A thickness
-        that is not the constant 0 (a proxy) is warned of: treated as 0 here."""
-        from .patterns.table import BSDF_THICKNESS, BSDF_UP
+    def _bsdf_rows(self, scene: Scene, m: int, reals, hasthick: bool) -> int:
+        """BSDF's and aBSDF's argument checks (m_bsdf.c: 6+ or 5+ string arguments, 0, 3, 6 or 9 reals) and the
+        row of their up vector's expressions.  BSDF's thickness (its first argument) other than 0 (a proxy) is
+        warned of: rendered thin here."""
+        from .patterns.table import ABSDF_UP, BSDF_UP
         sargs = [str(a) for a in scene.sargs[m]]
-        if len(sargs) < 6 or len(reals) > 9 or len(reals) % 3:
+        if len(sargs) < 5 + hasthick or len(reals) > 9 or len(reals) % 3:
             raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
-        try:
-            thin = abs(float(sargs[0])) <= FTINY
-        except ValueError:
-            thin = False
-        if not thin:
-            self.notes.add(f"{scene.describe(m)}: a BSDF's thickness (proxy geometry) is not supported: "
-                           "rendered as thin")
-        first = self.patterns.row(scene, m, BSDF_THICKNESS)
-        assert self.patterns.row(scene, m, BSDF_UP) == first + 1
-        return first
+        if hasthick:
+            try:
+                thin = abs(float(sargs[0])) <= FTINY
+            except ValueError:
+                thin = False
+            if not thin:
+                self.notes.add(f"{scene.describe(m)}: a BSDF's thickness (proxy geometry) is not supported: "
+                               "rendered as thin")
+        return self.patterns.row(scene, m, BSDF_UP if hasthick else ABSDF_UP)
 
-    def _bsdf_file(self, scene: Scene, m: int) -> int:
-        """The index in bsdf_files of the BSDF's XML file (loadBSDF: found on RAYPATH, read once)."""
+    def _bsdf_file(self, scene: Scene, m: int, k: int) -> int:
+        """The index in bsdf_files of the XML file string argument k names (loadBSDF: found on RAYPATH, read
+        once)."""
         from radparse.bsdf import read_bsdf
         from radparse.instance import getpath, getrlibpath
         import os
-        name = str(scene.sargs[m][1])
+        name = str(scene.sargs[m][k])
         path = getpath(name, getrlibpath(), os.R_OK, cwd=self.patterns.cwd)
         if path is None:
             raise RadError(f'{scene.describe(m)}: cannot find BSDF file "{name}"', scene.where(m))
@@ -674,8 +676,8 @@ class SceneGPU:
                                                # diffuse reflectance, mat_color the front's)
     mat_wgmd: wp.array(dtype=wp.vec3i)         # WGMDfunc: the rows whose chains are its rs_mod's, ts_mod's and
                                                # td_mod's (mat_funcrow: its rs expressions, then ts's, ux uy uz)
-    mat_bsdf: wp.array(dtype=wp.int32)         # BSDF: its file in bsdf (-1 other rows); mat_color, mat_color2 and
-                                               # mat_color3 its added diffuse parts, mat_funcrow its thickness row
+    mat_bsdf: wp.array(dtype=wp.int32)         # BSDF, aBSDF: its file in bsdf (-1 other rows); mat_color, mat_color2
+                                               # and mat_color3 its added diffuse parts, mat_funcrow its up vector
     bsdf: BsdfTables                           # the BSDF files (materials/bsdf.py)
     mat_warned: wp.array(dtype=wp.int32)       # written by the kernels (1): a row's material met a case rpict
                                                # warns of (an orientation along the normal), read after the
@@ -1029,7 +1031,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         features |= {"patterns", f"pattern_module:{key}"}
         # where the patterns are needed, so that only those call sites are compiled
         chained = np.array([bool(c) for c in table.chains] + [False], bool)     # index -1: void
-        own_funcs = np.array([k in ORIENTED or k in (MAT_BRTDF, MAT_WGMDF, MAT_BSDF, *PRISMS) or k in BRDF_FUNCS
+        own_funcs = np.array([k in ORIENTED or k in (MAT_BRTDF, MAT_WGMDF, *BSDFS, *PRISMS) or k in BRDF_FUNCS
                               for k, _, _ in table_rows] + [False], bool)
         for row, aux in table.wgmd.items():     # WGMDfunc's components' chains count as its own
             chained[row] |= chained[list(aux)].any()
@@ -1053,7 +1055,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             features.add("pattern_distant")
         if uses(srcs.mat):
             features.add("pattern_sources")
-        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE, MAT_BRTDF, MAT_WGMDF)
+        if any(c and k in (MAT_GLASS, MAT_TRANS, MAT_DIELECTRIC, MAT_INTERFACE, MAT_BRTDF, MAT_WGMDF, MAT_ABSDF)
                for (k, _, _), c in zip(table_rows, table.chains)):
             features.add("pattern_transmit")      # what shadow rays keep through them
         textured = {k for i, (k, _, _) in enumerate(table_rows) if any(patterns.rows[r]["texture"]
@@ -1164,7 +1166,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if k in PRISMS:                         # m_direct: its expressions' rows, nothing else
             funcrow[i] = table.funcrow[i]
             continue
-        if k == MAT_BSDF:                       # m_bsdf: the added diffuse reflectances (front, back), transmittance
+        if k in BSDFS:                          # m_bsdf: the added diffuse reflectances (front, back), transmittance
             r9 = np.zeros(9)
             r9[:len(reals)] = reals
             color[i], color2[i], color3[i] = r9[:3], r9[3:6], r9[6:9]

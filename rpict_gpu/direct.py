@@ -22,7 +22,7 @@ from __future__ import annotations
 import warp as wp
 
 from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
-                      MAT_MIX, MAT_BSDF, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
+                      MAT_MIX, MAT_ABSDF, MAT_BSDF, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
                       SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
@@ -30,7 +30,7 @@ from .materials.aniso import diraniso
 from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
-from .materials.bsdf import BsdfDat, dir_bsdf
+from .materials.bsdf import BsdfDat, bsdf_setup, compute_through, dir_bsdf
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .materials.wgmdf import WgmdDat, dirwgmdf
 from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
@@ -107,7 +107,8 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
-                  mix_coefficient=None, raytexture=None, has_mist: bool = False, wgmd_shadow=None):
+                  mix_coefficient=None, raytexture=None, has_mist: bool = False, wgmd_shadow=None,
+                  absdf_orientation=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
@@ -116,7 +117,10 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
     has a texture, whose perturbed normal sets its coefficients as m_glass's pdot (the shadow ray goes on
     unbent); ``mix_coefficient``: where the scene has mixtures of materials, whose sides' transmissions are
     mixed; ``has_mist``: mist volumes, whose boundaries pass shadow rays (shadow_path changes their medium);
-    ``wgmd_shadow`` (materials.wgmdf make_wgmd_hit): where the scene has WGMDfunc, what shadow rays keep."""
+    ``wgmd_shadow`` (materials.wgmdf make_wgmd_hit): where the scene has WGMDfunc, what shadow rays keep;
+    ``absdf_orientation`` (patterns.apply make_orientation_func): where the scene has aBSDF, whose up vector sets
+    the frame its "through" component (what shadow rays keep) is found in (materials/bsdf.py)."""
+    has_absdf = absdf_orientation is not None
     has_brdf = brtd_value is not None
     has_textures = raytexture is not None
     has_mixmat = mix_coefficient is not None
@@ -149,6 +153,9 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
         if wp.static(has_glass):
             if kind == MAT_GLASS:
                 shades = 1
+        if wp.static(has_absdf):
+            if kind == MAT_ABSDF:
+                shades = 1
         if shades == 0:
             if kind == MAT_BSDF and bv == 0 and wp.dot(d, h.normal) > 0.0:
                 return wp.vec4(1.0, 1.0, 1.0, 1.0)   # m_bsdf: a back face under -bv- is passed (raytrans)
@@ -166,6 +173,16 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             pert = tx.pert
         elif wp.static(has_patterns):
             pcol = material_pattern(scene, m, h.inst, d, h.normal, o + d * h.t, h.t, rod)
+        if wp.static(has_absdf):
+            if kind == MAT_ABSDF:
+                # m_bsdf for a shadow ray at an aBSDF: its through component, straight on (none: blocked)
+                up = absdf_orientation(scene, scene.mat_funcrow[m], h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t,
+                                       h.t, rod)
+                nf = h.normal
+                bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], wp.vec3(0.0), wp.vec3(0.0), wp.vec3(0.0), pcol,
+                                int(rod > 0.0), nf, up, d, 1.0, 1.0)
+                bd = compute_through(scene.bsdf, bd)
+                return wp.vec4(bd.cthru[0], bd.cthru[1], bd.cthru[2], float(wp.max(bd.cthru) > 0.0))
         if kind == MAT_TRANS:
             t = trans_shadow(wp.cw_mul(scene.mat_color[m], pcol), scene.mat_spec[m], scene.mat_rough[m],
                              scene.mat_trans[m], scene.mat_tspec[m], wp.abs(rod))
@@ -240,7 +257,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
                 raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None,
-                has_bsdf: bool = False):
+                has_bsdf: bool = False, absdf_orientation=None):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -255,7 +272,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter);
     ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's);
     ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism
-    (materials/prism.py), which redirects its shadow rays; ``has_bsdf``: BSDF materials (dir_bsdf).  Returns
+    (materials/prism.py), which redirects its shadow rays; ``has_bsdf``: BSDF materials (dir_bsdf);
+    ``absdf_orientation``: where the scene has aBSDF, which passes shadow rays (make_transmit).  Returns
     (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
@@ -263,7 +281,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     has_wgmd = wgmd_shadow is not None
     has_prism = redirect is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient, raytexture, has_mist, wgmd_shadow)
+                             mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

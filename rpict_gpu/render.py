@@ -38,7 +38,7 @@ from .ambient.multambient import cached_ambient
 from .camera import ViewGPU, jitteraperture, viewray
 from .compile import (MAT_DIELECTRIC, MAT_GLASS, MAT_GLOW, MAT_ILLUM, MAT_INTERFACE, MAT_LIGHT, MAT_METAL,
                       MAT_ASHIK2, MAT_BRTDF, MAT_CLIP, MAT_METAL2, MAT_MIX, MAT_MIRROR, MAT_PLASTIC2, MAT_SPOT, MAT_TRANS, MAT_TRANS2, NO_ALT,
-                      MAT_BSDF, MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_PRISM1, MAT_PRISM2, MAT_TFUNC, MAT_WGMDF,
+                      MAT_ABSDF, MAT_BSDF, MAT_MFUNC, MAT_MIST, MAT_PFUNC, MAT_PRISM1, MAT_PRISM2, MAT_TFUNC, MAT_WGMDF,
                       SceneGPU)
 from .direct import make_direct
 from .materials.dielectric import dielectric_split, dielectric_split_textured, media, reabsorb
@@ -46,7 +46,7 @@ from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
-from .materials.bsdf import BsdfDat, bsdf_sample, bsdf_setup
+from .materials.bsdf import BsdfDat, bsdf_sample, bsdf_setup, compute_through
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
@@ -109,7 +109,8 @@ def make_source_ray_kernel(features: frozenset):
                                  "smooth_normals" in features,
                                  make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
                                  texture if "glass_textures" in features else None, "mist" in features,
-                                 wgmd_shadow)
+                                 wgmd_shadow, make_orientation_func(*_pattern_flags(features))
+                                 if "aBSDF" in features else None)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features,
@@ -139,7 +140,8 @@ def make_kernel(features: frozenset) -> list:
     has_brdf2 = bool(features & {"plasfunc", "metfunc", "transfunc"})     # m_brdf2 (their data forms too)
     has_dirfunc = "dirfunc" in features                # directional functions of the source (m_brdf.c dirbrdf)
     has_wgmd = "WGMDfunc" in features                  # m_wgmdf (materials/wgmdf.py)
-    has_bsdf = "BSDF" in features                      # m_bsdf (materials/bsdf.py)
+    has_bsdf = "BSDF" in features or "aBSDF" in features    # m_bsdf (materials/bsdf.py)
+    has_absdf = "aBSDF" in features
     has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd \
         or has_bsdf
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
@@ -182,7 +184,8 @@ def make_kernel(features: frozenset) -> list:
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
                          dir_function if has_dirfunc else None, has_mist, wgmd_shadow,
-                         redirect if has_prism and "virtual_sources" in features else None, has_bsdf)
+                         redirect if has_prism and "virtual_sources" in features else None, has_bsdf,
+                         orientation if has_absdf else None)
 
     @wp.func
     def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
@@ -452,7 +455,8 @@ def make_kernel(features: frozenset) -> list:
                         kind = scene.mat_kind[m]
             if irrad_hit != 0 and (kind == MAT_GLASS or kind == MAT_TRANS or kind == MAT_TRANS2
                                    or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE or kind == MAT_MIST
-                                   or ((kind == MAT_BRTDF or kind == MAT_WGMDF) and scene.mat_trans[m] > 0.0)):
+                                   or ((kind == MAT_BRTDF or kind == MAT_WGMDF) and scene.mat_trans[m] > 0.0)
+                                   or kind == MAT_ABSDF):
                 passes = 1                              # -i: raytirrad passes transparent materials (istransp)
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
                 if rod < 0.0 or kind == MAT_GLASS:
@@ -699,7 +703,7 @@ def make_kernel(features: frozenset) -> list:
                 is_wgmd = int(kind == MAT_WGMDF)
             is_bsdf = int(0)
             if wp.static(has_bsdf):
-                is_bsdf = int(kind == MAT_BSDF)
+                is_bsdf = int(kind == MAT_BSDF or kind == MAT_ABSDF)
             spec = scene.mat_spec[m]
             rough = scene.mat_rough[m]
             if opts.irrad != 0 and rlvl == 0:
@@ -814,7 +818,7 @@ def make_kernel(features: frozenset) -> list:
                     if flipped != 0:
                         hrod = -rod
                         n_front = -snorm
-                    up = orientation(scene, scene.mat_funcrow[m] + 1, h.inst, uv, d, h.normal, p_hit, tacc + h.t,
+                    up = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, p_hit, tacc + h.t,
                                      hrod)
                     bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], scene.mat_color[m], scene.mat_color2[m],
                                     scene.mat_color3[m], pcol, 1 - flipped, n_front, up, d, rweight, opts.ss)
@@ -822,11 +826,24 @@ def make_kernel(features: frozenset) -> list:
                         scene.mat_warned[m] = 1         # "Illegal orientation vector": black
                         end_path = 1
                         continue
+                    thru = float(0.0)
+                    if wp.static(has_absdf):
+                        if kind == MAT_ABSDF:
+                            # aBSDF: its "through" component; a ray of no specular or ambient ancestry (black_src)
+                            # goes on straight through with it (TRANS), and the sampled transmission leaves it out
+                            bd = compute_through(scene.bsdf, bd)
+                            if black_src == 0 and wp.max(bd.cthru) > FTINY:
+                                o = rayorigin(bd.cthru, w_spawn, rlvl, opts, rand_at(opts, 59, step, tid))
+                                if o.ok != 0 and sp < STACK:
+                                    st[sp] = new_row(p_hit - pn * off, d, wp.cw_mul(coef, bd.cthru) * o.scale, cext,
+                                                     mstate, o.w, rlvl, black_src, adepth, clip, inside, 0)
+                                    sp = sp + 1
+                                    thru = 0.265 * bd.cthru[0] + 0.670 * bd.cthru[1] + 0.065 * bd.cthru[2]
                     rng_b = wp.rand_init(opts.seed + 1613 * step + 11, tid)
                     unsamp_r = float(0.0)
                     unsamp_t = float(0.0)
                     for k in range(2):                  # reflection, then transmission (one call site)
-                        bsv = bsdf_sample(scene.bsdf, bd, k, opts.st, rng_b)
+                        bsv = bsdf_sample(scene.bsdf, bd, k, opts.st, thru * float(k), rng_b)
                         if k == 0:
                             bs_r = bsv
                         else:

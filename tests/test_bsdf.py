@@ -1,14 +1,15 @@
-"""BSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on Warp's CPU
-device.
+"""BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on
+Warp's CPU device.
 
-A room whose west wall is a BSDF window (a file real wrapBSDF makes here from matrices: a transmission with a
-peak along the view and a floor, front and back reflections with floors of their own, so that every component has
-a Lambertian part), with a sky and a sun outside and a lamp inside, and on the floor a panel of radiance-test's
-sawtooth.xml (genBSDF's front reflection only) with added diffuse reflectance.  Per pixel with -st 1 -ss 0 (the
-matrices' specular parts below the threshold, folded into the diffuse; no jitter: deterministic), from inside,
-from outside and toward the panel, and with -bv-; by mean with the default sampling (-st .15 -ss 1: one
-sampled reflected and transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1; and the
-errors."""
+A room whose west wall is a window, half BSDF and half aBSDF, of one file real wrapBSDF makes here from matrices (a
+transmission with a peak along the view and a floor, front and back reflections with floors of their own, so that
+every component has a Lambertian part), with a sky and a sun outside and a lamp inside; on the floor a panel of
+radiance-test's sawtooth.xml (genBSDF's front reflection only) with added diffuse reflectance, and a small one
+whose up vector lies along its normal.  The aBSDF's "through" component passes the sun's shadow rays onto the
+floor and view rays straight through.  Per pixel with -st 1 -ss 0 (the matrices' specular parts below the
+threshold, folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the floor and
+the panels, with -bv- and with -i; by mean with the default sampling (-st .15 -ss 1: one sampled reflected and
+transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1; and the errors."""
 
 from __future__ import annotations
 
@@ -35,12 +36,22 @@ void BSDF win
 6 0 window.xml 0 0 1 .
 0
 0
-win polygon window 0 0 12  0 0 0  0 0 3  0 4 3  0 4 0
+win polygon window 0 0 12  0 0 0  0 0 3  0 2 3  0 2 0
+void aBSDF awin
+5 window.xml 0 0 1 .
+0
+0
+awin polygon awindow 0 0 12  0 2 0  0 2 3  0 4 3  0 4 0
 void BSDF saw
 6 0 sawtooth.xml -1 0 0 .
 0
 3 .05 .05 .05
 saw polygon panel 0 0 12  2 .5 .01  3.5 .5 .01  3.5 2 .01  2 2 .01
+void BSDF sawbad
+6 0 sawtooth.xml 0 0 1 .
+0
+0
+sawbad polygon badpanel 0 0 12  3.5 3.5 .01  3.9 3.5 .01  3.9 3.9 .01  3.5 3.9 .01
 void light lamp 0 0 3 40 40 40
 lamp sphere bulb 0 0 4 3 1.2 2.5 .15
 void glow skyglow 0 0 4 2 2.5 3 0
@@ -78,8 +89,12 @@ def room(tmp_path_factory):
     return d
 
 
-@pytest.mark.parametrize("view,extra", [(INSIDE, FLAT), (OUTSIDE, FLAT), (PANEL, FLAT), (INSIDE, ["-bv-"])],
-                         ids=["inside", "outside", "panel", "backfaces-invisible"])
+FLOOR = ["-vp", "3.5", "2", "1.6", "-vd", "-1", ".3", "-.6", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
+
+
+@pytest.mark.parametrize("view,extra", [(INSIDE, FLAT), (OUTSIDE, FLAT), (PANEL, FLAT), (FLOOR, FLAT),
+                                        (INSIDE, ["-bv-"]), (INSIDE, ["-i"])],
+                         ids=["inside", "outside", "panel", "floor", "backfaces-invisible", "irradiance"])
 def test_bsdf_matches_rpict(room, view, extra):
     """Per pixel: radcompare's relative error RMS at most 0.01, at most 2 of the 2304 pixels beyond 0.1
     (measured at 64 x 64: RMS 0.0002 or less, none beyond)."""
@@ -91,10 +106,10 @@ def test_bsdf_matches_rpict(room, view, extra):
     assert int((e > 0.1).sum()) <= 2
 
 
-@pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL], ids=["inside", "outside", "panel"])
+@pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL, FLOOR], ids=["inside", "outside", "panel", "floor"])
 def test_bsdf_sampled_matches_rpict(room, view):
     """The default -st and -ss: sampled specular rays and jittered source evaluations; the mean within 2% (the
-    noise of a 48 x 48 picture; measured at 64 x 64: 0.1%, 0.4%, 0.7%)."""
+    noise of a 48 x 48 picture; measured at 64 x 64: 0.1% to 0.7%)."""
     ours, theirs = rpict_and_ours(COMMON + view + ["-ab", "0"], "room.oct", room)
     radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
 
@@ -107,15 +122,14 @@ def test_bsdf_ambient_matches_rpict(room):
 
 
 def test_bsdf_illegal_orientation(room, capsys):
-    """An up vector along the normal: rpict's warning (once here; rpict repeats it at every ray), and black."""
-    text = ROOM.replace("6 0 sawtooth.xml -1 0 0 .", "6 0 sawtooth.xml 0 0 1 .")
-    (room / "bad.rad").write_text(text)
-    (room / "bad.oct").write_bytes(run(["oconv", "bad.rad"], cwd=room))
-    args = COMMON + PANEL + ["-ab", "0"] + FLAT
-    theirs = subprocess.run([str(BIN / "rpict"), *args, "bad.oct"], cwd=room, env=env(), capture_output=True)
+    """The small panel's up vector along its normal: rpict's warning (once here; rpict repeats it at every ray
+    that hits it), and black there (the picture per pixel as above)."""
+    view = ["-vp", "2", "2", "1.6", "-vd", "1", "1", "-1", "-vu", "0", "0", "1", "-vh", "40", "-vv", "40"]
+    args = COMMON + view + ["-ab", "0"] + FLAT
+    theirs = subprocess.run([str(BIN / "rpict"), *args, "room.oct"], cwd=room, env=env(), capture_output=True)
     warning = {line for line in theirs.stderr.decode().splitlines() if "warning" in line}
-    assert len(warning) == 1, warning
-    ours, theirs = rpict_and_ours(args, "bad.oct", room)
+    assert len(warning) == 1 and "sawbad" in warning.copy().pop(), warning
+    ours, theirs = rpict_and_ours(args, "room.oct", room)
     assert capsys.readouterr().err.count(warning.pop().replace("rpict:", "rpict-gpu:")) == 1
     e = radcompare.errors(ours, theirs)
     assert float(np.sqrt(np.mean(e * e))) <= 0.01

@@ -3,7 +3,7 @@
 radiance-test's prism1.rif and prism2.rif room (its diorama walls, the opening in the end wall, the front cap, and
 prism.cal's prismatic glazing in the opening), with a plain glow sky standing in for the photographed sunset (whose
 picture radiance-test does not carry) and its sun: the opening's lower half holds prism1.rad's material, the upper
-half prism2.rad's.  The room is lit only by the sun's virtual sources through the prisms (-dr 1, rpict's default):
+half prism2.rad's; a patch of prism with no direction lies on the floor.  The room is lit only by the sun's virtual sources through the prisms (-dr 1, rpict's default):
 one per prism1, two per prism2 (its two redirections); views through the prisms see them redirect view rays (the
 sky, the sun).  Per pixel at -ab 0 (deterministic: -ps 1 -pj 0), also with -i and with -dr 0 (no virtual
 sources); by mean at -ab 1; and the "compute error" warning."""
@@ -70,6 +70,20 @@ prism2mat polygon prism2_window
 	-8.1	4	1
 	-8.1	4	2
 	-8.1	2.5	2
+
+void prism1 badprism
+5 1 0 0 0 .
+0
+0
+
+badprism polygon bad_patch
+0
+0
+12
+	-0.8	4.4	0.001
+	-0.3	4.4	0.001
+	-0.3	4.9	0.001
+	-0.8	4.9	0.001
 """
 FISH = ["-vf", str(RT / "fish.vf")]                     # away from the window: the room the prisms light
 WINDOW = ["-vp", "-4", "3", "1.6", "-vd", "-1", "-0.3", "-0.2", "-vu", "0", "0", "1", "-vh", "40", "-vv", "40"]
@@ -85,10 +99,6 @@ def room(tmp_path_factory):
     (d / "windows.rad").write_text(WINDOWS)
     (d / "room.oct").write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "rect_opening.rad",
                                       "front_cap.rad", "sky.rad", "windows.rad"], cwd=d))
-    bad = WINDOWS.replace("7 coef1 dx1 dy1 dz1 prism.cal -rz 90", "5 1 0 0 0 .", 1)     # prism1: no direction
-    (d / "bad.rad").write_text(bad)
-    (d / "bad.oct").write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "rect_opening.rad",
-                                     "front_cap.rad", "sky.rad", "bad.rad"], cwd=d))
     return d
 
 
@@ -121,13 +131,13 @@ def test_prisms_ambient_matches_rpict(room):
 
 
 def test_prism_compute_error(room, capsys):
-    """A prism whose direction is zero: no ray (black there, as rpict), and rpict's objerror warning, once (rpict
-    repeats it at every ray)."""
-    args = COMMON + WINDOW + ["-ab", "0", "-dr", "0"]
-    theirs = subprocess.run([str(BIN / "rpict"), *args, "bad.oct"], cwd=room, env=env(), capture_output=True)
+    """The patch on the floor, a prism whose direction is zero: no ray (black there, as rpict), and rpict's
+    objerror warning, once (rpict repeats it at every ray)."""
+    args = COMMON + FISH + ["-ab", "0"]
+    theirs = subprocess.run([str(BIN / "rpict"), *args, "room.oct"], cwd=room, env=env(), capture_output=True)
     warning = {line for line in theirs.stderr.decode().splitlines() if "warning" in line}
-    assert len(warning) == 1, warning
-    ours, theirs = rpict_and_ours(args, "bad.oct", room)
+    assert len(warning) == 1 and "badprism" in warning.copy().pop(), warning
+    ours, theirs = rpict_and_ours(args, "room.oct", room)
     err = capsys.readouterr().err
     assert err.count(warning.pop().replace("rpict:", "rpict-gpu:")) == 1, err
     e = radcompare.errors(ours, theirs)

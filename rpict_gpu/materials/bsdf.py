@@ -13,8 +13,11 @@ angle bases.  On the device, as libBSDF:
   diffuse parts), ``bsdf_sample``: sample_sdf's specular ray or the part below -st it folds into the diffuse,
   ``dir_bsdf``: direct_specular_OK and dir_bsdf for a light source.
 
-Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF passes them).  Not here yet: aBSDF, a non-zero
-thickness (proxies), colour (CIE-X, CIE-Z data are used as grey), tensor trees.
+- ``compute_through`` (aBSDF): the BTDF's peak about the straight-through direction, which view rays follow
+  straight on and shadow rays keep (direct.py make_transmit).
+
+Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF passes them).  Not here yet: a non-zero thickness
+(proxies), colour (CIE-X, CIE-Z data are used as grey), tensor trees.
 """
 
 from __future__ import annotations
@@ -46,6 +49,7 @@ class BsdfTables:
     comp_rev0: wp.array(dtype=wp.int32)         # per outgoing patch: ninc + 1 (reciprocity)
     comp_tot0: wp.array(dtype=wp.int32)         # per incident patch, then per outgoing: the distribution's total
     comp_maxhemi: wp.array(dtype=float)
+    comp_minpsa: wp.array(dtype=float)          # its smallest patch (minProjSA)
     values: wp.array(dtype=float)
     cdf: wp.array(dtype=float)
     total: wp.array(dtype=float)
@@ -89,7 +93,7 @@ def bsdf_tables(files: list, device) -> BsdfTables:
         return len(bases) - 1
 
     fcomp, flamb = [], []
-    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax = ([] for _ in range(11))
+    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax, cmin = ([] for _ in range(12))
     values, cdf, total = [np.zeros(0)], [np.zeros(0)], [np.zeros(0)]
     nval = ncdf = ntot = 0
     for sd in files:
@@ -109,6 +113,7 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             cfinc.append(FLIP[SIDES[side][0]])
             cfout.append(FLIP[SIDES[side][1]])
             cmax.append(m.max_hemi)
+            cmin.append(m.min_proj_sa)
             values.append(m.value.reshape(-1))
             nval += nout * ninc
             # make_cdist: forward (an incident patch, over outgoing ones, by their solid angles) and reverse
@@ -135,6 +140,7 @@ def bsdf_tables(files: list, device) -> BsdfTables:
     t.comp_finc, t.comp_fout = v3(cfinc), v3(cfout)
     t.comp_fwd0, t.comp_rev0, t.comp_tot0 = i32(cfwd0), i32(crev0), i32(ctot0)
     t.comp_maxhemi = f32(cmax)
+    t.comp_minpsa = f32(cmin)
     t.values, t.cdf, t.total = f32(np.concatenate(values)), f32(np.concatenate(cdf)), f32(np.concatenate(total))
     t.basis_lat0, t.basis_nlat, t.basis_patch0 = i32(lat0), i32(nlat), i32(patch0)
     t.lat_tmin, t.lat_nphis, t.lat_first, t.lat_ohm = f32(tmin), i32(nphis), i32(first), f32(ohm)
@@ -362,6 +368,8 @@ class BsdfDat:
     tdiff: wp.vec3
     pcol: wp.vec3
     pnorm: wp.vec3      # the perturbed normal toward the ray
+    cthru: wp.vec3      # aBSDF: the "through" component (times the patterns; 0 for BSDF) and its surround
+    cthru_surr: wp.vec3
     rweight: float
     ss: float           # -ss
     front: int          # the ray hit the front
@@ -430,11 +438,117 @@ def bsdf_setup(t: BsdfTables, f: int, extra: wp.vec3, extra_back: wp.vec3, extra
 
 
 @wp.func
-def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, rng: wp.uint32) -> wp.vec4:
+def check_offset(i: int) -> wp.vec2:
+    """compute_through's dir2check[i]: the centre, then rings at 0.6, 1.2 and 1.8 (four along the axes, four
+    diagonal) and the axes at 2.4."""
+    if i == 0:
+        return wp.vec2(0.0)
+    k = (i - 1) // 8
+    j = (i - 1) % 8
+    r = 0.6 * float(k + 1)
+    if j == 0:
+        return wp.vec2(-r, 0.0)
+    if j == 1:
+        return wp.vec2(0.0, r)
+    if j == 2:
+        return wp.vec2(0.0, -r)
+    if j == 3:
+        return wp.vec2(r, 0.0)
+    if j == 4:
+        return wp.vec2(-r, r)
+    if j == 5:
+        return wp.vec2(-r, -r)
+    if j == 6:
+        return wp.vec2(r, r)
+    return wp.vec2(r, -r)
+
+
+NDIR2CHECK = 29
+vec29 = wp.types.vector(length=NDIR2CHECK, dtype=float)
+
+
+@wp.func
+def through_dir(bd: BsdfDat, i: int, srchrad: float) -> wp.vec3:
+    o = check_offset(i)
+    return wp.normalize(wp.vec3(-bd.vray[0] + o[0] * srchrad, -bd.vray[1] + o[1] * srchrad, -bd.vray[2]))
+
+
+@wp.func
+def compute_through(t: BsdfTables, bd: BsdfDat) -> BsdfDat:
+    """m_bsdf.c compute_through (aBSDF): the BTDF about the direction straight through, at 29 directions within
+    a few patches of it; the largest values, where their patches are small (not over 1.5 minProjSA) and
+    within a factor 8 of the peak's mean, are the peak, the rest its surround (their solid-angle weighted
+    average BTDF); with enough surround (0.2 of the peak's solid angle) and a peak above 0.05% once the
+    diffuse part is taken out, cthru is the peak's BTDF times its solid angle and cthru_surr the surround's,
+    both times the patterns."""
+    out = bd
+    out.cthru = wp.vec3(0.0)
+    out.cthru_surr = wp.vec3(0.0)
+    c = side_comps(t, bd.f, bd.front)[1]
+    if c < 0 or bd.ok == 0:
+        return out
+    if 0.265 * bd.pcol[0] + 0.670 * bd.pcol[1] + 0.065 * bd.pcol[2] <= FTINY:
+        return out                              # the pattern is black here
+    minpsa = t.comp_minpsa[c]
+    srchrad = wp.sqrt(minpsa)
+    vy = vec29()
+    for i in range(NDIR2CHECK):
+        vy[i] = bsdf_eval(t, bd.f, bd.vray, through_dir(bd, i, srchrad))
+    used = vec29()
+    vpeak = float(0.0)
+    vsurr = float(0.0)
+    vypeak = float(0.0)
+    tomsum = float(0.0)
+    tomsurr = float(0.0)
+    ns = int(0)
+    last = float(-1.0)
+    for n in range(NDIR2CHECK):                 # in descending order (qsort), the lowest index first on ties
+        best = int(-1)
+        for i in range(NDIR2CHECK):
+            if used[i] == 0.0 and (best < 0 or vy[i] > vy[best]):
+                best = i
+        used[best] = 1.0
+        v = vy[best]
+        if n == 0 and v <= FTINY:
+            return out                          # zero BTDF here
+        if n > 0 and v == last:
+            continue                            # a duplicate sample
+        last = v
+        tdir = through_dir(bd, best, srchrad)
+        tomega = bsdf_size(t, bd.f, bd.vray, tdir, 1)[0]
+        if tomega > 1.5 * minpsa or vypeak > 8.0 * v * float(ns):
+            if n == 0:
+                return out                      # no peak
+            vsurr = vsurr + v * tomega
+            tomsurr = tomsurr + tomega
+            continue
+        vpeak = vpeak + v * tomega
+        tomsum = tomsum + tomega
+        vypeak = vypeak + v
+        ns = ns + 1
+    if tomsurr < 0.2 * tomsum:
+        return out                              # insufficient surround
+    vsurr = vsurr / tomsurr
+    lamb = t.file_lamb[bd.f]
+    btdiff = lamb[3] / PI
+    if bd.vray[2] > 0.0:
+        btdiff = lamb[2] / PI
+    vpeak = wp.max(0.0, vpeak - tomsum * btdiff)
+    vsurr = wp.max(0.0, vsurr - btdiff)
+    if vpeak < 0.0005:
+        return out                              # under 0.05% specular
+    out.cthru = bd.pcol * vpeak
+    out.cthru_surr = bd.pcol * vsurr
+    return out
+
+
+@wp.func
+def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, thru: float, rng: wp.uint32) -> wp.vec4:
     """sample_sdf for reflection (xmit 0) or transmission: with the matrix's directional-hemispherical part b
-    above -st, one sampled direction (world) and its coefficient (w: cTotal; times the patterns for
-    transmission, by the caller); below it, the part folded into the diffuse (returned as w with a zero
-    direction: grey for reflection, times the patterns for transmission)."""
+    (less ``thru``, the brightness of a through ray already sent) above -st, one sampled direction (world) and
+    its coefficient (w: cTotal; times the patterns for transmission, by the caller), none where a through ray
+    was sent and the sample falls within a patch of the view direction; below -st, the part folded into the
+    diffuse (returned as w with a zero direction: grey for reflection, times the patterns for transmission)."""
     sc = side_comps(t, bd.f, bd.front)
     c = sc[xmit]
     if c < 0:
@@ -442,17 +556,23 @@ def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, rng: wp.uint32
     b = float(0.0)
     r0 = wp.randf(rng)
     r1 = wp.randf(rng)
-    if t.comp_maxhemi[c] > FTINY:
-        b = wp.max(0.0, comp_total(t, c, bsdf_jitter(bd, bd.sr_max, bd.ss, r0, r1)))      # SDdirectHemi
+    if t.comp_maxhemi[c] - thru > FTINY:
+        b = wp.max(0.0, comp_total(t, c, bsdf_jitter(bd, bd.sr_max, bd.ss, r0, r1)) - thru)      # SDdirectHemi
     if b <= st + FTINY:
         if b > FTINY:
             return wp.vec4(0.0, 0.0, 0.0, b)
         return wp.vec4(0.0)
     r2 = wp.randf(rng)
     r3 = wp.randf(rng)
-    s = comp_sample(t, c, bsdf_jitter(bd, bd.sr_min, bd.ss, r2, r3), wp.randf(rng), wp.randf(rng))
+    vinc = bsdf_jitter(bd, bd.sr_min, bd.ss, r2, r3)
+    s = comp_sample(t, c, vinc, wp.randf(rng), wp.randf(rng))
     if s[3] <= FTINY:
         return wp.vec4(0.0)
+    if thru > 0.0:                              # exclude the view sample (the through ray has it)
+        dx = vinc[0] + s[0]
+        dy = vinc[1] + s[1]
+        if dx * dx + dy * dy <= bd.sr_min * bd.sr_min:
+            return wp.vec4(0.0)
     w = to_world(bd, wp.vec3(s[0], s[1], s[2]))
     return wp.vec4(w[0], w[1], w[2], s[3])
 
@@ -484,6 +604,17 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
             lv = lamb[1]
     elif case == 2:
         lv = lamb[3]
+    if (vsrc[2] > 0.0) != (bd.vray[2] > 0.0) and wp.max(bd.cthru) > FTINY:
+        # over-counting: a source along the through direction is the through component's (its shadow rays pass
+        # the aBSDF); the surround's BTDF here instead
+        dx = vsrc[0] + bd.vray[0]
+        dy = vsrc[1] + bd.vray[1]
+        tom = omega * wp.abs(vsrc[2])
+        mp = t.comp_minpsa[side_comps(t, bd.f, bd.front)[1]]
+        if dx * dx + dy * dy <= (2.5 * 4.0 / PI) * (tom + mp + 2.0 * wp.sqrt(tom * mp)):
+            if ldot < 0.0:                      # (dir_bsdf then applies the patterns again, as rpict)
+                return out + wp.cw_mul(bd.cthru_surr, bd.pcol) * (-ldot * omega)
+            return out + bd.cthru_surr * (ldot * omega)
     if c < 0:
         return out                              # all diffuse
     diffy = float(0.0)
