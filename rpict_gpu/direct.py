@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import warp as wp
 
-from .compile import (MAXMISTSRC, MAT_BRTDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE, MAT_MIRROR, MAT_MIST,
-                      MAT_MIX, MAT_ABSDF, MAT_BSDF, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT, SRC_CYL, SRC_DISTANT,
-                      SRC_FLAT, SRC_SPHERE, SceneGPU)
+from .compile import (MAXMISTSRC, MAT_ABSDF, MAT_BRTDF, MAT_BSDF, MAT_DIELECTRIC, MAT_GLASS, MAT_ILLUM, MAT_INTERFACE,
+                      MAT_MIRROR, MAT_MIST, MAT_MIX, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, MAT_TRANS, MAT_WGMDF, NO_ALT,
+                      SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
 from .materials.aniso import diraniso

@@ -46,7 +46,7 @@ from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
-from .materials.bsdf import BsdfDat, bsdf_sample, bsdf_setup, compute_through
+from .materials.bsdf import BsdfDat, bsdf_normdat, bsdf_sample, bsdf_setup, compute_through
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
@@ -839,30 +839,14 @@ def make_kernel(features: frozenset) -> list:
                                                      mstate, o.w, rlvl, black_src, adepth, clip, inside, 0)
                                     sp = sp + 1
                                     thru = 0.265 * bd.cthru[0] + 0.670 * bd.cthru[1] + 0.065 * bd.cthru[2]
-                    rng_b = wp.rand_init(opts.seed + 1613 * step + 11, tid)
-                    unsamp_r = float(0.0)
-                    unsamp_t = float(0.0)
                     for k in range(2):                  # reflection, then transmission (one call site)
+                        rng_b = wp.rand_init(opts.seed + 1613 * step + 11 + k, tid)
                         bsv = bsdf_sample(scene.bsdf, bd, k, opts.st, thru * float(k), rng_b)
                         if k == 0:
                             bs_r = bsv
                         else:
                             bs_t = bsv
-                    if wp.length_sq(wp.vec3(bs_r[0], bs_r[1], bs_r[2])) == 0.0:
-                        unsamp_r = bs_r[3]
-                    if wp.length_sq(wp.vec3(bs_t[0], bs_t[1], bs_t[2])) == 0.0:
-                        unsamp_t = bs_t[3]
-                    nd = NormDat()
-                    nd.bsdf = 1
-                    nd.mcolor = bd.rdiff + wp.vec3(unsamp_r)        # no pattern on reflection's part
-                    nd.rdiff = 1.0
-                    nd.tcolor = bd.tdiff + bd.pcol * unsamp_t
-                    nd.tdiff = 1.0
-                    nd.scolor = wp.vec3(bs_r[3])
-                    nd.tscolor = bd.pcol * bs_t[3]
-                    nd.pnorm = snorm
-                    nd.pdot = sdot
-                    nd.ron = pn
+                    nd = bsdf_normdat(bd, bs_r, bs_t, snorm, sdot, pn)
             own_setup = is_aniso + is_brdf + is_ashik + is_brdf2 + is_wgmd + is_bsdf
             if own_setup == 0:
                 # m_normal: a perturbed normal is never SP_FLAT (the source's size no longer adds to the roughness)

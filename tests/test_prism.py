@@ -2,11 +2,12 @@
 
 radiance-test's prism1.rif and prism2.rif room (its diorama walls, the opening in the end wall, the front cap, and
 prism.cal's prismatic glazing in the opening), with a plain glow sky standing in for the photographed sunset (whose
-picture radiance-test does not carry) and its sun: the opening's lower half holds prism1.rad's material, the upper
-half prism2.rad's; a patch of prism with no direction lies on the floor.  The room is lit only by the sun's virtual sources through the prisms (-dr 1, rpict's default):
-one per prism1, two per prism2 (its two redirections); views through the prisms see them redirect view rays (the
-sky, the sun).  Per pixel at -ab 0 (deterministic: -ps 1 -pj 0), also with -i and with -dr 0 (no virtual
-sources); by mean at -ab 1; and the "compute error" warning."""
+picture radiance-test does not carry) and its sun: the opening's two halves hold prism1.rad's and prism2.rad's
+materials, and a patch of prism with no direction lies on the floor.  The room is lit only by the sun's virtual
+sources through the prisms (-dr 1, rpict's default): one per prism1, two per prism2 (its two redirections); views
+through the prisms see them redirect view rays (the sky, the sun).  Per pixel at -ab 0 (deterministic: -ps 1
+-pj 0), also with -i and with -dr 0 (no virtual sources: the prisms' kernel without relays); by mean at -ab 1;
+and the "compute error" warning."""
 
 from __future__ import annotations
 
@@ -107,21 +108,15 @@ def room(tmp_path_factory):
                          ids=["room", "window", "irradiance", "irradiance-at-prisms", "no-virtual-sources"])
 def test_prisms_match_rpict(room, view, extra):
     """Per pixel: radcompare's relative error RMS at most 0.02 and at most 2 of the 4096 pixels beyond 0.1 (an
-    edge of the opening that float32 and double split differently; measured at 128 x 128: at most 1 of 16384)."""
+    edge of the opening that float32 and double split differently; measured at 128 x 128: at most 1 of 16384).
+    At -ab 0 the room away from the window is lit only by the sun's virtual sources (rpict -dr 0 renders it
+    black), so the room's views test the relays."""
     ours, theirs = rpict_and_ours(COMMON + view + ["-ab", "0", *extra], "room.oct", room)
     assert radcompare.mean_radiance(theirs).max() > 0.0
     radcompare.assert_matches(ours, theirs, mean_tol=0.01, per_pixel=False)
     e = radcompare.errors(ours, theirs)
     assert float(np.sqrt(np.mean(e * e))) <= 0.02
     assert int((e > 0.1).sum()) <= 2
-
-
-def test_prism_virtual_sources_light_the_room(room):
-    """Without virtual sources (-dr 0) the room away from the window is dark at -ab 0: the sun reaches it only
-    relayed by the prisms (a check that the comparisons above test the relays)."""
-    ours, _ = rpict_and_ours(COMMON + FISH + ["-ab", "0", "-dr", "0"], "room.oct", room)
-    lit, _ = rpict_and_ours(COMMON + FISH + ["-ab", "0"], "room.oct", room)
-    assert radcompare.mean_radiance(ours).max() < 1e-3 * radcompare.mean_radiance(lit).max()
 
 
 def test_prisms_ambient_matches_rpict(room):

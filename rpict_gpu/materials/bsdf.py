@@ -27,6 +27,8 @@ import math
 import numpy as np
 import warp as wp
 
+from .normal import NormDat
+
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
 FLIP = {"fi": (-1.0, -1.0, 1.0), "bi": (-1.0, -1.0, -1.0), "fo": (1.0, 1.0, 1.0), "bo": (1.0, 1.0, -1.0)}
@@ -648,3 +650,29 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
     else:
         sv = sv * (ldot * omega)
     return out + sv
+
+
+@wp.func
+def bsdf_normdat(bd: BsdfDat, refl: wp.vec4, trans: wp.vec4, snorm: wp.vec3, sdot: float, pn: wp.vec3) -> NormDat:
+    """The renderer's shared flow for a BSDF hit: the ambient from this side (the diffuse reflection and the
+    reflection's part below -st, which gets no pattern) and from the other (the diffuse transmission and the
+    transmission's part below -st, times the patterns), about the perturbed normal; the sampled rays'
+    coefficients (``refl``, ``trans``: bsdf_sample's); dir_bsdf for the light sources."""
+    nd = NormDat()
+    nd.bsdf = 1
+    nd.mcolor = bd.rdiff
+    nd.tcolor = bd.tdiff
+    if wp.length_sq(wp.vec3(refl[0], refl[1], refl[2])) == 0.0:
+        nd.mcolor = nd.mcolor + wp.vec3(refl[3])
+    else:
+        nd.scolor = wp.vec3(refl[3])
+    if wp.length_sq(wp.vec3(trans[0], trans[1], trans[2])) == 0.0:
+        nd.tcolor = nd.tcolor + bd.pcol * trans[3]
+    else:
+        nd.tscolor = bd.pcol * trans[3]
+    nd.rdiff = 1.0
+    nd.tdiff = 1.0
+    nd.pnorm = snorm
+    nd.pdot = sdot
+    nd.ron = pn
+    return nd
