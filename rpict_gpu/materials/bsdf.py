@@ -31,38 +31,36 @@ from .normal import NormDat
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
-FLIP = {"fi": (-1.0, -1.0, 1.0), "bi": (-1.0, -1.0, -1.0), "fo": (1.0, 1.0, 1.0), "bo": (1.0, 1.0, -1.0)}
 
 
 @wp.struct
 class BsdfTables:
-    """Every BSDF file of a scene: per file its four matrices (rf, rb, tf, tb: -1 none) and Lambertian parts;
-    per matrix its values and distributions; per angle basis its latitudes and patches."""
-    file_comp: wp.array(dtype=wp.vec4i)         # rf, rb, tf, tb
-    file_lamb: wp.array(dtype=wp.vec4)          # rLambFront, rLambBack, tLambFront, tLambBack (cieY)
-    comp_val0: wp.array(dtype=wp.int32)         # values[o * ninc + i] from here
-    comp_ninc: wp.array(dtype=wp.int32)
-    comp_nout: wp.array(dtype=wp.int32)
-    comp_binc: wp.array(dtype=wp.int32)         # the bases
-    comp_bout: wp.array(dtype=wp.int32)
-    comp_finc: wp.array(dtype=wp.vec3)          # the sign flips to a front exiting direction (fi_getndx ...)
-    comp_fout: wp.array(dtype=wp.vec3)
-    comp_fwd0: wp.array(dtype=wp.int32)         # per incident patch: nout + 1 cumulative values in cdf
-    comp_rev0: wp.array(dtype=wp.int32)         # per outgoing patch: ninc + 1 (reciprocity)
-    comp_tot0: wp.array(dtype=wp.int32)         # per incident patch, then per outgoing: the distribution's total
-    comp_maxhemi: wp.array(dtype=float)
-    comp_minpsa: wp.array(dtype=float)          # its smallest patch (minProjSA)
-    values: wp.array(dtype=float)
-    cdf: wp.array(dtype=float)
-    total: wp.array(dtype=float)
-    basis_lat0: wp.array(dtype=wp.int32)        # the basis's latitudes from here, nlat + 1 (the last: 90, 0)
-    basis_nlat: wp.array(dtype=wp.int32)
-    basis_patch0: wp.array(dtype=wp.int32)      # its patches' latitudes from here
-    lat_tmin: wp.array(dtype=float)             # degrees
-    lat_nphis: wp.array(dtype=wp.int32)
-    lat_first: wp.array(dtype=wp.int32)         # the latitude's first patch
-    lat_ohm: wp.array(dtype=float)              # a patch's projected solid angle
-    patch_lat: wp.array(dtype=wp.int32)
+    """Every BSDF file of a scene in two arrays (few fields: SceneGPU, which holds this, is copied into every
+    call of an out-of-line function, each array field adding to the compiled code): ``ints`` and ``flts``, laid
+    out from the offsets here.  Per file (i_file: 4 ints, f_file: 4 floats): its rf, rb, tf, tb matrices (-1 none)
+    and Lambertian parts (rLambFront, rLambBack, tLambFront, tLambBack).  Per matrix (i_comp: COMP_INTS ints,
+    f_comp: 2 floats): where its values (value[o * ninc + i]), its cumulative distributions (per incident patch
+    nout + 1 values, then per outgoing patch ninc + 1: reciprocity) and their totals are in flts, ninc, nout, its
+    two bases and sign flips; its maxHemi and minProjSA.  Per basis (i_basis: 3): its first latitude, their
+    number and its first patch's entry at i_plat (each patch's latitude); per latitude (i_lat: 2 ints, f_lat: 2
+    floats; nlat + 1 per basis, the last 90 degrees with no patches): its patches and first patch, its lower
+    bound (degrees) and a patch's projected solid angle."""
+    ints: wp.array(dtype=wp.int32)
+    flts: wp.array(dtype=float)
+    i_file: int
+    i_comp: int
+    i_basis: int
+    i_lat: int
+    i_plat: int
+    f_file: int
+    f_comp: int
+    f_lat: int
+
+
+# a matrix's ints
+C_VAL0, C_NINC, C_NOUT, C_BINC, C_BOUT, C_FWD0, C_REV0, C_TOT0, C_FINC, C_FOUT = range(10)
+COMP_INTS = 10
+FLIP_CODE = {"fi": 0, "bi": 1, "fo": 2, "bo": 3}
 
 
 def bsdf_tables(files: list, device) -> BsdfTables:
@@ -112,8 +110,8 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             cnout.append(nout)
             cbinc.append(basis(m.inc))
             cbout.append(basis(m.out))
-            cfinc.append(FLIP[SIDES[side][0]])
-            cfout.append(FLIP[SIDES[side][1]])
+            cfinc.append(FLIP_CODE[SIDES[side][0]])
+            cfout.append(FLIP_CODE[SIDES[side][1]])
             cmax.append(m.max_hemi)
             cmin.append(m.min_proj_sa)
             values.append(m.value.reshape(-1))
@@ -132,26 +130,92 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             ntot += len(tot)
         fcomp.append(ids)
         flamb.append([sd.r_lamb_front, sd.r_lamb_back, sd.t_lamb_front, sd.t_lamb_back])
-    f32 = lambda a: wp.array(np.asarray(a, np.float32).reshape(-1), dtype=float, device=device)  # noqa: E731
-    i32 = lambda a: wp.array(np.asarray(a, np.int32).reshape(-1), dtype=wp.int32, device=device)  # noqa: E731
-    v3 = lambda a: wp.array(np.asarray(a, np.float32).reshape(-1, 3), dtype=wp.vec3, device=device)  # noqa: E731
-    t.file_comp = wp.array(np.asarray(fcomp, np.int32).reshape(-1, 4), dtype=wp.vec4i, device=device)
-    t.file_lamb = wp.array(np.asarray(flamb, np.float32).reshape(-1, 4), dtype=wp.vec4, device=device)
-    t.comp_val0, t.comp_ninc, t.comp_nout = i32(cval0), i32(cninc), i32(cnout)
-    t.comp_binc, t.comp_bout = i32(cbinc), i32(cbout)
-    t.comp_finc, t.comp_fout = v3(cfinc), v3(cfout)
-    t.comp_fwd0, t.comp_rev0, t.comp_tot0 = i32(cfwd0), i32(crev0), i32(ctot0)
-    t.comp_maxhemi = f32(cmax)
-    t.comp_minpsa = f32(cmin)
-    t.values, t.cdf, t.total = f32(np.concatenate(values)), f32(np.concatenate(cdf)), f32(np.concatenate(total))
-    t.basis_lat0, t.basis_nlat, t.basis_patch0 = i32(lat0), i32(nlat), i32(patch0)
-    t.lat_tmin, t.lat_nphis, t.lat_first, t.lat_ohm = f32(tmin), i32(nphis), i32(first), f32(ohm)
-    t.patch_lat = i32(plat)
+    nfile, ncomp = len(fcomp), len(cval0)
+    lat_ints = np.c_[nphis, first].reshape(-1) if nphis else np.zeros(0)
+    i_file, i_comp = 0, 4 * nfile
+    i_basis = i_comp + COMP_INTS * ncomp
+    i_lat = i_basis + 3 * len(lat0)
+    i_plat = i_lat + len(lat_ints)
+    f_file, f_comp = 0, 4 * nfile
+    f_lat = f_comp + 2 * ncomp
+    f_data = f_lat + 2 * len(tmin)
+    f_cdf = f_data + nval
+    f_tot = f_cdf + ncdf
+    comp = np.c_[np.asarray(cval0) + f_data, cninc, cnout, cbinc, cbout, np.asarray(cfwd0) + f_cdf,
+                 np.asarray(crev0) + f_cdf, np.asarray(ctot0) + f_tot, cfinc, cfout] if ncomp else np.zeros(0)
+    ints = np.concatenate([np.asarray(fcomp, np.int64).reshape(-1), np.asarray(comp, np.int64).reshape(-1),
+                           np.c_[lat0, nlat, patch0].reshape(-1) if lat0 else np.zeros(0, np.int64),
+                           np.asarray(lat_ints, np.int64), np.asarray(plat, np.int64), [0]])
+    flts = np.concatenate([np.asarray(flamb, np.float64).reshape(-1), np.c_[cmax, cmin].reshape(-1) if ncomp else [],
+                           np.c_[tmin, ohm].reshape(-1) if tmin else [], *values, *cdf, *total, [0.0]])
+    t.ints = wp.array(ints.astype(np.int32), dtype=wp.int32, device=device)
+    t.flts = wp.array(flts.astype(np.float32), dtype=float, device=device)
+    t.i_file, t.i_comp, t.i_basis, t.i_lat, t.i_plat = i_file, i_comp, i_basis, i_lat, i_plat
+    t.f_file, t.f_comp, t.f_lat = f_file, f_comp, f_lat
     return t
 
 
 def empty_tables(device) -> BsdfTables:
     return bsdf_tables([], device)
+
+
+@wp.func
+def comp_int(t: BsdfTables, c: int, k: int) -> int:
+    return t.ints[t.i_comp + c * COMP_INTS + k]
+
+
+@wp.func
+def file_comps(t: BsdfTables, f: int) -> wp.vec4i:
+    i = t.i_file + 4 * f
+    return wp.vec4i(t.ints[i], t.ints[i + 1], t.ints[i + 2], t.ints[i + 3])
+
+
+@wp.func
+def file_lamb(t: BsdfTables, f: int) -> wp.vec4:
+    i = t.f_file + 4 * f
+    return wp.vec4(t.flts[i], t.flts[i + 1], t.flts[i + 2], t.flts[i + 3])
+
+
+@wp.func
+def comp_maxhemi(t: BsdfTables, c: int) -> float:
+    return t.flts[t.f_comp + 2 * c]
+
+
+@wp.func
+def comp_minpsa(t: BsdfTables, c: int) -> float:
+    return t.flts[t.f_comp + 2 * c + 1]
+
+
+@wp.func
+def flip(code: int) -> wp.vec3:
+    """The sign flips of fi_getndx, bi_getndx, fo_getndx, bo_getndx (codes 0 to 3) to a front exiting direction."""
+    if code == 0:
+        return wp.vec3(-1.0, -1.0, 1.0)
+    if code == 1:
+        return wp.vec3(-1.0, -1.0, -1.0)
+    if code == 2:
+        return wp.vec3(1.0, 1.0, 1.0)
+    return wp.vec3(1.0, 1.0, -1.0)
+
+
+@wp.func
+def lat_tmin(t: BsdfTables, la: int) -> float:
+    return t.flts[t.f_lat + 2 * la]
+
+
+@wp.func
+def lat_nphis(t: BsdfTables, la: int) -> int:
+    return t.ints[t.i_lat + 2 * la]
+
+
+@wp.func
+def lat_first(t: BsdfTables, la: int) -> int:
+    return t.ints[t.i_lat + 2 * la + 1]
+
+
+@wp.func
+def patch_lat(t: BsdfTables, b: int, ndx: int) -> int:
+    return t.ints[t.i_plat + t.ints[t.i_basis + 3 * b + 2] + ndx]
 
 
 @wp.func
@@ -163,18 +227,18 @@ def patch_index(t: BsdfTables, b: int, v: wp.vec3) -> int:
     azi = wp.atan2(v[1], v[0]) * (180.0 / PI)
     if azi < 0.0:
         azi = azi + 360.0
-    l0 = t.basis_lat0[b]
-    nl = t.basis_nlat[b]
-    if t.lat_tmin[l0 + nl] <= pol:
+    l0 = t.ints[t.i_basis + 3 * b]
+    nl = t.ints[t.i_basis + 3 * b + 1]
+    if lat_tmin(t, l0 + nl) <= pol:
         return -1
     li = int(0)
-    while li + 1 < nl and t.lat_tmin[l0 + li + 1] <= pol:
+    while li + 1 < nl and lat_tmin(t, l0 + li + 1) <= pol:
         li = li + 1
-    n = t.lat_nphis[l0 + li]
+    n = lat_nphis(t, l0 + li)
     k = int(azi / 360.0 * float(n) + 0.5)
     if k >= n:
         k = 0
-    return t.lat_first[l0 + li] + k
+    return lat_first(t, l0 + li) + k
 
 
 @wp.func
@@ -182,29 +246,29 @@ def patch_ohm(t: BsdfTables, b: int, ndx: int) -> float:
     """io_getohm: a patch's projected solid angle (-1 for no patch)."""
     if ndx < 0:
         return -1.0
-    return t.lat_ohm[t.patch_lat[t.basis_patch0[b] + ndx]]
+    return t.flts[t.f_lat + 2 * patch_lat(t, b, ndx) + 1]
 
 
 @wp.func
 def patch_dir(t: BsdfTables, b: int, ndx: int, r0: float, r1: float) -> wp.vec3:
     """fo_getvec: a direction in patch ndx, uniform in projected solid angle for uniform r0, r1."""
-    la = t.patch_lat[t.basis_patch0[b] + ndx]
-    c0 = wp.cos(t.lat_tmin[la] * (PI / 180.0))
-    c1 = wp.cos(t.lat_tmin[la + 1] * (PI / 180.0))
+    la = patch_lat(t, b, ndx)
+    c0 = wp.cos(lat_tmin(t, la) * (PI / 180.0))
+    c1 = wp.cos(lat_tmin(t, la + 1) * (PI / 180.0))
     cz = wp.sqrt((1.0 - r0) * c0 * c0 + r0 * c1 * c1)
-    azi = 2.0 * PI * (float(ndx - t.lat_first[la]) + r1 - 0.5) / float(t.lat_nphis[la])
+    azi = 2.0 * PI * (float(ndx - lat_first(t, la)) + r1 - 0.5) / float(lat_nphis(t, la))
     sz = wp.sqrt(wp.max(0.0, 1.0 - cz * cz))
     return wp.vec3(wp.cos(azi) * sz, wp.sin(azi) * sz, cz)
 
 
 @wp.func
 def inc_index(t: BsdfTables, c: int, v: wp.vec3) -> int:
-    return patch_index(t, t.comp_binc[c], wp.cw_mul(v, t.comp_finc[c]))
+    return patch_index(t, comp_int(t, c, C_BINC), wp.cw_mul(v, flip(comp_int(t, c, C_FINC))))
 
 
 @wp.func
 def out_index(t: BsdfTables, c: int, v: wp.vec3) -> int:
-    return patch_index(t, t.comp_bout[c], wp.cw_mul(v, t.comp_fout[c]))
+    return patch_index(t, comp_int(t, c, C_BOUT), wp.cw_mul(v, flip(comp_int(t, c, C_FOUT))))
 
 
 @wp.func
@@ -217,14 +281,14 @@ def comp_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> float:
         o = out_index(t, c, vin)
     if i < 0 or o < 0:
         return 0.0
-    return t.values[t.comp_val0[c] + o * t.comp_ninc[c] + i]
+    return t.flts[comp_int(t, c, C_VAL0) + o * comp_int(t, c, C_NINC) + i]
 
 
 @wp.func
 def side_comps(t: BsdfTables, f: int, front: int) -> wp.vec2i:
     """The reflection and transmission matrices seen from one side: rf and tf (else tb) in front, rb and tb
     (else tf) behind."""
-    cc = t.file_comp[f]
+    cc = file_comps(t, f)
     if front != 0:
         tc = cc[2]
         if tc < 0:
@@ -241,7 +305,7 @@ def bsdf_eval(t: BsdfTables, f: int, vin: wp.vec3, vout: wp.vec3) -> float:
     """SDevalBSDF (grey): the Lambertian part over pi plus the matrix of the pair's sides."""
     inf = int(vin[2] > 0.0)
     outf = int(vout[2] > 0.0)
-    lamb = t.file_lamb[f]
+    lamb = file_lamb(t, f)
     sc = side_comps(t, f, inf)
     lv = float(0.0)
     c = int(-1)
@@ -283,11 +347,11 @@ def bsdf_size(t: BsdfTables, f: int, v1: wp.vec3, v2: wp.vec3, both: int) -> wp.
         if c < 0:
             continue
         found = 1
-        out_psa = patch_ohm(t, t.comp_bout[c], out_index(t, c, v1))     # SDqueryMtxProjSA
-        inc_psa = patch_ohm(t, t.comp_binc[c], inc_index(t, c, v2))
+        out_psa = patch_ohm(t, comp_int(t, c, C_BOUT), out_index(t, c, v1))     # SDqueryMtxProjSA
+        inc_psa = patch_ohm(t, comp_int(t, c, C_BINC), inc_index(t, c, v2))
         if both != 0 and out_psa <= 0.0 and inc_psa <= 0.0:
-            inc_psa = patch_ohm(t, t.comp_bout[c], out_index(t, c, v2))
-            out_psa = patch_ohm(t, t.comp_binc[c], inc_index(t, c, v1))
+            inc_psa = patch_ohm(t, comp_int(t, c, C_BOUT), out_index(t, c, v2))
+            out_psa = patch_ohm(t, comp_int(t, c, C_BINC), inc_index(t, c, v1))
         hi = wp.max(hi, wp.max(inc_psa, out_psa))
         if inc_psa > 0.0 and inc_psa < lo:
             lo = inc_psa
@@ -306,10 +370,10 @@ def comp_dist(t: BsdfTables, c: int, vin: wp.vec3) -> wp.vec3i:
     direction: its incident patch's, else (reciprocity) its outgoing patch's; length 0 for none."""
     i = inc_index(t, c, vin)
     if i >= 0:
-        return wp.vec3i(t.comp_fwd0[c] + i * (t.comp_nout[c] + 1), t.comp_nout[c], 0)
+        return wp.vec3i(comp_int(t, c, C_FWD0) + i * (comp_int(t, c, C_NOUT) + 1), comp_int(t, c, C_NOUT), 0)
     o = out_index(t, c, vin)
     if o >= 0:
-        return wp.vec3i(t.comp_rev0[c] + o * (t.comp_ninc[c] + 1), t.comp_ninc[c], 1)
+        return wp.vec3i(comp_int(t, c, C_REV0) + o * (comp_int(t, c, C_NINC) + 1), comp_int(t, c, C_NINC), 1)
     return wp.vec3i(0, 0, 0)
 
 
@@ -318,10 +382,10 @@ def comp_total(t: BsdfTables, c: int, vin: wp.vec3) -> float:
     """The distribution's total for an incident direction (cTotal: its directional-hemispherical part)."""
     i = inc_index(t, c, vin)
     if i >= 0:
-        return t.total[t.comp_tot0[c] + i]
+        return t.flts[comp_int(t, c, C_TOT0) + i]
     o = out_index(t, c, vin)
     if o >= 0:
-        return t.total[t.comp_tot0[c] + t.comp_ninc[c] + o]
+        return t.flts[comp_int(t, c, C_TOT0) + comp_int(t, c, C_NINC) + o]
     return 0.0
 
 
@@ -337,21 +401,21 @@ def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> wp.
     hi = cd[1]
     i = (hi + lo) >> 1
     while i != lo:
-        if x >= t.cdf[cd[0] + i]:
+        if x >= t.flts[cd[0] + i]:
             lo = i
         else:
             hi = i
         i = (hi + lo) >> 1
-    span = t.cdf[cd[0] + hi] - t.cdf[cd[0] + lo]
+    span = t.flts[cd[0] + hi] - t.flts[cd[0] + lo]
     r0 = float(0.5)
     if span > 0.0:
-        r0 = wp.clamp((x - t.cdf[cd[0] + lo]) / span, 0.0, 1.0)
-    b = t.comp_bout[c]
-    flip = t.comp_fout[c]
+        r0 = wp.clamp((x - t.flts[cd[0] + lo]) / span, 0.0, 1.0)
+    b = comp_int(t, c, C_BOUT)
+    fl = comp_int(t, c, C_FOUT)
     if cd[2] != 0:
-        b = t.comp_binc[c]
-        flip = t.comp_finc[c]
-    v = wp.cw_mul(patch_dir(t, b, lo, r0, r1), flip)
+        b = comp_int(t, c, C_BINC)
+        fl = comp_int(t, c, C_FINC)
+    v = wp.cw_mul(patch_dir(t, b, lo, r0, r1), flip(fl))
     return wp.vec4(v[0], v[1], v[2], tot)
 
 
@@ -409,7 +473,7 @@ def bsdf_setup(t: BsdfTables, f: int, extra: wp.vec3, extra_back: wp.vec3, extra
     direction and the patch sizes there (SDsizeBSDF)."""
     bd = BsdfDat()
     bd.f = f
-    lamb = t.file_lamb[f]
+    lamb = file_lamb(t, f)
     if front != 0:
         bd.rdiff = wp.vec3(lamb[0]) + extra
         bd.tdiff = wp.vec3(lamb[2]) + extra_t
@@ -491,7 +555,7 @@ def compute_through(t: BsdfTables, bd: BsdfDat) -> BsdfDat:
         return out
     if 0.265 * bd.pcol[0] + 0.670 * bd.pcol[1] + 0.065 * bd.pcol[2] <= FTINY:
         return out                              # the pattern is black here
-    minpsa = t.comp_minpsa[c]
+    minpsa = comp_minpsa(t, c)
     srchrad = wp.sqrt(minpsa)
     vy = vec29()
     for i in range(NDIR2CHECK):
@@ -531,7 +595,7 @@ def compute_through(t: BsdfTables, bd: BsdfDat) -> BsdfDat:
     if tomsurr < 0.2 * tomsum:
         return out                              # insufficient surround
     vsurr = vsurr / tomsurr
-    lamb = t.file_lamb[bd.f]
+    lamb = file_lamb(t, bd.f)
     btdiff = lamb[3] / PI
     if bd.vray[2] > 0.0:
         btdiff = lamb[2] / PI
@@ -558,7 +622,7 @@ def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, thru: float, r
     b = float(0.0)
     r0 = wp.randf(rng)
     r1 = wp.randf(rng)
-    if t.comp_maxhemi[c] - thru > FTINY:
+    if comp_maxhemi(t, c) - thru > FTINY:
         b = wp.max(0.0, comp_total(t, c, bsdf_jitter(bd, bd.sr_max, bd.ss, r0, r1)) - thru)      # SDdirectHemi
     if b <= st + FTINY:
         if b > FTINY:
@@ -595,7 +659,7 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
         return out
     vsrc = to_local(bd, ldir)
     sc = side_comps(t, bd.f, int(bd.vray[2] > 0.0))
-    lamb = t.file_lamb[bd.f]
+    lamb = file_lamb(t, bd.f)
     case = int(vsrc[2] > 0.0) * 2 + int(bd.vray[2] > 0.0)
     c = sc[1]
     lv = lamb[2]
@@ -612,7 +676,7 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
         dx = vsrc[0] + bd.vray[0]
         dy = vsrc[1] + bd.vray[1]
         tom = omega * wp.abs(vsrc[2])
-        mp = t.comp_minpsa[side_comps(t, bd.f, bd.front)[1]]
+        mp = comp_minpsa(t, side_comps(t, bd.f, bd.front)[1])
         if dx * dx + dy * dy <= (2.5 * 4.0 / PI) * (tom + mp + 2.0 * wp.sqrt(tom * mp)):
             if ldot < 0.0:                      # (dir_bsdf then applies the patterns again, as rpict)
                 return out + wp.cw_mul(bd.cthru_surr, bd.pcol) * (-ldot * omega)
