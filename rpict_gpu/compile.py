@@ -107,6 +107,7 @@ class MaterialTable:
                                                 # first argument's row, shaded on exit, is in alt
         self.notes: set[str] = set()            # differences from rpict to warn about
         self.bsdf_of: dict[int, int] = {}       # BSDF row -> its file's index in bsdf_files (radparse.bsdf)
+        self.proxies: set[int] = set()          # BSDF rows whose thickness is not the literal 0 (proxies)
         self.bsdf_files: list = []
         self._bsdf_index: dict[str, int] = {}
         self.unsupported = unsupported
@@ -332,21 +333,20 @@ class MaterialTable:
 
     def _bsdf_rows(self, scene: Scene, m: int, reals, hasthick: bool) -> int:
         """BSDF's and aBSDF's argument checks (m_bsdf.c: 6+ or 5+ string arguments, 0, 3, 6 or 9 reals) and the
-        row of their up vector's expressions.  BSDF's thickness (its first argument) other than 0 (a proxy) is
-        warned of: rendered thin here."""
-        from .patterns.table import ABSDF_UP, BSDF_UP
+        row of their up vector's expressions, BSDF's thickness row just before it.  A BSDF whose thickness is
+        not the literal 0 is a proxy (otspecial.h isBSDFproxy): noted in ``proxies``."""
+        from .patterns.table import ABSDF_UP, BSDF_THICKNESS, BSDF_UP
         sargs = [str(a) for a in scene.sargs[m]]
         if len(sargs) < 5 + hasthick or len(reals) > 9 or len(reals) % 3:
             raise RadError(f"{scene.describe(m)}: bad # arguments", scene.where(m))
-        if hasthick:
-            try:
-                thin = abs(float(sargs[0])) <= FTINY
-            except ValueError:
-                thin = False
-            if not thin:
-                self.notes.add(f"{scene.describe(m)}: a BSDF's thickness (proxy geometry) is not supported: "
-                               "rendered as thin")
-        return self.patterns.row(scene, m, BSDF_UP if hasthick else ABSDF_UP)
+        if not hasthick:
+            return self.patterns.row(scene, m, ABSDF_UP)
+        if sargs[0] != "0":
+            self.proxies.add(len(self.rows))   # the row about to be made
+        thick = self.patterns.row(scene, m, BSDF_THICKNESS)
+        up = self.patterns.row(scene, m, BSDF_UP)
+        assert up == thick + 1
+        return up
 
     def _bsdf_file(self, scene: Scene, m: int, k: int) -> int:
         """The index in bsdf_files of the XML file string argument k names (loadBSDF: found on RAYPATH, read
@@ -658,6 +658,7 @@ class SceneGPU:
     mat_clipmask: wp.array(dtype=wp.int32)     # antimatter: the bits of the materials it clips
     mat_trans: wp.array(dtype=float)           # trans: transmission (A6), its specular part (A7); trans2's A7, A8;
                                                # BRTDfunc: 1 where istransp (a transmission not "0"), for -i;
+                                               # BSDF: 1 for a proxy (isBSDFproxy);
                                                # transfunc: its A5, A6 (mat_spec: plasfunc's and its kin's A4)
     mat_tspec: wp.array(dtype=float)
     mat_vrough: wp.array(dtype=float)          # plastic2, metal2, trans2: the v roughness (mat_rough the u);
@@ -1074,6 +1075,8 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             notices.append(f"textures on {kind_name[k]} are ignored (they perturb plastic, metal, trans, "
                            "their anisotropic types, ashik2, BRTDfunc, plasfunc and its kin, WGMDfunc, glass, "
                            "mirror, dielectric and interface here)")
+    if table.proxies:
+        features.add("bsdf_proxy")                # BSDFs with a thickness (m_bsdf's proxies)
     if table.dirrow:
         features.add("dirfunc")                   # directional functions of the light source (m_brdf.c dirbrdf)
     if len(srcs.kind):
@@ -1171,6 +1174,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
             r9[:len(reals)] = reals
             color[i], color2[i], color3[i] = r9[:3], r9[3:6], r9[6:9]
             funcrow[i] = table.funcrow[i]
+            ttrans[i] = float(i in table.proxies)      # a proxy: -i and shadow rays pass it
             continue
         if k == MAT_MIST:                       # m_mist: its extinction (0 without; its albedo and eccentricity
             if len(reals) > 2:                  # in mist_albedo, mist_gecc)

@@ -157,8 +157,8 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
             if kind == MAT_ABSDF:
                 shades = 1
         if shades == 0:
-            if kind == MAT_BSDF and bv == 0 and wp.dot(d, h.normal) > 0.0:
-                return wp.vec4(1.0, 1.0, 1.0, 1.0)   # m_bsdf: a back face under -bv- is passed (raytrans)
+            if kind == MAT_BSDF and ((bv == 0 and wp.dot(d, h.normal) > 0.0) or scene.mat_trans[m] > 0.0):
+                return wp.vec4(1.0, 1.0, 1.0, 1.0)   # m_bsdf: a back face under -bv-, or a proxy, is passed
             return wp.vec4(0.0)                  # opaque
         rod = -wp.dot(d, h.normal)
         if bv == 0 and (rod < 0.0 or (kind == MAT_GLASS and rod <= 0.0)) and kind != MAT_BRTDF:
@@ -560,6 +560,9 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
         o = org
         if wp.dot(d, nd.ron) < 0.0:          # a TSHADOW ray: it leaves from the other side
             o = org - nd.ron * (2.0 * off)
+            if wp.static(has_bsdf):
+                if nd.bsdf != 0 and bd.thick != 0.0:     # m_bsdf's dir_btdf: past a proxy's geometry
+                    o = org - nd.ron * off - bd.hn * bd.thick
         vis = source_seen(scene, o, d, s, bv, clip, inside, smed)
         v = wp.cw_mul(wp.cw_mul(coef, scene.src_color[s]), vis)
         return wp.vec4(v[0], v[1], v[2], 1.0)

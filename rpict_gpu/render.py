@@ -142,6 +142,7 @@ def make_kernel(features: frozenset) -> list:
     has_wgmd = "WGMDfunc" in features                  # m_wgmdf (materials/wgmdf.py)
     has_bsdf = "BSDF" in features or "aBSDF" in features    # m_bsdf (materials/bsdf.py)
     has_absdf = "aBSDF" in features
+    has_proxy = "bsdf_proxy" in features                # BSDFs with a thickness (m_bsdf's proxies)
     has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd \
         or has_bsdf
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
@@ -455,7 +456,8 @@ def make_kernel(features: frozenset) -> list:
                         kind = scene.mat_kind[m]
             if irrad_hit != 0 and (kind == MAT_GLASS or kind == MAT_TRANS or kind == MAT_TRANS2
                                    or kind == MAT_DIELECTRIC or kind == MAT_INTERFACE or kind == MAT_MIST
-                                   or ((kind == MAT_BRTDF or kind == MAT_WGMDF) and scene.mat_trans[m] > 0.0)
+                                   or ((kind == MAT_BRTDF or kind == MAT_WGMDF or kind == MAT_BSDF)
+                                       and scene.mat_trans[m] > 0.0)
                                    or kind == MAT_ABSDF):
                 passes = 1                              # -i: raytirrad passes transparent materials (istransp)
             if rod <= 0.0 and opts.bv == 0:             # back faces invisible: raytrans
@@ -463,6 +465,18 @@ def make_kernel(features: frozenset) -> list:
                     # (m_dielectric, m_mirror, m_brdf and m_mist shade both sides whatever -bv says)
                     if kind != MAT_DIELECTRIC and kind != MAT_INTERFACE and kind != MAT_MIRROR and kind != MAT_MIST \
                             and kind != MAT_BRTDF:
+                        passes = 1
+            bthick = float(0.0)                         # a BSDF proxy's thickness (times its function's scale)
+            if wp.static(has_proxy):
+                if kind == MAT_BSDF and passes == 0 and irrad_hit == 0:
+                    tr = scene.mat_funcrow[m] - 1       # (redirect: its row's value, then the up vector's)
+                    tv = redirect(scene, tr, h.inst, d, h.normal, p, tacc + h.t, rod, wp.vec3(0.0))
+                    bthick = tv[0] / scene.pat_sca[tr]  # (fxp->sca: 1 / the inverse's)
+                    if wp.abs(bthick) <= FTINY:
+                        bthick = 0.0
+                    # m_bsdf hides its proxy from all but specular and ambient rays (black_src) on its
+                    # thickness's side: they go on (raytrans) to the geometry it stands for
+                    if bthick != 0.0 and (black_src == 0 or (bthick > 0.0) != (rod > 0.0)):
                         passes = 1
             if passes != 0:
                 org = p
@@ -826,6 +840,8 @@ def make_kernel(features: frozenset) -> list:
                         scene.mat_warned[m] = 1         # "Illegal orientation vector": black
                         end_path = 1
                         continue
+                    bd.thick = bthick
+                    bd.hn = h.normal
                     thru = float(0.0)
                     if wp.static(has_absdf):
                         if kind == MAT_ABSDF:
@@ -883,8 +899,12 @@ def make_kernel(features: frozenset) -> list:
                             listed_out = opts.amb_skip[h.mat]
                         if adepth < opts.ambounce and opts.ambdiv > 0 and listed_out == 0:
                             onrm = pn * sgn
+                            apos = p_hit
+                            if wp.static(has_proxy):
+                                if side == 1 and is_bsdf != 0:
+                                    apos = p_hit + h.normal * bthick    # m_bsdf: the proxy's other side
                             if wp.static(has_cache):
-                                a4 = cached_ambient(cache, q, opts, p_hit, pn, onrm, anrm, ac,
+                                a4 = cached_ambient(cache, q, opts, apos, pn, onrm, anrm, ac,
                                                     coef, base, rweight, rlvl, adepth, side, pix, slot, cext,
                                                     mstate)
                                 sampled = int(a4[3])
@@ -894,7 +914,7 @@ def make_kernel(features: frozenset) -> list:
                                 nw = hemi_divisions(ac, rweight, rweight, opts.ambdiv, opts)
                                 n = int(nw[0])
                                 if n >= 2:              # a hemisphere of n x n strata, sampled in a wave
-                                    request_hemisphere(q, p_hit, onrm, anrm, ac, wp.cw_mul(base, coef),
+                                    request_hemisphere(q, apos, onrm, anrm, ac, wp.cw_mul(base, coef),
                                                        w_spawn, nw[1], n, rlvl, adepth + 1, int(side), pix, slot,
                                                        cext, mstate)
                                     sampled = 1
@@ -905,7 +925,7 @@ def make_kernel(features: frozenset) -> list:
                                         rng = wp.rand_init(opts.seed + 4409 * step + 37 + side, tid)
                                         ux = hemi_ux(onrm, wp.randf(rng))
                                         adir = hemi_dir(onrm, ux, 0, 0, 1, wp.randf(rng), wp.randf(rng))
-                                        st[sp] = new_row(p_hit + onrm * off, adir,
+                                        st[sp] = new_row(apos + onrm * off, adir,
                                                          wp.cw_mul(coef, ac) * o.scale, cext, mstate, o.w, lvl, 1,
                                                          adepth + 1, clip, inside, 0)
                                         sp = sp + 1
@@ -1005,6 +1025,9 @@ def make_kernel(features: frozenset) -> list:
                         tinc = 1
                 tcoef = nd.tscolor
                 torg = p_hit - pn * off
+                if wp.static(has_proxy):
+                    if is_bsdf != 0 and bthick != 0.0:
+                        torg = p_hit - h.normal * bthick    # sample_sdcomp: past the proxied geometry
                 if wp.length_sq(tchild) > 0.0:
                     tblack = wp.max(black_src, tinc)
                     if wp.length_sq(child) == 0.0:      # the only child

@@ -1,15 +1,18 @@
 """BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on
 Warp's CPU device.
 
-A room whose west wall is a window, half BSDF and half aBSDF, of one file real wrapBSDF makes here from matrices (a
-transmission with a peak along the view and a floor, front and back reflections with floors of their own, so that
-every component has a Lambertian part), with a sky and a sun outside and a lamp inside; on the floor a panel of
-radiance-test's sawtooth.xml (genBSDF's front reflection only) with added diffuse reflectance, and a small one
-whose up vector lies along its normal.  The aBSDF's "through" component passes the sun's shadow rays onto the
-floor and view rays straight through.  Per pixel with -st 1 -ss 0 (the matrices' specular parts below the
-threshold, folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the floor and
-the panels, with -bv- and with -i; by mean with the default sampling (-st .15 -ss 1: one sampled reflected and
-transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1; and the errors."""
+A room whose west wall is a window of one file real wrapBSDF makes here from matrices (a transmission with a peak
+along the view and a floor, front and back reflections with floors of their own, so that every component has a
+Lambertian part): a third thin BSDF, a third a BSDF proxy (thickness .1) for the slats just inside it, a third
+aBSDF; outside a sky, a sun and the ground, inside a lamp; on the floor a panel of radiance-test's sawtooth.xml
+(genBSDF's front reflection only) with added diffuse reflectance, and a small one whose up vector lies along its
+normal.  The aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight
+through; the proxy passes view and shadow rays to the slats and only its outside's specular and ambient rays see
+it, its transmitted samples leaving from past the slats.  Per pixel with -st 1 -ss 0 (the matrices' specular parts
+below the threshold, folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the
+floor and the panels, with -bv- and with -i; by mean with the default sampling (-st .15 -ss 1: one sampled
+reflected and transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1 from inside and
+from outside (where the ground's ambient rays see the proxy); and the errors."""
 
 from __future__ import annotations
 
@@ -32,16 +35,23 @@ white polygon c 0 0 12  0 0 3  4 0 3  4 4 3  0 4 3
 white polygon w1 0 0 12  0 0 0  4 0 0  4 0 3  0 0 3
 white polygon w2 0 0 12  0 4 0  0 4 3  4 4 3  4 4 0
 white polygon w3 0 0 12  4 0 0  4 4 0  4 4 3  4 0 3
+floor polygon ground 0 0 12  -10 -6 -.01  0 -6 -.01  0 10 -.01  -10 10 -.01
 void BSDF win
 6 0 window.xml 0 0 1 .
 0
 0
-win polygon window 0 0 12  0 0 0  0 0 3  0 2 3  0 2 0
+win polygon window 0 0 12  0 0 0  0 0 3  0 1.3 3  0 1.3 0
+void BSDF pwin
+6 .1 window.xml 0 0 1 .
+0
+0
+pwin polygon pwindow 0 0 12  0 1.3 0  0 1.3 3  0 2.6 3  0 2.6 0
+!for z in .3 .8 1.3 1.8 2.3 2.8; do genbox white slat$z .08 1.3 .02 | xform -t .01 1.3 $z; done
 void aBSDF awin
 5 window.xml 0 0 1 .
 0
 0
-awin polygon awindow 0 0 12  0 2 0  0 2 3  0 4 3  0 4 0
+awin polygon awindow 0 0 12  0 2.6 0  0 2.6 3  0 4 3  0 4 0
 void BSDF saw
 6 0 sawtooth.xml -1 0 0 .
 0
@@ -108,16 +118,19 @@ def test_bsdf_matches_rpict(room, view, extra):
 
 @pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL, FLOOR], ids=["inside", "outside", "panel", "floor"])
 def test_bsdf_sampled_matches_rpict(room, view):
-    """The default -st and -ss: sampled specular rays and jittered source evaluations; the mean within 2% (the
-    noise of a 48 x 48 picture; measured at 64 x 64: 0.1% to 0.7%)."""
-    ours, theirs = rpict_and_ours(COMMON + view + ["-ab", "0"], "room.oct", room)
-    radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
+    """The default -st and -ss: sampled specular rays and jittered source evaluations; the mean within 3% (the
+    noise of a 64 x 64 picture with the sampled panel and windows in view; measured at 128 x 128 toward the floor:
+    0.2%)."""
+    ours, theirs = rpict_and_ours(["-ps", "1", "-pj", "0", "-x", "64", "-y", "64"] + view + ["-ab", "0"], "room.oct",
+                                  room)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.03, per_pixel=False)
 
 
-def test_bsdf_ambient_matches_rpict(room):
-    """-ab 1 (no cache): ambient from both sides of the window, about its perturbed normal; the mean within 3%
-    (measured at 48 x 48 with -ad 256: 0.15%)."""
-    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", *PANEL, "-ab", "1", "-aa", "0", "-ad", "128"]
+@pytest.mark.parametrize("view", [PANEL, OUTSIDE], ids=["inside", "outside"])
+def test_bsdf_ambient_matches_rpict(room, view):
+    """-ab 1 (no cache): ambient from both sides of the windows, about their perturbed normals, and through the
+    proxy; the mean within 3% (measured at 48 x 48 with -ad 256: 0.05% to 0.15%)."""
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", *view, "-ab", "1", "-aa", "0", "-ad", "128"]
     radcompare.assert_matches(*rpict_and_ours(args, "room.oct", room), mean_tol=0.03, per_pixel=False)
 
 

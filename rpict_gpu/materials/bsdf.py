@@ -16,8 +16,9 @@ angle bases.  On the device, as libBSDF:
 - ``compute_through`` (aBSDF): the BTDF's peak about the straight-through direction, which view rays follow
   straight on and shadow rays keep (direct.py make_transmit).
 
-Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF passes them).  Not here yet: a non-zero thickness
-(proxies), colour (CIE-X, CIE-Z data are used as grey), tensor trees.
+Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF and proxies pass them).  A BSDF's thickness (a proxy) is
+the renderer's (render.py: which rays it hides from, where its transmitted samples, its far side's ambient and its
+shadow rays start).  Not here yet: colour (CIE-X, CIE-Z data are used as grey), tensor trees.
 """
 
 from __future__ import annotations
@@ -438,6 +439,8 @@ class BsdfDat:
     cthru_surr: wp.vec3
     rweight: float
     ss: float           # -ss
+    thick: float        # a proxy's thickness (0: none), along the surface's normal as hit, hn
+    hn: wp.vec3
     front: int          # the ray hit the front
     ok: int             # 0: an illegal orientation (m_bsdf returns black)
 

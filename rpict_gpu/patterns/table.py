@@ -66,8 +66,9 @@ PRISM2 = (dict(nexpr=1, ff=8, min=9, name="prism coefficient 1"),
           dict(nexpr=3, first=1, ff=8, min=9, name="prism direction 1"),
           dict(nexpr=1, first=4, ff=8, min=9, name="prism coefficient 2"),
           dict(nexpr=3, first=5, ff=8, min=9, name="prism direction 2"))
-# BSDF's and aBSDF's up vector ux uy uz (m_bsdf.c: getfunc(m, 5, 0x1d, 1) after the thickness and the file name;
-# getfunc(m, 4, 0xe, 1) after the file name)
+# BSDF's thickness and up vector ux uy uz (m_bsdf.c: getfunc(m, 5, 0x1d, 1): the file name between), and aBSDF's
+# up vector (getfunc(m, 4, 0xe, 1), after the file name)
+BSDF_THICKNESS = dict(nexpr=1, ff=5, min=6, name="bsdf thickness")
 BSDF_UP = dict(nexpr=3, first=2, ff=5, min=6, name="bsdf up")
 ABSDF_UP = dict(nexpr=3, first=1, ff=4, min=5, name="absdf up")
 # a material's directional function of the light source (m_brdf.c dirbrdf: funvalue(name, 4, lddx) of the
