@@ -108,7 +108,7 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
                   mix_coefficient=None, raytexture=None, has_mist: bool = False, wgmd_shadow=None,
-                  absdf_orientation=None):
+                  absdf_orientation=None, has_placed: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
@@ -119,7 +119,8 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
     mixed; ``has_mist``: mist volumes, whose boundaries pass shadow rays (shadow_path changes their medium);
     ``wgmd_shadow`` (materials.wgmdf make_wgmd_hit): where the scene has WGMDfunc, what shadow rays keep;
     ``absdf_orientation`` (patterns.apply make_orientation_func): where the scene has aBSDF, whose up vector sets
-    the frame its "through" component (what shadow rays keep) is found in (materials/bsdf.py)."""
+    the frame its "through" component (what shadow rays keep) is found in (materials/bsdf.py), turned by an
+    instance's transform where ``has_placed`` (the placements' transforms are on the device)."""
     has_absdf = absdf_orientation is not None
     has_brdf = brtd_value is not None
     has_textures = raytexture is not None
@@ -178,6 +179,9 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
                 # m_bsdf for a shadow ray at an aBSDF: its through component, straight on (none: blocked)
                 up = absdf_orientation(scene, scene.mat_funcrow[m], h.inst, wp.vec2(0.0), d, h.normal, o + d * h.t,
                                        h.t, rod)
+                if wp.static(has_placed):
+                    if h.inst >= 0:
+                        up = wp.transpose(scene.inst_m[h.inst]) * up
                 nf = h.normal
                 bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], wp.vec3(0.0), wp.vec3(0.0), wp.vec3(0.0), pcol,
                                 int(rod > 0.0), nf, up, d, 1.0, 1.0)
@@ -257,7 +261,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
                 raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None,
-                has_bsdf: bool = False, absdf_orientation=None):
+                has_bsdf: bool = False, absdf_orientation=None, has_placed: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -273,15 +277,15 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's);
     ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism
     (materials/prism.py), which redirects its shadow rays; ``has_bsdf``: BSDF materials (dir_bsdf);
-    ``absdf_orientation``: where the scene has aBSDF, which passes shadow rays (make_transmit).  Returns
-    (direct, source_scatter)."""
+    ``absdf_orientation``: where the scene has aBSDF, which passes shadow rays (make_transmit, with
+    ``has_placed``).  Returns (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
     has_brdf = brtd_value is not None
     has_dirfunc = dir_function is not None
     has_wgmd = wgmd_shadow is not None
     has_prism = redirect is not None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation)
+                             mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation, has_placed)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

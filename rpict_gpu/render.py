@@ -110,7 +110,7 @@ def make_source_ray_kernel(features: frozenset):
                                  make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
                                  texture if "glass_textures" in features else None, "mist" in features,
                                  wgmd_shadow, make_orientation_func(*_pattern_flags(features))
-                                 if "aBSDF" in features else None)
+                                 if "aBSDF" in features else None, "pattern_instances" in features)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features,
@@ -143,6 +143,7 @@ def make_kernel(features: frozenset) -> list:
     has_bsdf = "BSDF" in features or "aBSDF" in features    # m_bsdf (materials/bsdf.py)
     has_absdf = "aBSDF" in features
     has_proxy = "bsdf_proxy" in features                # BSDFs with a thickness (m_bsdf's proxies)
+    has_placed = "pattern_instances" in features        # placements' transforms on the device (inst_m)
     has_trans = "trans" in features or "trans2" in features or has_brdf or "transfunc" in features or has_wgmd \
         or has_bsdf
     has_aniso = bool(features & {"plastic2", "metal2", "trans2"})
@@ -186,7 +187,7 @@ def make_kernel(features: frozenset) -> list:
                          raytexture if "glass_textures" in features else None,
                          dir_function if has_dirfunc else None, has_mist, wgmd_shadow,
                          redirect if has_prism and "virtual_sources" in features else None, has_bsdf,
-                         orientation if has_absdf else None)
+                         orientation if has_absdf else None, has_placed)
 
     @wp.func
     def shadow_medium(opts: OptsGPU, cext: wp.vec3, mstate: int, alb: wp.vec3) -> ShadowMedium:
@@ -472,6 +473,9 @@ def make_kernel(features: frozenset) -> list:
                     tr = scene.mat_funcrow[m] - 1       # (redirect: its row's value, then the up vector's)
                     tv = redirect(scene, tr, h.inst, d, h.normal, p, tacc + h.t, rod, wp.vec3(0.0))
                     bthick = tv[0] / scene.pat_sca[tr]  # (fxp->sca: 1 / the inverse's)
+                    if wp.static(has_placed):
+                        if h.inst >= 0:                 # (and rox->f.sca)
+                            bthick = bthick / scene.inst_sca[h.inst]
                     if wp.abs(bthick) <= FTINY:
                         bthick = 0.0
                     # m_bsdf hides its proxy from all but specular and ambient rays (black_src) on its
@@ -834,6 +838,9 @@ def make_kernel(features: frozenset) -> list:
                         n_front = -snorm
                     up = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, p_hit, tacc + h.t,
                                      hrod)
+                    if wp.static(has_placed):
+                        if h.inst >= 0:                 # m_bsdf: then through the instance's transform (rox)
+                            up = wp.transpose(scene.inst_m[h.inst]) * up
                     bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], scene.mat_color[m], scene.mat_color2[m],
                                     scene.mat_color3[m], pcol, 1 - flipped, n_front, up, d, rweight, opts.ss)
                     if bd.ok == 0:
