@@ -7,12 +7,12 @@ angle bases.  On the device, as libBSDF:
 
 - ``patch_index``/``patch_dir``: fo_getndx and fo_getvec, a matrix's incident and outgoing sides by the sign
   flips of fi/bi/fo/bo_getndx;
-- ``bsdf_eval`` (SDevalBSDF), ``bsdf_size`` (SDsizeBSDF), ``comp_hemi`` (a matrix's part of SDdirectHemi),
+- ``bsdf_eval`` (SDevalBSDF), ``bsdf_size`` (SDsizeBSDF), ``comp_total`` (a matrix's part of SDdirectHemi),
   ``comp_sample`` (SDsampComponent);
 - ``bsdf_setup``: m_bsdf's hit (its frame from the normal and the up vector, the view direction in it, the
   diffuse parts), ``bsdf_sample``: sample_sdf's specular ray or the part below -st it folds into the diffuse,
-  ``dir_bsdf``: direct_specular_OK and dir_bsdf for a light source.
-
+  ``bsdf_normdat``: the renderer's shared flow for the ambient and the sampled rays, ``dir_bsdf``:
+  direct_specular_OK and dir_bsdf for a light source;
 - ``compute_through`` (aBSDF): the BTDF's peak about the straight-through direction, which view rays follow
   straight on and shadow rays keep (direct.py make_transmit).
 
@@ -23,7 +23,6 @@ shadow rays start).  Not here yet: colour (CIE-X, CIE-Z data are used as grey), 
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 import warp as wp
@@ -154,10 +153,6 @@ def bsdf_tables(files: list, device) -> BsdfTables:
     t.i_file, t.i_comp, t.i_basis, t.i_lat, t.i_plat = i_file, i_comp, i_basis, i_lat, i_plat
     t.f_file, t.f_comp, t.f_lat = f_file, f_comp, f_lat
     return t
-
-
-def empty_tables(device) -> BsdfTables:
-    return bsdf_tables([], device)
 
 
 @wp.func
