@@ -23,7 +23,6 @@ shadow rays start).  Not here yet: colour (CIE-X, CIE-Z data are used as grey), 
 
 from __future__ import annotations
 
-
 import numpy as np
 import warp as wp
 
