@@ -196,7 +196,8 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             transform and an instance's, not normalized) of its redirection of this ray, with DxA DyA DzA the
             direction ``ldir`` (world space) to the source a shadow ray is relayed toward (0 for other rays);
             all 0 where not finite (no ray; rpict also warns of a "compute error", as the renderer does only for a
-            zero direction).  One program call (a loop)."""
+            zero direction).  One program call (a loop).  (Also a BSDF proxy's thickness, row r, before its up
+            vector.)"""
             pr = pattern_ray(scene, r, inst, wp.vec2(0.0), d, n, p, t, rod)
             pr.l = pr.i * ldir[0] + pr.j * ldir[1] + pr.k * ldir[2]     # nsdir . xfm / sca
             coef = float(0.0)
@@ -325,7 +326,7 @@ def make_dirfunc_funcs(program, mix: bool = False, placed: bool = False, text: b
 
 def make_redirect_func(program, mix: bool = False, placed: bool = False, text: bool = False):
     """``redirect(scene, r, inst, d, n, p, t, rod, ldir)``: a prism's redirection of a ray, (coefficient,
-    direction), from its pattern rows r and r + 1 (patterns.table.PRISM1, PRISM2), for the same program as
-    make_pattern_funcs."""
+    direction), from its pattern rows r and r + 1 (patterns.table.PRISM1, PRISM2; a BSDF's thickness and up
+    vector the same way), for the same program as make_pattern_funcs."""
     make_pattern_funcs(program, mix, placed, text)
     return _funcs[(id(program), mix, placed, text)][6]
