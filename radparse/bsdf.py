@@ -4,8 +4,9 @@
 ``read_bsdf(path)`` returns a ``BSDF``: up to four scattering matrices, each the BSDF (1/sr) from an incident
 to an outgoing Klems patch with its minimum (its diffuse part) taken out as Radiance's extract_diffuse does,
 and the four Lambertian parts.  Front and back follow Radiance, the reverse of WINDOW 6's names ("Reflection
-Back" is the front reflection, rf).  Only grey ("Visible") data are kept: CIE-X and CIE-Z blocks are noted in
-``color`` (Radiance then colours the scattering); tensor-tree files are refused (``RadError``).
+Back" is the front reflection, rf).  Where CIE-X and CIE-Z blocks are given, each value has a chromaticity (in 16
+bits, dithered, as libBSDF encodes it) and the diffuse parts are taken out per sharpened primary, as subtract_min
+does; tensor-tree files are refused (``RadError``).
 
 The matrix arithmetic that Radiance's renderer asks of these (patch indices, projected solid angles, values,
 cumulative distributions) is in numpy here, for the compiler's tables and for tests; the renderer evaluates
@@ -93,10 +94,19 @@ class Matrix:
     raw: np.ndarray             # (nout, ninc)
     max_hemi: float = 0.0       # the largest hemispherical sum of an incident patch (maxHemi)
     min_proj_sa: float = math.pi    # the smallest patch (minProjSA)
+    chroma: np.ndarray | None = None    # (nout, ninc, 2): each value's CIE (x, y), where CIE-X and CIE-Z are given
 
     @property
     def value(self) -> np.ndarray:
         return self.raw * perturbation(*self.raw.shape)
+
+    def rgb(self) -> np.ndarray:
+        """(nout, ninc, 3): each value (perturbed) in Radiance's RGB, not clipped to its gamut (the renderer clips
+        the sums and samples it makes of them, as ccy2rgb does those); grey without a chromaticity."""
+        v = self.value
+        if self.chroma is None:
+            return np.repeat(v[..., None], 3, axis=-1)
+        return ccy2rgb(self.chroma, v, clip=False)
 
     def inc_index(self, v) -> np.ndarray:
         return self.inc.index(np.asarray(v, np.float64) * FLIPS[SIDES[self.side][0]])
@@ -118,11 +128,88 @@ class BSDF:
     r_lamb_back: float = 0.0
     t_lamb_front: float = 0.0
     t_lamb_back: float = 0.0
-    color: bool = False         # CIE-X and CIE-Z data were given (used as grey here)
+    lamb_xy: dict = field(default_factory=dict)     # the Lambertian parts' CIE (x, y) by name ("r_lamb_front"..;
+                                                    # absent: grey)
+    color: bool = False         # CIE-X and CIE-Z data were given
     notes: list[str] = field(default_factory=list)
 
     def matrices(self) -> list[Matrix]:
         return [m for m in (self.rf, self.rb, self.tf, self.tb) if m is not None]
+
+    def lamb_rgb(self, name: str) -> np.ndarray:
+        """A Lambertian part (``name``: r_lamb_front, r_lamb_back, t_lamb_front, t_lamb_back) in Radiance's RGB."""
+        y = getattr(self, name)
+        xy = self.lamb_xy.get(name)
+        if xy is None:
+            return np.full(3, y)
+        return ccy2rgb(np.asarray(xy, np.float64), np.asarray(y, np.float64))
+
+
+# ccolor.c's sharpened RGB, and Radiance's standard primaries (color.h STDPRIMS, equal-energy white)
+XYZ_TO_SHARP = np.array([[1.2694, -0.0988, -0.1706], [-0.8364, 1.8006, 0.0357], [0.0297, -0.0315, 1.0018]])
+XYZ_FROM_SHARP = np.array([[0.8156, 0.0472, 0.1372], [0.3791, 0.5769, 0.0440], [-0.0123, 0.0167, 0.9955]])
+
+
+def _rgb2xyz(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 3)) -> np.ndarray:
+    rx, ry, gx, gy, bx, by, wx, wy = prims
+    cols = np.array([[x / y, 1.0, (1 - x - y) / y] for x, y in ((rx, ry), (gx, gy), (bx, by))]).T
+    return cols * np.linalg.solve(cols, np.array([wx / wy, 1.0, (1 - wx - wy) / wy]))
+
+
+XYZ_TO_RGB = np.linalg.inv(_rgb2xyz())
+
+
+def ccy2rgb(xy: np.ndarray, y: np.ndarray, clip: bool = True) -> np.ndarray:
+    """ccyrgb.c ccy2rgb: chromaticities (..., 2) and Y (...) in Radiance's RGB (..., 3), cie_rgb's gamut clip
+    (clipgamut, lower: a negative brightness black, negative channels drawn toward the equal grey) unless not
+    ``clip``."""
+    xy = np.asarray(xy, np.float64)
+    y = np.asarray(y, np.float64)
+    d = xy[..., 0] / xy[..., 1]
+    xyz = np.stack([d * y, y, (1.0 / xy[..., 1] - d - 1.0) * y], axis=-1)
+    rgb = xyz @ XYZ_TO_RGB.T
+    if not clip:
+        return rgb
+    grey = np.maximum(y, 0.0)[..., None]             # clipgamut: brt is Y; lower 0, upper 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        v = np.where(rgb < 0.0, (0.0 - grey) / (rgb - grey), 1.0)
+    vv = np.minimum(1.0, np.nan_to_num(v, nan=1.0).min(axis=-1, keepdims=True))
+    out = grey + vv * (rgb - grey)
+    return np.where((y < 0.0)[..., None], 0.0, out)
+
+
+_UV_NORMF = 410.0
+
+
+def _quantize_chroma(xy: np.ndarray, rng) -> np.ndarray:
+    """c_encodeChroma then c_decodeChroma: (x, y) through 8 bits each of u' and v', dithered (frandom; here a
+    seeded generator, so the same file reads the same)."""
+    x, y = xy[..., 0], xy[..., 1]
+    df = _UV_NORMF / (-2.0 * x + 12.0 * y + 3.0)
+    ub = np.clip(np.floor(4.0 * x * df + rng.random(x.shape)), 0, 255)
+    vb = np.clip(np.floor(9.0 * y * df + rng.random(x.shape)), 0, 255)
+    up, vp = ub / _UV_NORMF, vb / _UV_NORMF
+    d = 1.0 / (6.0 * up - 16.0 * vp + 12.0)
+    return np.stack([9.0 * up * d, 4.0 * vp * d], axis=-1)
+
+
+def _from_sharp(rgb: np.ndarray):
+    """c_fromSharpRGB: (Y, (x, y)) of sharpened RGB (..., 3); grey where Y <= 1e-6."""
+    xyz = rgb @ XYZ_FROM_SHARP.T
+    s = xyz.sum(axis=-1)
+    ok = xyz[..., 1] > 1e-6
+    with np.errstate(divide="ignore", invalid="ignore"):
+        xy = np.where(ok[..., None], xyz[..., :2] / s[..., None], 1.0 / 3.0)
+    return xyz[..., 1], xy
+
+
+def _sharp_coef(m: "Matrix") -> np.ndarray:
+    """mBSDF_color in colour: each perturbed value's Y parts of the three sharpened primaries (their sum the
+    value)."""
+    v = m.value
+    x, yc = m.chroma[..., 0], m.chroma[..., 1]
+    xyz = np.stack([x / yc * v, v, (1.0 - x - yc) / yc * v], axis=-1)
+    return (xyz @ XYZ_TO_SHARP.T) * XYZ_FROM_SHARP[1]
 
 
 def perturbation(nout: int, ninc: int) -> np.ndarray:
@@ -200,17 +287,30 @@ def _extrema(m: Matrix) -> None:
         m.min_proj_sa = min(m.min_proj_sa, float(m.inc.ohm().min()))
 
 
-def _extract_diffuse(m: Matrix | None) -> float:
-    """extract_diffuse (grey): subtract the smallest (perturbed) value from the matrix where it is above
-    .01 / pi, returning it times pi (the Lambertian part) and lowering max_hemi by as much."""
+def _extract_diffuse(m: Matrix | None) -> tuple[float, tuple | None]:
+    """extract_diffuse: subtract the smallest (perturbed) value from the matrix where it is above .01 / pi,
+    returning it times pi (the Lambertian part) and lowering max_hemi by as much.  In colour (subtract_min with
+    chromaticities), the smallest Y part of each sharpened primary: their sum the Lambertian part and their mix its
+    colour, each value's chromaticity that of what remains.  Returns (the part, its (x, y) or None for grey)."""
     if m is None:
-        return 0.0
-    ymin = float(m.value.min())
+        return 0.0, None
+    if m.chroma is None:
+        ymin = float(m.value.min())
+        if ymin <= .01 / math.pi:
+            return 0.0, None
+        m.raw = m.raw - ymin
+        m.max_hemi -= math.pi * ymin
+        return math.pi * ymin, None
+    coef = _sharp_coef(m)
+    cmin = coef.reshape(-1, 3).min(axis=0)
+    ymin = float(cmin.sum())
     if ymin <= .01 / math.pi:
-        return 0.0
+        return 0.0, None
+    left_y, left_xy = _from_sharp((coef - cmin) / XYZ_FROM_SHARP[1])
+    m.chroma = np.where((left_y > 1e-5)[..., None], _quantize_chroma(left_xy, np.random.default_rng(2)), m.chroma)
     m.raw = m.raw - ymin
     m.max_hemi -= math.pi * ymin
-    return math.pi * ymin
+    return math.pi * ymin, tuple(_from_sharp(cmin / XYZ_FROM_SHARP[1])[1])
 
 
 def read_bsdf(path: str) -> BSDF:
@@ -245,11 +345,10 @@ def read_bsdf(path: str) -> BSDF:
     for wab in _children(ddef, "AngleBasis"):
         _load_basis(wab, bases, where)
     sd = BSDF(str(path))
+    tristim = {}                                # (wavelength, side) -> the CIE-X and CIE-Z matrices
     for wld in _children(layer, "WavelengthData"):
         wl = _txt(_child(wld, "Wavelength")).lower()
-        if wl in ("cie-x", "cie-z"):
-            sd.color = True
-        if wl != "visible":
+        if wl not in ("visible", "cie-x", "cie-z"):
             continue
         for wdb in _children(wld, "WavelengthDataBlock"):
             side = DIRECTIONS.get(_txt(_child(wdb, "WavelengthDataDirection")).lower())
@@ -268,22 +367,37 @@ def read_bsdf(path: str) -> BSDF:
             inc, out = bases[cols.lower()], bases[rws.lower()]
             vals = _scattering(wdb, inc.nangles * out.nangles, path, where)
             raw = vals.reshape(inc.nangles, out.nangles).T if rows else vals.reshape(out.nangles, inc.nangles)
+            if wl != "visible":
+                tristim[(wl, side)] = np.ascontiguousarray(raw)
+                continue
             m = Matrix(side, inc, out, np.ascontiguousarray(raw))
             _extrema(m)
             setattr(sd, side, m)
-    sd.r_lamb_front = _extract_diffuse(sd.rf)
-    sd.r_lamb_back = _extract_diffuse(sd.rb)
-    sd.t_lamb_front = _extract_diffuse(sd.tf)
-    if sd.tb is not None:
-        sd.t_lamb_back = _extract_diffuse(sd.tb)
-        if sd.tf is None:
-            sd.t_lamb_front = sd.t_lamb_back
-    elif sd.tf is not None:
-        sd.t_lamb_back = sd.t_lamb_front
+    for side in ("rf", "rb", "tf", "tb"):       # encode_chroma: each value's chromaticity from X, Y and Z
+        m = getattr(sd, side)
+        x, z = tristim.get(("cie-x", side)), tristim.get(("cie-z", side))
+        if m is None or x is None or z is None or x.shape != m.raw.shape or z.shape != m.raw.shape:
+            continue
+        total = x + m.raw + z
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xy = np.where((total > 0.0)[..., None], np.stack([x, m.raw], axis=-1) / total[..., None], 1.0 / 3.0)
+        m.chroma = _quantize_chroma(xy, np.random.default_rng(1))
+        sd.color = True
+    lamb = {}
+    for name, side in (("r_lamb_front", "rf"), ("r_lamb_back", "rb"), ("t_lamb_front", "tf"),
+                       ("t_lamb_back", "tb")):
+        if side != "tb" or sd.tb is not None:
+            lamb[name] = _extract_diffuse(getattr(sd, side))
+    if sd.tb is None:
+        lamb["t_lamb_back"] = lamb["t_lamb_front"]
+    elif sd.tf is None:
+        lamb["t_lamb_front"] = lamb["t_lamb_back"]
+    for name, (y, xy) in lamb.items():
+        setattr(sd, name, y)
+        if xy is not None:
+            sd.lamb_xy[name] = xy
     for side in ("rf", "rb", "tf", "tb"):         # insignificant components
         m = getattr(sd, side)
         if m is not None and m.max_hemi <= .001:
             setattr(sd, side, None)
-    if sd.color:
-        sd.notes.append(f'BSDF "{path}": its colour (CIE-X, CIE-Z data) is used as grey')
     return sd

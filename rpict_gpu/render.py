@@ -46,7 +46,7 @@ from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
-from .materials.bsdf import BsdfDat, bsdf_normdat, bsdf_sample, bsdf_setup, compute_through
+from .materials.bsdf import BsdfDat, BsdfSample, bsdf_normdat, bsdf_sample, bsdf_setup, compute_through
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
@@ -758,8 +758,8 @@ def make_kernel(features: frozenset) -> list:
             nd = NormDat()
             wd = WgmdDat()
             bd = BsdfDat()
-            bs_r = wp.vec4(0.0)                         # BSDF: its sampled reflected and transmitted rays
-            bs_t = wp.vec4(0.0)
+            bs_r = BsdfSample()                         # BSDF: its sampled reflected and transmitted rays
+            bs_t = BsdfSample()
             fh = no_func_hit()                          # the hit as a directional function sees it
             uvec = wp.vec3(0.0)
             if wp.static(has_aniso or has_ashik):
@@ -992,8 +992,8 @@ def make_kernel(features: frozenset) -> list:
                 child_black = 1
             ccoef = nd.scolor * wgmd
             if wp.static(has_bsdf):
-                if is_bsdf != 0 and bs_r[3] > 0.0 and wp.length_sq(wp.vec3(bs_r[0], bs_r[1], bs_r[2])) > 0.0:
-                    child = wp.vec3(bs_r[0], bs_r[1], bs_r[2])  # sample_sdcomp's RSPECULAR ray
+                if is_bsdf != 0 and wp.length_sq(bs_r.d) > 0.0:
+                    child = bs_r.d                      # sample_sdcomp's RSPECULAR ray
                     child_black = 1
             clvl = rlvl + 1                             # REFLECTED, SPECULAR count toward -lr
             corg = p
@@ -1027,8 +1027,8 @@ def make_kernel(features: frozenset) -> list:
                                 break
                         tinc = 1
                 if wp.static(has_bsdf):
-                    if is_bsdf != 0 and bs_t[3] > 0.0 and wp.length_sq(wp.vec3(bs_t[0], bs_t[1], bs_t[2])) > 0.0:
-                        tchild = wp.vec3(bs_t[0], bs_t[1], bs_t[2])     # its TSPECULAR ray
+                    if is_bsdf != 0 and wp.length_sq(bs_t.d) > 0.0:
+                        tchild = bs_t.d                 # its TSPECULAR ray
                         tinc = 1
                 tcoef = nd.tscolor
                 torg = p_hit - pn * off

@@ -1,10 +1,10 @@
 """BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on
 Warp's CPU device.
 
-A room whose west wall is a window of one file real wrapBSDF makes here from matrices (a transmission with a peak
+A room whose west wall is a window of files real wrapBSDF makes here from matrices (a transmission with a peak
 along the view and a floor, front and back reflections with floors of their own, so that every component has a
-Lambertian part): a third thin BSDF, a third a BSDF proxy (thickness .1) for the slats just inside it, a third
-aBSDF; outside a sky, a sun and the ground, inside a lamp; on the floor a panel of radiance-test's sawtooth.xml
+Lambertian part; grey, and bluish through CIE-X and CIE-Z blocks): a third thin BSDF in colour, a third a grey
+BSDF proxy (thickness .1) for the slats just inside it, a third grey aBSDF; outside a sky, a sun and the ground, inside a lamp; on the floor a panel of radiance-test's sawtooth.xml
 (genBSDF's front reflection only) with added diffuse reflectance, another in an instance (turned, its up vector
 with it), a mixture of one with plastic, and a small one whose up vector lies along its normal.  The aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight
 through; the proxy passes view and shadow rays to the slats and only its outside's specular and ambient rays see
@@ -37,7 +37,7 @@ white polygon w2 0 0 12  0 4 0  0 4 3  4 4 3  4 4 0
 white polygon w3 0 0 12  4 0 0  4 4 0  4 4 3  4 0 3
 floor polygon ground 0 0 12  -10 -6 -.01  0 -6 -.01  0 10 -.01  -10 10 -.01
 void BSDF win
-6 0 window.xml 0 0 1 .
+6 0 colour.xml 0 0 1 .
 0
 0
 win polygon window 0 0 12  0 0 0  0 0 3  0 1.3 3  0 1.3 0
@@ -101,6 +101,14 @@ def _window(d) -> None:
         np.savetxt(d / f"{k}.txt", m, fmt="%.6g")
     (d / "window.xml").write_bytes(run(["wrapBSDF", "-a", "kf", "-tf", "tf.txt", "-rf", "rf.txt", "-rb", "rb.txt"],
                                        cwd=d))
+    # colour.xml: the same, bluish (CIE-X and CIE-Z blocks)
+    args = ["-a", "kf"]
+    for k, m in mats.items():
+        np.savetxt(d / f"{k}x.txt", m * rng.uniform(0.7, 0.8, m.shape), fmt="%.6g")
+        np.savetxt(d / f"{k}z.txt", m * rng.uniform(1.2, 1.4, m.shape), fmt="%.6g")
+        args += ["-s", "Visible", f"-{k}", f"{k}.txt", "-s", "CIE-X", f"-{k}", f"{k}x.txt", "-s", "CIE-Z",
+                 f"-{k}", f"{k}z.txt"]
+    (d / "colour.xml").write_bytes(run(["wrapBSDF", *args], cwd=d))
 
 
 @pytest.fixture(scope="module")

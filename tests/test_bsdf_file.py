@@ -2,7 +2,7 @@
 same file: each component's Lambertian part, its largest directional-hemispherical scattering and its smallest
 patch (as an angle), and whether it is in colour.  Files: radiance-test's sawtooth.xml (genBSDF: front
 reflection only) and files real wrapBSDF makes from matrices written here (Klems Full and Half; a Rows file made
-from a Columns one; CIE-X and CIE-Z blocks), and broken files."""
+from a Columns one; CIE-X and CIE-Z blocks: colour), and broken files."""
 
 from __future__ import annotations
 
@@ -58,7 +58,14 @@ def _assert_as_checkbsdf(path) -> None:
     for name, side, lamb in REPORT:
         m, lam = getattr(sd, side), getattr(sd, lamb)
         want = rows[name]
-        assert 100.0 * lam == pytest.approx(want[1], abs=0.051), name
+        # in colour, libBSDF dithers each value's chromaticity to 8 bits of u' and v' before it takes the minima of
+        # the sharpened primaries: the Lambertian part's X, Y and Z within 2% then (measured: its Y 1% lower)
+        x, y = sd.lamb_xy.get(lamb, (1 / 3, 1 / 3))
+        tol = dict(rel=0.02) if lamb in sd.lamb_xy else dict(abs=0.051)
+        assert 100.0 * lam == pytest.approx(want[1], **tol), name
+        if lam > 0.0:
+            assert 100.0 * lam * x / y == pytest.approx(want[0], **tol), name
+            assert 100.0 * lam * (1 - x - y) / y == pytest.approx(want[2], **tol), name
         if m is None:
             assert want[3] == pytest.approx(lam, abs=0.051) and want[4] == 180.0, name    # (checkBSDF: Lamb, not %)
         else:
@@ -103,14 +110,18 @@ def test_rows_and_columns_read_alike(tmp_path):
         np.testing.assert_allclose(getattr(a, side).raw, getattr(b, side).raw, rtol=1e-6, atol=1e-9)
 
 
-def test_colour_blocks_noted(tmp_path):
-    _matrices(tmp_path, "lbnl/klems full", 3)
-    path = _wrap(tmp_path, "c.xml", ["-a", "kf", "-s", "Visible", "-tf", "tf.txt", "-s", "CIE-X", "-tf", "rf.txt",
-                                     "-s", "CIE-Z", "-tf", "tf.txt"])
-    rows, color = _checkbsdf(path)
-    assert color
+def test_colour_as_checkbsdf(tmp_path):
+    """CIE-X and CIE-Z blocks: the Lambertian parts taken out per sharpened primary (subtract_min), their XYZ as
+    checkBSDF reports them."""
+    mats = _matrices(tmp_path, "lbnl/klems full", 3)
+    rng = np.random.default_rng(5)                       # a bluish transmission with a floor: a coloured diffuse part
+    np.savetxt(tmp_path / "x.txt", mats["tf"] * rng.uniform(0.85, 0.95, mats["tf"].shape), fmt="%.6g")
+    np.savetxt(tmp_path / "z.txt", mats["tf"] * rng.uniform(1.1, 1.3, mats["tf"].shape), fmt="%.6g")
+    path = _wrap(tmp_path, "c.xml", ["-a", "kf", "-s", "Visible", "-tf", "tf.txt", "-s", "CIE-X", "-tf", "x.txt",
+                                     "-s", "CIE-Z", "-tf", "z.txt"])
+    _assert_as_checkbsdf(path)
     sd = read_bsdf(path)
-    assert sd.color and sd.notes
+    assert sd.color and sd.tb.chroma is not None and "t_lamb_back" in sd.lamb_xy
 
 
 def test_patch_index_and_ohm():

@@ -18,7 +18,9 @@ angle bases.  On the device, as libBSDF:
 
 Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF and proxies pass them).  A BSDF's thickness (a proxy) is
 the renderer's (render.py: which rays it hides from, where its transmitted samples, its far side's ambient and its
-shadow rays start).  Not here yet: colour (CIE-X, CIE-Z data are used as grey), tensor trees.
+shadow rays start).  In colour (CIE-X, CIE-Z data) each value has its RGB beside its Y (radparse.bsdf: libBSDF's
+dithered chromaticities), sums and samples clipped to the gamut as cvt_sdcolor's ccy2rgb does them.  Not here
+yet: tensor trees.
 """
 
 from __future__ import annotations
@@ -57,8 +59,9 @@ class BsdfTables:
 
 
 # a matrix's ints
-C_VAL0, C_NINC, C_NOUT, C_BINC, C_BOUT, C_FWD0, C_REV0, C_TOT0, C_FINC, C_FOUT = range(10)
-COMP_INTS = 10
+C_VAL0, C_NINC, C_NOUT, C_BINC, C_BOUT, C_FWD0, C_REV0, C_TOT0, C_FINC, C_FOUT, C_RGB0 = range(11)
+COMP_INTS = 11
+FILE_FLTS = 16                  # a file's Lambertian parts: four values, then their RGB
 FLIP_CODE = {"fi": 0, "bi": 1, "fo": 2, "bo": 3}
 
 
@@ -92,7 +95,7 @@ def bsdf_tables(files: list, device) -> BsdfTables:
         return len(bases) - 1
 
     fcomp, flamb = [], []
-    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax, cmin = ([] for _ in range(12))
+    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax, cmin, crgb0 = ([] for _ in range(13))
     values, cdf, total = [np.zeros(0)], [np.zeros(0)], [np.zeros(0)]
     nval = ncdf = ntot = 0
     for sd in files:
@@ -114,7 +117,9 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             cmax.append(m.max_hemi)
             cmin.append(m.min_proj_sa)
             values.append(m.value.reshape(-1))
-            nval += nout * ninc
+            crgb0.append(nval + nout * ninc)
+            values.append(m.rgb().reshape(-1))          # each value's RGB (ccy2rgb of its chromaticity)
+            nval += 4 * nout * ninc
             # make_cdist: forward (an incident patch, over outgoing ones, by their solid angles) and reverse
             fwd = np.cumsum(np.c_[np.zeros(ninc), (m.raw * m.out.ohm()[:, None]).T], axis=1)    # (ninc, nout+1)
             rev = np.cumsum(np.c_[np.zeros(nout), m.raw * m.inc.ohm()[None, :]], axis=1)        # (nout, ninc+1)
@@ -128,20 +133,22 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             total.append(tot)
             ntot += len(tot)
         fcomp.append(ids)
-        flamb.append([sd.r_lamb_front, sd.r_lamb_back, sd.t_lamb_front, sd.t_lamb_back])
+        names = ("r_lamb_front", "r_lamb_back", "t_lamb_front", "t_lamb_back")
+        flamb.append([getattr(sd, n) for n in names] + [v for n in names for v in sd.lamb_rgb(n)])
     nfile, ncomp = len(fcomp), len(cval0)
     lat_ints = np.c_[nphis, first].reshape(-1) if nphis else np.zeros(0)
     i_file, i_comp = 0, 4 * nfile
     i_basis = i_comp + COMP_INTS * ncomp
     i_lat = i_basis + 3 * len(lat0)
     i_plat = i_lat + len(lat_ints)
-    f_file, f_comp = 0, 4 * nfile
+    f_file, f_comp = 0, FILE_FLTS * nfile
     f_lat = f_comp + 2 * ncomp
     f_data = f_lat + 2 * len(tmin)
     f_cdf = f_data + nval
     f_tot = f_cdf + ncdf
     comp = np.c_[np.asarray(cval0) + f_data, cninc, cnout, cbinc, cbout, np.asarray(cfwd0) + f_cdf,
-                 np.asarray(crev0) + f_cdf, np.asarray(ctot0) + f_tot, cfinc, cfout] if ncomp else np.zeros(0)
+                 np.asarray(crev0) + f_cdf, np.asarray(ctot0) + f_tot, cfinc, cfout,
+                 np.asarray(crgb0) + f_data] if ncomp else np.zeros(0)
     ints = np.concatenate([np.asarray(fcomp, np.int64).reshape(-1), np.asarray(comp, np.int64).reshape(-1),
                            np.c_[lat0, nlat, patch0].reshape(-1) if lat0 else np.zeros(0, np.int64),
                            np.asarray(lat_ints, np.int64), np.asarray(plat, np.int64), [0]])
@@ -167,8 +174,16 @@ def file_comps(t: BsdfTables, f: int) -> wp.vec4i:
 
 @wp.func
 def file_lamb(t: BsdfTables, f: int) -> wp.vec4:
-    i = t.f_file + 4 * f
+    """The Lambertian parts' values: rLambFront, rLambBack, tLambFront, tLambBack (cieY)."""
+    i = t.f_file + FILE_FLTS * f
     return wp.vec4(t.flts[i], t.flts[i + 1], t.flts[i + 2], t.flts[i + 3])
+
+
+@wp.func
+def lamb_rgb(t: BsdfTables, f: int, k: int) -> wp.vec3:
+    """Lambertian part k (as file_lamb) in RGB (cvt_sdcolor)."""
+    i = t.f_file + FILE_FLTS * f + 4 + 3 * k
+    return wp.vec3(t.flts[i], t.flts[i + 1], t.flts[i + 2])
 
 
 @wp.func
@@ -267,16 +282,36 @@ def out_index(t: BsdfTables, c: int, v: wp.vec3) -> int:
 
 
 @wp.func
-def comp_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> float:
-    """SDgetMtxBSDF: the matrix's value for this pair of directions, or for the pair reversed."""
+def clip_rgb(rgb: wp.vec3, y: float) -> wp.vec3:
+    """cie_rgb's clipgamut (lower only): black for a negative Y, else negative channels drawn toward the grey of
+    the same Y."""
+    if y < 0.0:
+        return wp.vec3(0.0)
+    vv = float(1.0)
+    for i in range(3):
+        if rgb[i] < 0.0:
+            vv = wp.min(vv, (0.0 - y) / (rgb[i] - y))
+    return wp.vec3(y) + (rgb - wp.vec3(y)) * vv
+
+
+@wp.func
+def comp_element(t: BsdfTables, c: int, k: int) -> wp.vec4:
+    """Matrix value k (o * ninc + i) as (RGB, Y)."""
+    j = comp_int(t, c, C_RGB0) + 3 * k
+    return wp.vec4(t.flts[j], t.flts[j + 1], t.flts[j + 2], t.flts[comp_int(t, c, C_VAL0) + k])
+
+
+@wp.func
+def comp_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> wp.vec4:
+    """SDgetMtxBSDF: the matrix's value (RGB, Y) for this pair of directions, or for the pair reversed."""
     i = inc_index(t, c, vin)
     o = out_index(t, c, vout)
     if i < 0 and o < 0:
         i = inc_index(t, c, vout)
         o = out_index(t, c, vin)
     if i < 0 or o < 0:
-        return 0.0
-    return t.flts[comp_int(t, c, C_VAL0) + o * comp_int(t, c, C_NINC) + i]
+        return wp.vec4(0.0)
+    return comp_element(t, c, o * comp_int(t, c, C_NINC) + i)
 
 
 @wp.func
@@ -296,30 +331,29 @@ def side_comps(t: BsdfTables, f: int, front: int) -> wp.vec2i:
 
 
 @wp.func
-def bsdf_eval(t: BsdfTables, f: int, vin: wp.vec3, vout: wp.vec3) -> float:
-    """SDevalBSDF (grey): the Lambertian part over pi plus the matrix of the pair's sides."""
+def bsdf_eval(t: BsdfTables, f: int, vin: wp.vec3, vout: wp.vec3) -> wp.vec4:
+    """SDevalBSDF: the Lambertian part over pi plus the matrix of the pair's sides, as (RGB, Y) (the sum of their
+    colours: SDevalBSDF's mix of chromaticities weighted by Y, then cvt_sdcolor)."""
     inf = int(vin[2] > 0.0)
     outf = int(vout[2] > 0.0)
     lamb = file_lamb(t, f)
     sc = side_comps(t, f, inf)
-    lv = float(0.0)
-    c = int(-1)
+    k = int(3)
+    c = sc[1]
     if inf != 0 and outf != 0:
-        lv = lamb[0]
+        k = 0
         c = sc[0]
     elif inf == 0 and outf == 0:
-        lv = lamb[1]
+        k = 1
         c = sc[0]
     elif inf != 0:
-        lv = lamb[2]
-        c = sc[1]
-    else:
-        lv = lamb[3]
-        c = sc[1]
-    v = lv / PI
+        k = 2
+    lc = lamb_rgb(t, f, k) / PI
+    v = wp.vec4(lc[0], lc[1], lc[2], lamb[k] / PI)
     if c >= 0:
         v = v + comp_value(t, c, vin, vout)
-    return v
+    rgb = clip_rgb(wp.vec3(v[0], v[1], v[2]), v[3])
+    return wp.vec4(rgb[0], rgb[1], rgb[2], v[3])
 
 
 @wp.func
@@ -360,16 +394,16 @@ def bsdf_size(t: BsdfTables, f: int, v1: wp.vec3, v2: wp.vec3, both: int) -> wp.
 
 
 @wp.func
-def comp_dist(t: BsdfTables, c: int, vin: wp.vec3) -> wp.vec3i:
-    """SDgetMtxCDist: (start of the cumulative distribution in cdf, its length, reversed) for an incident
-    direction: its incident patch's, else (reciprocity) its outgoing patch's; length 0 for none."""
+def comp_dist(t: BsdfTables, c: int, vin: wp.vec3) -> wp.vec4i:
+    """SDgetMtxCDist: (start of the cumulative distribution in cdf, its length, reversed, the fixed patch) for an
+    incident direction: its incident patch's, else (reciprocity) its outgoing patch's; length 0 for none."""
     i = inc_index(t, c, vin)
     if i >= 0:
-        return wp.vec3i(comp_int(t, c, C_FWD0) + i * (comp_int(t, c, C_NOUT) + 1), comp_int(t, c, C_NOUT), 0)
+        return wp.vec4i(comp_int(t, c, C_FWD0) + i * (comp_int(t, c, C_NOUT) + 1), comp_int(t, c, C_NOUT), 0, i)
     o = out_index(t, c, vin)
     if o >= 0:
-        return wp.vec3i(comp_int(t, c, C_REV0) + o * (comp_int(t, c, C_NINC) + 1), comp_int(t, c, C_NINC), 1)
-    return wp.vec3i(0, 0, 0)
+        return wp.vec4i(comp_int(t, c, C_REV0) + o * (comp_int(t, c, C_NINC) + 1), comp_int(t, c, C_NINC), 1, o)
+    return wp.vec4i(0, 0, 0, 0)
 
 
 @wp.func
@@ -384,14 +418,23 @@ def comp_total(t: BsdfTables, c: int, vin: wp.vec3) -> float:
     return 0.0
 
 
+@wp.struct
+class BsdfSample:
+    """A sampled direction (zero: none) and its coefficient."""
+    d: wp.vec3
+    coef: wp.vec3
+
+
 @wp.func
-def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> wp.vec4:
+def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> BsdfSample:
     """SDsampComponent: a direction drawn from the matrix's distribution for incident vin (SDsampMtxCDist's
-    search, then a point in the patch) and its value cTotal (w; 0: nothing to sample)."""
+    search, then a point in the patch) and its value: cTotal in the colour of the matrix's value there (coef 0:
+    nothing to sample)."""
+    out = BsdfSample()
     cd = comp_dist(t, c, vin)
     tot = comp_total(t, c, vin)
     if cd[1] == 0 or tot <= 1.0e-6:
-        return wp.vec4(0.0)
+        return out
     lo = int(0)
     hi = cd[1]
     i = (hi + lo) >> 1
@@ -410,8 +453,15 @@ def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> wp.
     if cd[2] != 0:
         b = comp_int(t, c, C_BINC)
         fl = comp_int(t, c, C_FINC)
-    v = wp.cw_mul(patch_dir(t, b, lo, r0, r1), flip(fl))
-    return wp.vec4(v[0], v[1], v[2], tot)
+    out.d = wp.cw_mul(patch_dir(t, b, lo, r0, r1), flip(fl))
+    k = lo * comp_int(t, c, C_NINC) + cd[3]                 # the value sampled (o, i)
+    if cd[2] != 0:
+        k = cd[3] * comp_int(t, c, C_NINC) + lo
+    e = comp_element(t, c, k)
+    out.coef = wp.vec3(tot)
+    if e[3] > 0.0:
+        out.coef = clip_rgb(wp.vec3(e[0], e[1], e[2]) * (tot / e[3]), tot)
+    return out
 
 
 @wp.struct
@@ -470,13 +520,12 @@ def bsdf_setup(t: BsdfTables, f: int, extra: wp.vec3, extra_back: wp.vec3, extra
     direction and the patch sizes there (SDsizeBSDF)."""
     bd = BsdfDat()
     bd.f = f
-    lamb = file_lamb(t, f)
     if front != 0:
-        bd.rdiff = wp.vec3(lamb[0]) + extra
-        bd.tdiff = wp.vec3(lamb[2]) + extra_t
+        bd.rdiff = lamb_rgb(t, f, 0) + extra
+        bd.tdiff = lamb_rgb(t, f, 2) + extra_t
     else:
-        bd.rdiff = wp.vec3(lamb[1]) + extra_back
-        bd.tdiff = wp.vec3(lamb[3]) + extra_t
+        bd.rdiff = lamb_rgb(t, f, 1) + extra_back
+        bd.tdiff = lamb_rgb(t, f, 3) + extra_t
     bd.rdiff = wp.cw_mul(bd.rdiff, pcol)
     bd.tdiff = wp.cw_mul(bd.tdiff, pcol)
     bd.pcol = pcol
@@ -556,10 +605,10 @@ def compute_through(t: BsdfTables, bd: BsdfDat) -> BsdfDat:
     srchrad = wp.sqrt(minpsa)
     vy = vec29()
     for i in range(NDIR2CHECK):
-        vy[i] = bsdf_eval(t, bd.f, bd.vray, through_dir(bd, i, srchrad))
+        vy[i] = bsdf_eval(t, bd.f, bd.vray, through_dir(bd, i, srchrad))[3]
     used = vec29()
-    vpeak = float(0.0)
-    vsurr = float(0.0)
+    vpeak = wp.vec3(0.0)
+    vsurr = wp.vec3(0.0)
     vypeak = float(0.0)
     tomsum = float(0.0)
     tomsurr = float(0.0)
@@ -578,44 +627,47 @@ def compute_through(t: BsdfTables, bd: BsdfDat) -> BsdfDat:
             continue                            # a duplicate sample
         last = v
         tdir = through_dir(bd, best, srchrad)
+        e = bsdf_eval(t, bd.f, bd.vray, tdir)
+        vcol = wp.vec3(e[0], e[1], e[2])
         tomega = bsdf_size(t, bd.f, bd.vray, tdir, 1)[0]
         if tomega > 1.5 * minpsa or vypeak > 8.0 * v * float(ns):
             if n == 0:
                 return out                      # no peak
-            vsurr = vsurr + v * tomega
+            vsurr = vsurr + vcol * tomega
             tomsurr = tomsurr + tomega
             continue
-        vpeak = vpeak + v * tomega
+        vpeak = vpeak + vcol * tomega
         tomsum = tomsum + tomega
         vypeak = vypeak + v
         ns = ns + 1
     if tomsurr < 0.2 * tomsum:
         return out                              # insufficient surround
     vsurr = vsurr / tomsurr
-    lamb = file_lamb(t, bd.f)
-    btdiff = lamb[3] / PI
+    btdiff = lamb_rgb(t, bd.f, 3) / PI
     if bd.vray[2] > 0.0:
-        btdiff = lamb[2] / PI
-    vpeak = wp.max(0.0, vpeak - tomsum * btdiff)
-    vsurr = wp.max(0.0, vsurr - btdiff)
-    if vpeak < 0.0005:
+        btdiff = lamb_rgb(t, bd.f, 2) / PI
+    vpeak = wp.max(wp.vec3(0.0), vpeak - btdiff * tomsum)
+    vsurr = wp.max(wp.vec3(0.0), vsurr - btdiff)
+    if 0.265 * vpeak[0] + 0.670 * vpeak[1] + 0.065 * vpeak[2] < 0.0005:
         return out                              # under 0.05% specular
-    out.cthru = bd.pcol * vpeak
-    out.cthru_surr = bd.pcol * vsurr
+    out.cthru = wp.cw_mul(bd.pcol, vpeak)
+    out.cthru_surr = wp.cw_mul(bd.pcol, vsurr)
     return out
 
 
 @wp.func
-def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, thru: float, rng: wp.uint32) -> wp.vec4:
+def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, thru: float, rng: wp.uint32) -> BsdfSample:
     """sample_sdf for reflection (xmit 0) or transmission: with the matrix's directional-hemispherical part b
     (less ``thru``, the brightness of a through ray already sent) above -st, one sampled direction (world) and
-    its coefficient (w: cTotal; times the patterns for transmission, by the caller), none where a through ray
-    was sent and the sample falls within a patch of the view direction; below -st, the part folded into the
-    diffuse (returned as w with a zero direction: grey for reflection, times the patterns for transmission)."""
+    its coefficient (cTotal in the sample's colour; times the patterns for transmission, by the caller), none
+    where a through ray was sent and the sample falls within a patch of the view direction; below -st, the part
+    folded into the diffuse (a zero direction and grey b: "no color from BSDF"; the caller applies the patterns
+    for transmission)."""
+    out = BsdfSample()
     sc = side_comps(t, bd.f, bd.front)
     c = sc[xmit]
     if c < 0:
-        return wp.vec4(0.0)
+        return out
     b = float(0.0)
     r0 = wp.randf(rng)
     r1 = wp.randf(rng)
@@ -623,21 +675,22 @@ def bsdf_sample(t: BsdfTables, bd: BsdfDat, xmit: int, st: float, thru: float, r
         b = wp.max(0.0, comp_total(t, c, bsdf_jitter(bd, bd.sr_max, bd.ss, r0, r1)) - thru)      # SDdirectHemi
     if b <= st + FTINY:
         if b > FTINY:
-            return wp.vec4(0.0, 0.0, 0.0, b)
-        return wp.vec4(0.0)
+            out.coef = wp.vec3(b)
+        return out
     r2 = wp.randf(rng)
     r3 = wp.randf(rng)
     vinc = bsdf_jitter(bd, bd.sr_min, bd.ss, r2, r3)
     s = comp_sample(t, c, vinc, wp.randf(rng), wp.randf(rng))
-    if s[3] <= FTINY:
-        return wp.vec4(0.0)
+    if 0.265 * s.coef[0] + 0.670 * s.coef[1] + 0.065 * s.coef[2] <= FTINY:
+        return out
     if thru > 0.0:                              # exclude the view sample (the through ray has it)
-        dx = vinc[0] + s[0]
-        dy = vinc[1] + s[1]
+        dx = vinc[0] + s.d[0]
+        dy = vinc[1] + s.d[1]
         if dx * dx + dy * dy <= bd.sr_min * bd.sr_min:
-            return wp.vec4(0.0)
-    w = to_world(bd, wp.vec3(s[0], s[1], s[2]))
-    return wp.vec4(w[0], w[1], w[2], s[3])
+            return out
+    out.d = to_world(bd, s.d)
+    out.coef = s.coef
+    return out
 
 
 @wp.func
@@ -659,14 +712,15 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
     lamb = file_lamb(t, bd.f)
     case = int(vsrc[2] > 0.0) * 2 + int(bd.vray[2] > 0.0)
     c = sc[1]
-    lv = lamb[2]
+    k = int(2)                                  # the Lambertian part of the pair's sides
     if case == 3 or case == 0:
         c = sc[0]
-        lv = lamb[0]
+        k = 0
         if case == 0:
-            lv = lamb[1]
+            k = 1
     elif case == 2:
-        lv = lamb[3]
+        k = 3
+    lv = lamb[k]
     if (vsrc[2] > 0.0) != (bd.vray[2] > 0.0) and wp.max(bd.cthru) > FTINY:
         # over-counting: a source along the through direction is the through component's (its shadow rays pass
         # the aBSDF); the surround's BTDF here instead
@@ -681,8 +735,10 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
     if c < 0:
         return out                              # all diffuse
     diffy = float(0.0)
+    cdiff = wp.vec3(0.0)
     if lv > FTINY:
         diffy = lv / PI
+        cdiff = lamb_rgb(t, bd.f, k) / PI
     ss = bd.ss
     rng = wp.rand_init(seed, 7919)
     tomega = bsdf_size(t, bd.f, bd.vray, vsrc, 1)[0]
@@ -690,22 +746,21 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
     nsamp = int(1)
     if tsr > 0.0:
         nsamp = wp.max(1, int(4.0 * ss * bd.rweight + 0.5))
-    acc = float(0.0)
+    acc = wp.vec3(0.0)
     scnt = int(0)
     for _ in range(nsamp):
         vjit = bsdf_jitter(bd, tsr, ss, wp.randf(rng), wp.randf(rng))
         v = bsdf_eval(t, bd.f, vjit, vsrc)
-        if v - diffy <= FTINY:
+        if v[3] - diffy <= FTINY:
             scnt = scnt + 1
             continue
         if bsdf_size(t, bd.f, vjit, vsrc, 1)[0] < 0.12 * tomega:
             continue                            # not safe to include
-        acc = acc + v
+        acc = acc + wp.vec3(v[0], v[1], v[2])
         scnt = scnt + 1
     if scnt == 0:
         return out
-    spec = wp.max(0.0, acc / float(scnt) - diffy)
-    sv = wp.vec3(spec)
+    sv = wp.max(wp.vec3(0.0), acc / float(scnt) - cdiff)
     if ldot < 0.0:
         sv = wp.cw_mul(sv, bd.pcol) * (-ldot * omega)
     else:
@@ -714,7 +769,8 @@ def dir_bsdf(t: BsdfTables, bd: BsdfDat, ldir: wp.vec3, omega: float, seed: int)
 
 
 @wp.func
-def bsdf_normdat(bd: BsdfDat, refl: wp.vec4, trans: wp.vec4, snorm: wp.vec3, sdot: float, pn: wp.vec3) -> NormDat:
+def bsdf_normdat(bd: BsdfDat, refl: BsdfSample, trans: BsdfSample, snorm: wp.vec3, sdot: float,
+                 pn: wp.vec3) -> NormDat:
     """The renderer's shared flow for a BSDF hit: the ambient from this side (the diffuse reflection and the
     reflection's part below -st, which gets no pattern) and from the other (the diffuse transmission and the
     transmission's part below -st, times the patterns), about the perturbed normal; the sampled rays'
@@ -723,14 +779,14 @@ def bsdf_normdat(bd: BsdfDat, refl: wp.vec4, trans: wp.vec4, snorm: wp.vec3, sdo
     nd.bsdf = 1
     nd.mcolor = bd.rdiff
     nd.tcolor = bd.tdiff
-    if wp.length_sq(wp.vec3(refl[0], refl[1], refl[2])) == 0.0:
-        nd.mcolor = nd.mcolor + wp.vec3(refl[3])
+    if wp.length_sq(refl.d) == 0.0:
+        nd.mcolor = nd.mcolor + refl.coef
     else:
-        nd.scolor = wp.vec3(refl[3])
-    if wp.length_sq(wp.vec3(trans[0], trans[1], trans[2])) == 0.0:
-        nd.tcolor = nd.tcolor + bd.pcol * trans[3]
+        nd.scolor = refl.coef
+    if wp.length_sq(trans.d) == 0.0:
+        nd.tcolor = nd.tcolor + wp.cw_mul(bd.pcol, trans.coef)
     else:
-        nd.tscolor = bd.pcol * trans[3]
+        nd.tscolor = wp.cw_mul(bd.pcol, trans.coef)
     nd.rdiff = 1.0
     nd.tdiff = 1.0
     nd.pnorm = snorm
