@@ -91,7 +91,8 @@ FLAT = ["-st", "1", "-ss", "0"]
 
 
 def _window(d) -> None:
-    """window.xml: Klems Full matrices through real wrapBSDF (rows: outgoing patches)."""
+    """window.xml (grey) and colour.xml (bluish): Klems Full matrices through real wrapBSDF (rows: outgoing
+    patches)."""
     b = KLEMS["lbnl/klems full"]
     n, ohm = b.nangles, b.ohm()
     rng = np.random.default_rng(7)
