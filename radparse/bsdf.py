@@ -74,9 +74,8 @@ KLEMS = {b.name.lower(): b for b in (
     AngleBasis("LBNL/Klems Half", [0., 6.5, 19.5, 32.5, 45.5, 58.5, 71.5, 90.], [1, 8, 12, 16, 20, 12, 8]),
     AngleBasis("LBNL/Klems Quarter", [0., 9., 27., 45., 63., 90.], [1, 8, 12, 12, 8]))}
 
-# how each matrix maps its directions to the basis (bsdf_m.c load_bsdf_data): the sign flips that take an
-# incident and an outgoing direction to a front exiting one (fi_getndx, bi_getndx, fo_getndx, bo_getndx)
-FLIPS = {"fi": (-1.0, -1.0, 1.0), "bi": (-1.0, -1.0, -1.0), "fo": (1.0, 1.0, 1.0), "bo": (1.0, 1.0, -1.0)}
+# how each matrix maps its directions to the basis (bsdf_m.c load_bsdf_data): the sign flips (fi_getndx,
+# bi_getndx, fo_getndx, bo_getndx) that take its incident and its outgoing direction to a front exiting one
 SIDES = {"tf": ("fi", "bo"), "tb": ("bi", "fo"), "rf": ("fi", "fo"), "rb": ("bi", "bo")}
 # WINDOW 6's names, the reverse of Radiance's front and back
 DIRECTIONS = {"transmission front": "tb", "transmission back": "tf", "reflection front": "rb",
@@ -108,12 +107,6 @@ class Matrix:
             return np.repeat(v[..., None], 3, axis=-1)
         return ccy2rgb(self.chroma, v, clip=False)
 
-    def inc_index(self, v) -> np.ndarray:
-        return self.inc.index(np.asarray(v, np.float64) * FLIPS[SIDES[self.side][0]])
-
-    def out_index(self, v) -> np.ndarray:
-        return self.out.index(np.asarray(v, np.float64) * FLIPS[SIDES[self.side][1]])
-
 
 @dataclass
 class BSDF:
@@ -132,9 +125,6 @@ class BSDF:
                                                     # absent: grey)
     color: bool = False         # CIE-X and CIE-Z data were given
     notes: list[str] = field(default_factory=list)
-
-    def matrices(self) -> list[Matrix]:
-        return [m for m in (self.rf, self.rb, self.tf, self.tb) if m is not None]
 
     def lamb_rgb(self, name: str) -> np.ndarray:
         """A Lambertian part (``name``: r_lamb_front, r_lamb_back, t_lamb_front, t_lamb_back) in Radiance's RGB."""

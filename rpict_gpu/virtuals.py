@@ -38,7 +38,6 @@ class Relay:
     obj: int                # its object
     mat: int                # its material row
     kind: int               # and that row's kind (MAT_MIRROR, MAT_PRISM1, MAT_PRISM2)
-    face: int               # its polygon's index in tris.polygons (its triangles: tris.obj == obj)
     normal: np.ndarray      # getplaneq: the plane's unit normal and offset (normal . x = offset)
     offset: float
     centre: np.ndarray      # getmaxdisk: centre and squared radius of its disk
@@ -81,7 +80,7 @@ def relays(scene, tris, mat_of: dict, table: list, notices: list) -> list[Relay]
         c = W.mean(axis=0)              # fgetmaxdisk: the vertices' mean, onto the plane
         c = c + (offset - float(n @ c)) * n
         rad2 = float(((W - c) ** 2).sum(axis=1).max())
-        out.append(Relay(obj, mi, int(table[mi][0]), face_k[obj], n, offset, c, rad2))
+        out.append(Relay(obj, mi, int(table[mi][0]), n, offset, c, rad2))
     return out
 
 
