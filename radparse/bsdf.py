@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .colour import rgb2xyz_matrix
 from .errors import RadError
 
 FTINY = 1e-6
@@ -135,18 +136,12 @@ class BSDF:
         return ccy2rgb(np.asarray(xy, np.float64), np.asarray(y, np.float64))
 
 
-# ccolor.c's sharpened RGB, and Radiance's standard primaries (color.h STDPRIMS, equal-energy white)
+# ccolor.c's sharpened RGB; Radiance's RGB (radparse.colour)
 XYZ_TO_SHARP = np.array([[1.2694, -0.0988, -0.1706], [-0.8364, 1.8006, 0.0357], [0.0297, -0.0315, 1.0018]])
 XYZ_FROM_SHARP = np.array([[0.8156, 0.0472, 0.1372], [0.3791, 0.5769, 0.0440], [-0.0123, 0.0167, 0.9955]])
 
 
-def _rgb2xyz(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 3)) -> np.ndarray:
-    rx, ry, gx, gy, bx, by, wx, wy = prims
-    cols = np.array([[x / y, 1.0, (1 - x - y) / y] for x, y in ((rx, ry), (gx, gy), (bx, by))]).T
-    return cols * np.linalg.solve(cols, np.array([wx / wy, 1.0, (1 - wx - wy) / wy]))
-
-
-XYZ_TO_RGB = np.linalg.inv(_rgb2xyz())
+XYZ_TO_RGB = np.linalg.inv(rgb2xyz_matrix())
 
 
 def ccy2rgb(xy: np.ndarray, y: np.ndarray, clip: bool = True) -> np.ndarray:

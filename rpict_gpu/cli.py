@@ -17,6 +17,7 @@ import time
 
 import numpy as np
 
+from radparse.colour import rgb2xyz_matrix
 from radparse.errors import RadError
 from radparse.view import fprintview, normaspect, view_string, viewaspect
 
@@ -95,15 +96,6 @@ def _more_devices(opts, device) -> list:
     if n > len(cuda):
         _warn(opts, f"-n {n}: only {len(cuda)} CUDA devices visible")
     return [d for d in cuda if d != device][: max(0, n - 1)]
-
-
-# RGB -> XYZ for Radiance's standard primaries (color.c compxyz2rgbmat, inverted)
-def _rgb2xyz_matrix(prims=(0.640, 0.330, 0.290, 0.600, 0.150, 0.060, 1 / 3, 1 / 3)) -> np.ndarray:
-    rx, ry, gx, gy, bx, by, wx, wy = prims
-    cols = np.array([[x / y, 1.0, (1 - x - y) / y] for x, y in ((rx, ry), (gx, gy), (bx, by))]).T
-    white = np.array([wx / wy, 1.0, (1 - wx - wy) / wy])
-    s = np.linalg.solve(cols, white)
-    return cols * s
 
 
 def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspect: float,
@@ -377,7 +369,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     xyz = opts.out_prims == "XYZ"
     if xyz:
         # scolor_out with xyzprims: CIE XYZ in luminous units (WHTEFFICACY = 179 lm/W)
-        pixels = pixels @ (WHTEFFICACY * _rgb2xyz_matrix()).T.astype(np.float32)
+        pixels = pixels @ (WHTEFFICACY * rgb2xyz_matrix()).T.astype(np.float32)
     from .picture import write_picture
     import io
     buf = io.BytesIO()
