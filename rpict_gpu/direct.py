@@ -26,6 +26,7 @@ from .compile import (MAXMISTSRC, MAT_ABSDF, MAT_BRTDF, MAT_BSDF, MAT_DIELECTRIC
                       SRC_CYL, SRC_DISTANT, SRC_FLAT, SRC_SPHERE, SceneGPU)
 from .materials.dielectric import dielectric_split, media, reabsorb
 from .materials.glass import glass_coefs
+from .materials.prism import make_prism_relay
 from .materials.aniso import diraniso
 from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
@@ -284,6 +285,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     has_dirfunc = dir_function is not None
     has_wgmd = wgmd_shadow is not None
     has_prism = redirect is not None
+    prism_relay = make_prism_relay(redirect) if has_prism else None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
                              mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation, has_placed)
 
@@ -423,12 +425,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 if wp.static(has_prism):
                     if scene.mat_kind[rm] == MAT_PRISM1 or scene.mat_kind[rm] == MAT_PRISM2:
                         is_prism = 1
-                        nxt = scene.src_next[src]   # m_direct redirect: DxA.. the direction to the relayed source
-                        ldir = scene.src_loc[nxt]
-                        if scene.src_kind[nxt] != SRC_DISTANT:
-                            ldir = wp.normalize(scene.src_loc[nxt] - sp.p)
-                        rv = redirect(scene, scene.mat_funcrow[rm] + 2 * scene.src_pn[src], -1, sp.d, sp.n, sp.p,
-                                      sp.t, rod, ldir)
+                        rv = prism_relay(scene, src, sp.p, sp.d, sp.n, sp.t)     # m_direct redirect
                         ndir = wp.vec3(rv[1], rv[2], rv[3])
                         if rv[0] <= 0.0 or wp.length_sq(ndir) <= 0.0:
                             f = wp.vec3(0.0)        # no ray (rayorigin) or a compute error

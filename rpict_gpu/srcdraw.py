@@ -175,6 +175,10 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
     ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism, which
     redirects its rays (m_direct, materials/prism.py)."""
     has_prism = redirect is not None
+    prism_relay = None
+    if has_prism:
+        from .materials.prism import make_prism_relay
+        prism_relay = make_prism_relay(redirect)
     @wp.kernel(enable_backward=False, module="unique")
     def source_rays(scene: SceneGPU, view: ViewGPU, cx: wp.array(dtype=float), cy: wp.array(dtype=float),
                     src: wp.array(dtype=wp.int32), bv: int, smed: ShadowMedium, out: wp.array(dtype=wp.vec3)):
@@ -218,12 +222,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                     if scene.src_next[s] >= 0:
                         m = scene.src_relay_mat[s]
                         if scene.mat_kind[m] == MAT_PRISM1 or scene.mat_kind[m] == MAT_PRISM2:
-                            nxt = scene.src_next[s]         # the prism of a virtual source: redirected
-                            ldir = scene.src_loc[nxt]
-                            if scene.src_kind[nxt] != SRC_DISTANT:
-                                ldir = wp.normalize(scene.src_loc[nxt] - (o + d * h.t))
-                            rv = redirect(scene, scene.mat_funcrow[m] + 2 * scene.src_pn[s], -1, d, h.normal,
-                                          o + d * h.t, h.t, -wp.dot(d, h.normal), ldir)
+                            rv = prism_relay(scene, s, o + d * h.t, d, h.normal, h.t)   # redirected there
                             ndir = wp.vec3(rv[1], rv[2], rv[3])
                             if rv[0] <= 0.0 or wp.length_sq(ndir) <= 0.0:
                                 return
@@ -231,7 +230,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                             o = o + d * h.t
                             d = wp.normalize(ndir)
                             tmax = FHUGE
-                            s = nxt
+                            s = scene.src_next[s]
                             continue
                 if wp.dot(d, h.normal) >= 0.0:
                     return                                   # the back of the source or mirror

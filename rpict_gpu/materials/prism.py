@@ -13,7 +13,7 @@ Where each part is:
 - the expressions' two rows per redirection, and DxA..: patterns/table.py
   PRISM1, PRISM2; patterns/apply.py ``redirect`` evaluates them;
 - a ray that hits a prism: render.py (the prism branch of trace_path);
-- a shadow ray relayed by a prism: direct.py ``source_seen`` (and srcdraw.py);
+- a shadow ray relayed by a prism: ``make_prism_relay`` here, for direct.py ``source_seen`` and srcdraw.py;
 - the virtual sources' geometry: here, ``prism_projector`` (dir_proj), for
   virtuals.py's makevsrc.
 """
@@ -47,6 +47,24 @@ def _projection_kernel(redirect):
     return prism_redirections
 
 
+def make_prism_relay(redirect):
+    """``prism_relay(scene, s, p, d, n, t)``: m_direct's redirection of a shadow ray toward virtual source s at
+    its prism (hit at p, normal n, distance t, direction d): (coefficient, new direction, not normalized), its
+    expressions told the direction from p to the source s relays (DxA DyA DzA)."""
+    from ..compile import SRC_DISTANT
+
+    @wp.func
+    def prism_relay(scene: SceneGPU, s: int, p: wp.vec3, d: wp.vec3, n: wp.vec3, t: float) -> wp.vec4:
+        nxt = scene.src_next[s]
+        ldir = scene.src_loc[nxt]
+        if scene.src_kind[nxt] != SRC_DISTANT:
+            ldir = wp.normalize(scene.src_loc[nxt] - p)
+        m = scene.src_relay_mat[s]
+        return redirect(scene, scene.mat_funcrow[m] + 2 * scene.src_pn[s], -1, d, n, p, t, -wp.dot(d, n), ldir)
+
+    return prism_relay
+
+
 def _inside(pt: np.ndarray, tri: np.ndarray) -> bool:
     """Whether pt (on the triangle's plane) is inside the triangle (3 x 3), edges included."""
     a, b, c = tri
@@ -67,6 +85,8 @@ def prism_projector(g, tris, features, origin, device):
     redirect = make_redirect_func(program_for(features), "pattern_mix" in features, "pattern_instances" in features,
                                   "pattern_text" in features)
     kernel = _projection_kernel(redirect)
+    funcrow = g.mat_funcrow.numpy()             # (read once: one projection per source, relay and redirection)
+    faces: dict = {}                            # each relay's triangles
 
     def evaluate(row: int, d, n, p, t: float) -> np.ndarray:
         arr = lambda a, dt: wp.array(np.asarray(a, np.float32).reshape(1, -1) if dt is wp.vec3 else  # noqa: E731
@@ -93,10 +113,11 @@ def prism_projector(g, tris, features, origin, device):
             return None                     # the old direction parallels the plane
         t = (od - float(nv @ rorg)) / olddot
         hit = rorg + t * rdir
-        faces = tris.indices[tris.obj == relay.obj]
-        if t <= 0.0 or not any(_inside(hit, tris.vertices[f]) for f in faces):
+        if relay.obj not in faces:
+            faces[relay.obj] = tris.indices[tris.obj == relay.obj]
+        if t <= 0.0 or not any(_inside(hit, tris.vertices[f]) for f in faces[relay.obj]):
             return None                     # no intersection
-        v = evaluate(int(g.mat_funcrow.numpy()[relay.mat]) + 2 * pn, rdir, nv, hit, t)
+        v = evaluate(int(funcrow[relay.mat]) + 2 * pn, rdir, nv, hit, t)
         if v[0] <= FTINY:
             return None                     # insignificant
         newdir = v[1:]
