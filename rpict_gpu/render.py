@@ -468,11 +468,13 @@ def make_kernel(features: frozenset) -> list:
                             and kind != MAT_BRTDF:
                         passes = 1
             bthick = float(0.0)                         # a BSDF proxy's thickness (times its function's scale)
+            bup = wp.vec3(0.0)                          # and its up vector, found with it (its length 0: not yet)
             if wp.static(has_proxy):
                 if kind == MAT_BSDF and passes == 0 and irrad_hit == 0:
                     tr = scene.mat_funcrow[m] - 1       # (redirect: its row's value, then the up vector's)
-                    tv = redirect(scene, tr, h.inst, d, h.normal, p, tacc + h.t, rod, wp.vec3(0.0))
+                    tv = redirect(scene, tr, h.inst, hit_uv(scene, h), d, h.normal, p, tacc + h.t, rod, wp.vec3(0.0))
                     bthick = tv[0] / scene.pat_sca[tr]  # (fxp->sca: 1 / the inverse's)
+                    bup = wp.vec3(tv[1], tv[2], tv[3])  # (through fxp and the instance's transform)
                     if wp.static(has_placed):
                         if h.inst >= 0:                 # (and rox->f.sca)
                             bthick = bthick / scene.inst_sca[h.inst]
@@ -571,8 +573,8 @@ def make_kernel(features: frozenset) -> list:
                     nproj = 1 + int(kind == MAT_PRISM2)
                     going = int(0)
                     for k in range(nproj):              # (one call of the expressions)
-                        rv = redirect(scene, scene.mat_funcrow[m] + 2 * k, h.inst, d, h.normal, p, tacc + h.t,
-                                      rod, wp.vec3(0.0))
+                        rv = redirect(scene, scene.mat_funcrow[m] + 2 * k, h.inst, wp.vec2(0.0), d, h.normal, p,
+                                      tacc + h.t, rod, wp.vec3(0.0))
                         o = rayorigin(wp.vec3(rv[0]), w_spawn, rlvl, opts, rand_at(opts, 53 + k, step, tid))
                         if o.ok == 0:
                             continue
@@ -836,11 +838,13 @@ def make_kernel(features: frozenset) -> list:
                     if flipped != 0:
                         hrod = -rod
                         n_front = -snorm
-                    up = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, p_hit, tacc + h.t,
-                                     hrod)
-                    if wp.static(has_placed):
-                        if h.inst >= 0:                 # m_bsdf: then through the instance's transform (rox)
-                            up = wp.transpose(scene.inst_m[h.inst]) * up
+                    up = bup                            # (a proxy's: found with its thickness)
+                    if wp.length_sq(up) == 0.0:
+                        up = orientation(scene, scene.mat_funcrow[m], h.inst, uv, d, h.normal, p_hit, tacc + h.t,
+                                         hrod)
+                        if wp.static(has_placed):
+                            if h.inst >= 0:             # m_bsdf: then through the instance's transform (rox)
+                                up = wp.transpose(scene.inst_m[h.inst]) * up
                     bd = bsdf_setup(scene.bsdf, scene.mat_bsdf[m], scene.mat_color[m], scene.mat_color2[m],
                                     scene.mat_color3[m], pcol, 1 - flipped, n_front, up, d, rweight, opts.ss)
                     if bd.ok == 0:

@@ -41,7 +41,7 @@ def _projection_kernel(redirect):
                            n: wp.array(dtype=wp.vec3), p: wp.array(dtype=wp.vec3), t: wp.array(dtype=float),
                            out: wp.array(dtype=wp.vec4)):
         k = wp.tid()
-        out[k] = redirect(scene, row[k], -1, d[k], n[k], p[k], t[k], -wp.dot(d[k], n[k]), wp.vec3(0.0))
+        out[k] = redirect(scene, row[k], -1, wp.vec2(0.0), d[k], n[k], p[k], t[k], -wp.dot(d[k], n[k]), wp.vec3(0.0))
 
     _kernels[id(redirect)] = (redirect, prism_redirections)
     return prism_redirections
@@ -60,7 +60,8 @@ def make_prism_relay(redirect):
         if scene.src_kind[nxt] != SRC_DISTANT:
             ldir = wp.normalize(scene.src_loc[nxt] - p)
         m = scene.src_relay_mat[s]
-        return redirect(scene, scene.mat_funcrow[m] + 2 * scene.src_pn[s], -1, d, n, p, t, -wp.dot(d, n), ldir)
+        return redirect(scene, scene.mat_funcrow[m] + 2 * scene.src_pn[s], -1, wp.vec2(0.0), d, n, p, t, -wp.dot(d, n),
+                        ldir)
 
     return prism_relay
 

@@ -95,8 +95,8 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             return wp.vec3(0.0)
 
         @wp.func
-        def redirect(scene: SceneGPU, r: int, inst: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float, rod: float,
-                     ldir: wp.vec3) -> wp.vec4:
+        def redirect(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                     rod: float, ldir: wp.vec3) -> wp.vec4:
             return wp.vec4(0.0)
     else:
         @wp.func
@@ -190,15 +190,15 @@ def make_pattern_funcs(program, mix: bool = False, placed: bool = False, text: b
             return wp.vec3(0.0)
 
         @wp.func
-        def redirect(scene: SceneGPU, r: int, inst: int, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float, rod: float,
-                     ldir: wp.vec3) -> wp.vec4:
+        def redirect(scene: SceneGPU, r: int, inst: int, uv: wp.vec2, d: wp.vec3, n: wp.vec3, p: wp.vec3, t: float,
+                     rod: float, ldir: wp.vec3) -> wp.vec4:
             """m_direct.c redirect: a prism's coefficient (row r) and the direction (row r + 1, through its forward
             transform and an instance's, not normalized) of its redirection of this ray, with DxA DyA DzA the
             direction ``ldir`` (world space) to the source a shadow ray is relayed toward (0 for other rays);
             all 0 where not finite (no ray; rpict also warns of a "compute error", as the renderer does only for a
             zero direction).  One program call (a loop).  (Also a BSDF proxy's thickness, row r, before its up
             vector.)"""
-            pr = pattern_ray(scene, r, inst, wp.vec2(0.0), d, n, p, t, rod)
+            pr = pattern_ray(scene, r, inst, uv, d, n, p, t, rod)
             pr.l = pr.i * ldir[0] + pr.j * ldir[1] + pr.k * ldir[2]     # nsdir . xfm / sca
             coef = float(0.0)
             w = wp.vec3(0.0)
@@ -325,7 +325,7 @@ def make_dirfunc_funcs(program, mix: bool = False, placed: bool = False, text: b
 
 
 def make_redirect_func(program, mix: bool = False, placed: bool = False, text: bool = False):
-    """``redirect(scene, r, inst, d, n, p, t, rod, ldir)``: a prism's redirection of a ray, (coefficient,
+    """``redirect(scene, r, inst, uv, d, n, p, t, rod, ldir)``: a prism's redirection of a ray, (coefficient,
     direction), from its pattern rows r and r + 1 (patterns.table.PRISM1, PRISM2; a BSDF's thickness and up
     vector the same way), for the same program as make_pattern_funcs."""
     make_pattern_funcs(program, mix, placed, text)
