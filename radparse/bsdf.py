@@ -6,7 +6,7 @@ to an outgoing Klems patch with its minimum (its diffuse part) taken out as Radi
 and the four Lambertian parts.  Front and back follow Radiance, the reverse of WINDOW 6's names ("Reflection
 Back" is the front reflection, rf).  Where CIE-X and CIE-Z blocks are given, each value has a chromaticity (in 16
 bits, dithered, as libBSDF encodes it) and the diffuse parts are taken out per sharpened primary, as subtract_min
-does; tensor-tree files are refused (``RadError``).
+does.  Tensor-tree files (TensorTree3, TensorTree4) are read by radparse/bsdf_tree.py into the same ``BSDF``.
 
 The matrix arithmetic that Radiance's renderer asks of these (patch indices, projected solid angles, values,
 cumulative distributions) is in numpy here, for the compiler's tables and for tests; the renderer evaluates
@@ -124,7 +124,7 @@ class BSDF:
     t_lamb_back: float = 0.0
     lamb_xy: dict = field(default_factory=dict)     # the Lambertian parts' CIE (x, y) by name ("r_lamb_front"..;
                                                     # absent: grey)
-    color: bool = False         # CIE-X and CIE-Z data were given
+    color: bool = False         # CIE-X and CIE-Z data were given (tensor trees: CIE-u and CIE-v trees remain)
     notes: list[str] = field(default_factory=list)
 
     def lamb_rgb(self, name: str) -> np.ndarray:
@@ -319,8 +319,13 @@ def read_bsdf(path: str) -> BSDF:
         raise RadError(f'BSDF "{path}": no optical layers', where)
     ddef = _child(layer, "DataDefinition")
     structure = _txt(_child(ddef, "IncidentDataStructure"))
-    if structure.lower().startswith("tensortree"):
-        raise RadError(f'BSDF "{path}": tensor-tree data are not supported (Klems matrices only)', where)
+    sd = BSDF(str(path))
+    if structure.lower() in ("tensortree3", "tensortree4"):
+        from .bsdf_tree import extract_diffuse, load_tree
+        load_tree(layer, sd, int(structure[-1]), str(path), where)
+        _lambertian(sd, extract_diffuse)
+        sd.color = any(getattr(sd, s) is not None and getattr(sd, s).u is not None for s in ("rf", "rb", "tf", "tb"))
+        return sd
     if not structure:
         raise RadError(f'BSDF "{path}": missing IncidentDataStructure', where)
     if structure.lower() not in ("rows", "columns"):
@@ -329,7 +334,6 @@ def read_bsdf(path: str) -> BSDF:
     bases = dict(KLEMS)
     for wab in _children(ddef, "AngleBasis"):
         _load_basis(wab, bases, where)
-    sd = BSDF(str(path))
     tristim = {}                                # (wavelength, side) -> the CIE-X and CIE-Z matrices
     for wld in _children(layer, "WavelengthData"):
         wl = _txt(_child(wld, "Wavelength")).lower()
@@ -368,11 +372,18 @@ def read_bsdf(path: str) -> BSDF:
             xy = np.where((total > 0.0)[..., None], np.stack([x, m.raw], axis=-1) / total[..., None], 1.0 / 3.0)
         m.chroma = _quantize_chroma(xy, np.random.default_rng(1))
         sd.color = True
+    _lambertian(sd, _extract_diffuse)
+    return sd
+
+
+def _lambertian(sd: BSDF, extract) -> None:
+    """SDloadMtx's and SDloadTre's end: each side's diffuse part extracted (``extract``: Klems or tree), a missing
+    transmission's taken from the other, then (SDloadFile) components whose max_hemi is at most .001 dropped."""
     lamb = {}
     for name, side in (("r_lamb_front", "rf"), ("r_lamb_back", "rb"), ("t_lamb_front", "tf"),
                        ("t_lamb_back", "tb")):
         if side != "tb" or sd.tb is not None:
-            lamb[name] = _extract_diffuse(getattr(sd, side))
+            lamb[name] = extract(getattr(sd, side))
     if sd.tb is None:
         lamb["t_lamb_back"] = lamb["t_lamb_front"]
     elif sd.tf is None:
@@ -385,4 +396,3 @@ def read_bsdf(path: str) -> BSDF:
         m = getattr(sd, side)
         if m is not None and m.max_hemi <= .001:
             setattr(sd, side, None)
-    return sd

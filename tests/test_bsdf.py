@@ -1,12 +1,13 @@
-"""BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices, materials/bsdf.py) against real rpict, on
-Warp's CPU device.
+"""BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices and tensor trees, materials/bsdf.py,
+bsdf_tree.py) against real rpict, on Warp's CPU device.
 
 A room whose west wall is a window of files real wrapBSDF makes here from matrices (a transmission with a peak
 along the view and a floor, front and back reflections with floors of their own, so that every component has a
 Lambertian part; grey, and bluish through CIE-X and CIE-Z blocks): a third thin BSDF in colour, a third a grey
 BSDF proxy (thickness .1) for the slats just inside it, a third grey aBSDF; outside a sky, a sun and the ground, inside a lamp; on the floor a panel of radiance-test's sawtooth.xml
 (genBSDF's front reflection only) with added diffuse reflectance, another in an instance (turned, its up vector
-with it), a mixture of one with plastic, and a small one whose up vector lies along its normal.  The aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight
+with it), a mixture of one with plastic, and a small one whose up vector lies along its normal; tensor trees
+(bsdf_trees.py) on the east wall and standing in the room.  The aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight
 through; the proxy passes view and shadow rays to the slats and only its outside's specular and ambient rays see
 it, its transmitted samples leaving from past the slats.  Per pixel with -st 1 -ss 0 (the matrices' specular parts
 below the threshold, folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the
@@ -23,6 +24,7 @@ import numpy as np
 import pytest
 
 import radcompare
+from bsdf_trees import make_trees
 from radiance_tools import BIN, SCENES, env, rpict_and_ours, run
 from radparse.bsdf import KLEMS
 from rpict_gpu.cli import run as rpict_gpu
@@ -76,6 +78,21 @@ void mixfunc sawmix
 0
 0
 sawmix polygon mixpanel 0 0 12  .3 2.5 .01  1.2 2.5 .01  1.2 3.4 .01  .3 3.4 .01
+void BSDF gloss
+6 0 gloss3.xml 0 0 1 .
+0
+0
+gloss polygon glosspanel 0 0 12  3.99 .3 .5  3.99 .3 1.7  3.99 1.5 1.7  3.99 1.5 .5
+void BSDF red
+6 0 col3.xml 0 0 1 .
+0
+0
+red polygon redpanel 0 0 12  3.99 2.5 .5  3.99 3.7 .5  3.99 3.7 1.7  3.99 2.5 1.7
+void BSDF aniso
+6 0 col4.xml 0 0 1 .
+0
+0
+aniso polygon standing 0 0 12  2.6 3 0  2.6 3.9 0  2.6 3.9 1.2  2.6 3 1.2
 void light lamp 0 0 3 40 40 40
 lamp sphere bulb 0 0 4 3 1.2 2.5 .15
 void glow skyglow 0 0 4 2 2.5 3 0
@@ -116,6 +133,7 @@ def _window(d) -> None:
 def room(tmp_path_factory):
     d = tmp_path_factory.mktemp("bsdf")
     _window(d)
+    make_trees(d)
     shutil.copy(SCENES / "radiance-test" / "sawtooth.xml", d / "sawtooth.xml")
     (d / "panel.rad").write_text("void BSDF saw\n6 0 sawtooth.xml -1 0 0 .\n0\n3 .05 .05 .05\n"
                                  "saw polygon p 0 0 12  0 0 0  1.5 0 0  1.5 1.5 0  0 1.5 0\n")
@@ -125,15 +143,20 @@ def room(tmp_path_factory):
     return d
 
 
+TREES = ["-vp", "1.6", "2.2", "1.3", "-vd", "1", "0", "-.15", "-vu", "0", "0", "1", "-vh", "70", "-vv", "55"]
+BEHIND = ["-vp", "3.6", "3.4", "1", "-vd", "-1", "0", "-.1", "-vu", "0", "0", "1", "-vh", "50", "-vv", "50"]
+# tensor trees: on the east wall an isotropic glossy panel (front reflection) and one in colour (its back: the
+# colour lost, its values in the sharpened red primary's), standing in the room an anisotropic one in colour (back
+# reflection and transmission), seen from its back and (BEHIND) from its front, through it
 FLOOR = ["-vp", "3.5", "2", "1.6", "-vd", "-1", ".3", "-.6", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
 TOP = ["-vp", "2", "3", "2.9", "-vd", "0", "0", "-1", "-vu", "0", "1", "0", "-vh", "80", "-vv", "80"]  # the turned
 # instance of the panel (its up vector turned with it) and the mixture of a BSDF and plastic
 
 
 @pytest.mark.parametrize("view,extra", [(INSIDE, FLAT), (OUTSIDE, FLAT), (PANEL, FLAT), (FLOOR, FLAT), (TOP, FLAT),
-                                        (INSIDE, ["-bv-"]), (INSIDE, ["-i"])],
-                         ids=["inside", "outside", "panel", "floor", "instance-and-mixture", "backfaces-invisible",
-                              "irradiance"])
+                                        (TREES, FLAT), (BEHIND, FLAT), (INSIDE, ["-bv-"]), (INSIDE, ["-i"])],
+                         ids=["inside", "outside", "panel", "floor", "instance-and-mixture", "trees", "tree-front",
+                              "backfaces-invisible", "irradiance"])
 def test_bsdf_matches_rpict(room, view, extra):
     """Per pixel: at most 2 of the 2304 pixels beyond 0.1 in radcompare's relative error (an edge that float32 and
     double split differently: measured, at most 1 here), and the RMS of the others at most 0.01 (measured: 0.0002
@@ -146,7 +169,8 @@ def test_bsdf_matches_rpict(room, view, extra):
     assert int((e > 0.1).sum()) <= 2
 
 
-@pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL], ids=["inside", "outside", "panel"])
+@pytest.mark.parametrize("view", [INSIDE, OUTSIDE, PANEL, TREES, BEHIND],
+                         ids=["inside", "outside", "panel", "trees", "tree-front"])
 def test_bsdf_sampled_matches_rpict(room, view):
     """The default -st and -ss: sampled specular rays and jittered source evaluations; the mean within 3% (the
     noise of a 64 x 64 picture with the sampled panels and windows in view).  Not toward the sunlit floor, whose
@@ -157,7 +181,7 @@ def test_bsdf_sampled_matches_rpict(room, view):
     radcompare.assert_matches(ours, theirs, mean_tol=0.03, per_pixel=False)
 
 
-@pytest.mark.parametrize("view", [PANEL, OUTSIDE], ids=["inside", "outside"])
+@pytest.mark.parametrize("view", [PANEL, OUTSIDE, TREES], ids=["inside", "outside", "trees"])
 def test_bsdf_ambient_matches_rpict(room, view):
     """-ab 1 (no cache): ambient from both sides of the windows, about their perturbed normals, and through the
     proxy; the mean within 3% (measured at 48 x 48 with -ad 256: 0.05% to 0.15%)."""
@@ -180,11 +204,10 @@ def test_bsdf_illegal_orientation(room, capsys):
 
 
 @pytest.mark.parametrize("replace,message", [("sawtooth.xml -1", "missing.xml -1"), ("sawtooth.xml -1", "tt.xml -1")],
-                         ids=["missing", "tensor-tree"])
+                         ids=["missing", "broken-tree"])
 def test_bsdf_bad_file(room, capsys, replace, message):
-    """A BSDF file not found, or one of tensor-tree data: one line, fatal, nothing on stdout."""
-    (room / "tt.xml").write_text("<WindowElement><Optical><Layer><DataDefinition><IncidentDataStructure>TensorTree3"
-                                 "</IncidentDataStructure></DataDefinition></Layer></Optical></WindowElement>")
+    """A BSDF file not found, or a tensor tree with a brace missing: one line, fatal, nothing on stdout."""
+    (room / "tt.xml").write_text((room / "gloss3.xml").read_text().replace("</ScatteringData>", "}</ScatteringData>"))
     (room / "b2.rad").write_text(ROOM.replace(*((replace, message))))
     (room / "b2.oct").write_bytes(run(["oconv", "b2.rad"], cwd=room))
     import os
@@ -197,4 +220,4 @@ def test_bsdf_bad_file(room, capsys, replace, message):
     err = capsys.readouterr().err
     assert rc != 0 and not (room / "never.hdr").exists()
     lines = [ln for ln in err.splitlines() if "fatal" in ln]
-    assert len(lines) == 1 and ("cannot find" in lines[0] or "tensor-tree" in lines[0]), err
+    assert len(lines) == 1 and ("cannot find" in lines[0] or "Extra characters" in lines[0]), err

@@ -1,8 +1,9 @@
 """XML BSDF files read as Radiance's libBSDF reads them (radparse/bsdf.py), against real checkBSDF's report of the
 same file: each component's Lambertian part, its largest directional-hemispherical scattering and its smallest
 patch (as an angle), and whether it is in colour.  Files: radiance-test's sawtooth.xml (genBSDF: front
-reflection only) and files real wrapBSDF makes from matrices written here (Klems Full and Half; a Rows file made
-from a Columns one; CIE-X and CIE-Z blocks: colour), and broken files."""
+reflection only), files real wrapBSDF makes from matrices written here (Klems Full and Half; a Rows file made
+from a Columns one; CIE-X and CIE-Z blocks: colour), tensor trees real bsdf2ttree and wrapBSDF make
+(bsdf_trees.py: isotropic and anisotropic, grey and in colour), and broken files."""
 
 from __future__ import annotations
 
@@ -12,8 +13,10 @@ import re
 import numpy as np
 import pytest
 
+from bsdf_trees import make_trees
 from radiance_tools import SCENES, run
 from radparse.bsdf import KLEMS, read_bsdf
+from radparse.bsdf_tree import avg_box, box_averages, leaves, lookup
 from radparse.errors import RadError
 
 # checkBSDF's rows, in its order, and the component each reports (src/cv/checkBSDF.c)
@@ -140,12 +143,77 @@ def test_patch_index_and_ohm():
     assert np.all(b.index(v * [1, 1, -1]) == -1)
 
 
+@pytest.fixture(scope="module")
+def trees(tmp_path_factory):
+    d = tmp_path_factory.mktemp("trees")
+    make_trees(d)
+    return d
+
+
+@pytest.mark.parametrize("name", ["gloss3", "aniso4", "col3", "col4"])
+def test_tensor_trees_as_checkbsdf(trees, name):
+    """Tensor trees (SDloadTre): each side's Lambertian part (subtract_min_Y; in colour subtract_min_RGB), the
+    largest directional-hemispherical value and the smallest leaf (get_extrema) as checkBSDF reports them; col3's
+    colour lost with its diffuse part, col4's kept (checkBSDF's "Color")."""
+    _assert_as_checkbsdf(trees / f"{name}.xml")
+    sd = read_bsdf(trees / f"{name}.xml")
+    comps = [getattr(sd, s) for s in ("rf", "rb", "tf", "tb") if getattr(sd, s) is not None]
+    assert len(comps) == 2 and all(c.nd == int(name[-1]) for c in comps)
+    if name == "col3":
+        assert all(c.u is None and c.fixed_xy is not None for c in comps)
+
+
+def test_tree_averages_and_distributions(trees):
+    """The loader's vectorized box averages are avg_box's (SDavgTreBox, ported as it is), on boxes that are the
+    leaves of another tree and on random dyadic boxes; each incident cell's distribution covers the outgoing
+    square once, its cTotal pi times the sum of value times leaf area there, the cells' leaves as lookup finds
+    them."""
+    sd = read_bsdf(trees / "col4.xml")
+    t = sd.rb
+    lo, size, _ = leaves(t.u, 4)
+    want = [avg_box(t.y, lo[k], lo[k] + size[k]) for k in range(len(size))]
+    np.testing.assert_allclose(box_averages(t.y, 4, lo, size), want, rtol=1e-9, atol=1e-12)
+    rng = np.random.default_rng(3)
+    w = 2.0 ** -rng.integers(1, 5, 200)
+    blo = np.floor(rng.random((200, 4)) / w[:, None]) * w[:, None]
+    want = [avg_box(t.y, blo[k], blo[k] + w[k]) for k in range(200)]
+    np.testing.assert_allclose(box_averages(t.y, 4, blo, w), want, rtol=1e-9, atol=1e-12)
+    ylo, ysize, yval = t.leaves()
+    for rev in (False, True):
+        nodes, dists, cum, entries = t.distributions(rev)
+        for first, count, ctotal, wmin, wmax in dists[::17]:
+            e = entries[int(first):int(first) + int(count)]
+            assert (ysize[e] ** 2).sum() == pytest.approx(1.0)
+            assert ctotal == pytest.approx(np.pi * (yval[e] * ysize[e] ** 2).sum(), rel=1e-9)
+            assert (wmin, wmax) == (ysize[e].min(), ysize[e].max())
+            assert np.all(np.diff(cum[int(first):int(first) + int(count)]) >= 0.0)
+    for k in rng.integers(0, len(yval), 50):
+        v, corner, width = lookup(t.y, ylo[k] + 0.5 * ysize[k])
+        assert v == yval[k] and width == ysize[k] and np.allclose(corner, ylo[k])
+
+
+@pytest.mark.parametrize("change,message", [
+    (("{ 5.000001e-02 }", "{ 5.000001e-02 0.1 0.2 }"), "Illegal value count in tensor tree"),
+    (("LBNL/Shirley-Chiu", "LBNL/Klems Full"), "Unsupported angle basis"),
+    (("</ScatteringData>", "}</ScatteringData>"), "Extra characters at end of ScatteringData"),
+    (("{ 5.000001e-02 }", "{ 5.000001e-02x }"), "Missing '}' in tensor tree"),
+    (("{ 5.000001e-02 }", "{ 5.000001e-02 } }"), "Missing '{' in tensor tree"),
+], ids=["count", "basis", "extra", "junk", "brace"])
+def test_bad_trees(trees, tmp_path, change, message):
+    """libBSDF's messages for broken tensor trees (the first occurrence of each change is in gloss3.xml's first
+    tree)."""
+    path = tmp_path / "bad.xml"
+    path.write_text((trees / "gloss3.xml").read_text().replace(*change, 1))
+    with pytest.raises(RadError, match=re.escape(message)):
+        read_bsdf(path)
+
+
 @pytest.mark.parametrize("text,message", [
     ("<WindowElement><FileType>Other</FileType></WindowElement>", "wrong FileType"),
     ("<Other/>", "top level node not 'WindowElement'"),
     ("<WindowElement><Optical></Optical></WindowElement>", "no optical layers"),
-    ("<WindowElement><Optical><Layer><DataDefinition><IncidentDataStructure>TensorTree3</IncidentDataStructure>"
-     "</DataDefinition></Layer></Optical></WindowElement>", "tensor-tree"),
+    ("<WindowElement><Optical><Layer><DataDefinition><IncidentDataStructure>Other</IncidentDataStructure>"
+     "</DataDefinition></Layer></Optical></WindowElement>", "unsupported IncidentDataStructure"),
     ("<WindowElement", "BSDF"),
 ])
 def test_bad_files(tmp_path, text, message):

@@ -19,8 +19,9 @@ angle bases.  On the device, as libBSDF:
 Shadow rays stop at a BSDF surface (m_bsdf: only aBSDF and proxies pass them).  A BSDF's thickness (a proxy) is
 the renderer's (render.py: which rays it hides from, where its transmitted samples, its far side's ambient and its
 shadow rays start).  In colour (CIE-X, CIE-Z data) each value has its RGB beside its Y (radparse.bsdf: libBSDF's
-dithered chromaticities), sums and samples clipped to the gamut as cvt_sdcolor's ccy2rgb does them.  Not here
-yet: tensor trees.
+dithered chromaticities), sums and samples clipped to the gamut as cvt_sdcolor's ccy2rgb does them.  A component
+may instead be a tensor tree (C_KIND 3 or 4): comp_value, comp_total, comp_sample and bsdf_size then ask
+bsdf_tree.py.
 """
 
 from __future__ import annotations
@@ -28,172 +29,16 @@ from __future__ import annotations
 import numpy as np
 import warp as wp
 
+from .bsdf_data import (C_BINC, C_BOUT, C_FINC, C_FOUT, C_FWD0, C_KIND, C_NINC, C_NOUT, C_REV0, C_RGB0, C_TOT0,
+                        C_VAL0, BsdfTables, bsdf_tables, comp_int, comp_maxhemi, comp_minpsa, file_comps, file_lamb,
+                        lamb_rgb)
+from .bsdf_tree import tree_psa, tree_sample, tree_total, tree_value
 from .normal import NormDat
+
+__all__ = ["BsdfTables", "bsdf_tables"]
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
-
-
-@wp.struct
-class BsdfTables:
-    """Every BSDF file of a scene in two arrays (few fields: SceneGPU, which holds this, is copied into every
-    call of an out-of-line function, each array field adding to the compiled code): ``ints`` and ``flts``, laid
-    out from the offsets here.  Per file (i_file: 4 ints, f_file: 4 floats): its rf, rb, tf, tb matrices (-1 none)
-    and Lambertian parts (rLambFront, rLambBack, tLambFront, tLambBack).  Per matrix (i_comp: COMP_INTS ints,
-    f_comp: 2 floats): where its values (value[o * ninc + i]), its cumulative distributions (per incident patch
-    nout + 1 values, then per outgoing patch ninc + 1: reciprocity) and their totals are in flts, ninc, nout, its
-    two bases and sign flips; its maxHemi and minProjSA.  Per basis (i_basis: 3): its first latitude, their
-    number and its first patch's entry at i_plat (each patch's latitude); per latitude (i_lat: 2 ints, f_lat: 2
-    floats; nlat + 1 per basis, the last 90 degrees with no patches): its patches and first patch, its lower
-    bound (degrees) and a patch's projected solid angle."""
-    ints: wp.array(dtype=wp.int32)
-    flts: wp.array(dtype=float)
-    i_file: int
-    i_comp: int
-    i_basis: int
-    i_lat: int
-    i_plat: int
-    f_file: int
-    f_comp: int
-    f_lat: int
-
-
-# a matrix's ints
-C_VAL0, C_NINC, C_NOUT, C_BINC, C_BOUT, C_FWD0, C_REV0, C_TOT0, C_FINC, C_FOUT, C_RGB0 = range(11)
-COMP_INTS = 11
-FILE_FLTS = 16                  # a file's Lambertian parts: four values, then their RGB
-FLIP_CODE = {"fi": 0, "bi": 1, "fo": 2, "bo": 3}
-
-
-def bsdf_tables(files: list, device) -> BsdfTables:
-    """The device tables of radparse.bsdf BSDFs (in the order of ``files``)."""
-    from radparse.bsdf import SIDES
-    t = BsdfTables()
-    bases: list = []
-    lat0, nlat, patch0, tmin, nphis, first, ohm, plat = [], [], [], [], [], [], [], []
-
-    def basis(b) -> int:
-        for k, x in enumerate(bases):
-            if x is b:
-                return k
-        bases.append(b)
-        lat0.append(len(tmin))
-        nlat.append(len(b.nphis))
-        patch0.append(len(plat))
-        f = b.first()
-        per = b.ohm()
-        for k in range(len(b.nphis)):
-            tmin.append(b.tmin[k])
-            nphis.append(b.nphis[k])
-            first.append(int(f[k]))
-            ohm.append(float(per[f[k]]))
-        tmin.append(b.tmin[-1])
-        nphis.append(0)
-        first.append(b.nangles)
-        ohm.append(0.0)
-        plat.extend(int(lat0[-1] + x) for x in b.lat_of())
-        return len(bases) - 1
-
-    fcomp, flamb = [], []
-    cval0, cninc, cnout, cbinc, cbout, cfinc, cfout, cfwd0, crev0, ctot0, cmax, cmin, crgb0 = ([] for _ in range(13))
-    values, cdf, total = [np.zeros(0)], [np.zeros(0)], [np.zeros(0)]
-    nval = ncdf = ntot = 0
-    for sd in files:
-        ids = []
-        for side in ("rf", "rb", "tf", "tb"):
-            m = getattr(sd, side)
-            if m is None:
-                ids.append(-1)
-                continue
-            ids.append(len(cval0))
-            nout, ninc = m.raw.shape
-            cval0.append(nval)
-            cninc.append(ninc)
-            cnout.append(nout)
-            cbinc.append(basis(m.inc))
-            cbout.append(basis(m.out))
-            cfinc.append(FLIP_CODE[SIDES[side][0]])
-            cfout.append(FLIP_CODE[SIDES[side][1]])
-            cmax.append(m.max_hemi)
-            cmin.append(m.min_proj_sa)
-            values.append(m.value.reshape(-1))
-            crgb0.append(nval + nout * ninc)
-            values.append(m.rgb().reshape(-1))          # each value's RGB (ccy2rgb of its chromaticity)
-            nval += 4 * nout * ninc
-            # make_cdist: forward (an incident patch, over outgoing ones, by their solid angles) and reverse
-            fwd = np.cumsum(np.c_[np.zeros(ninc), (m.raw * m.out.ohm()[:, None]).T], axis=1)    # (ninc, nout+1)
-            rev = np.cumsum(np.c_[np.zeros(nout), m.raw * m.inc.ohm()[None, :]], axis=1)        # (nout, ninc+1)
-            tot = np.r_[fwd[:, -1], rev[:, -1]]
-            cfwd0.append(ncdf)
-            crev0.append(ncdf + fwd.size)
-            norm = lambda c: c / np.where(c[:, -1:] > 0.0, c[:, -1:], 1.0)  # noqa: E731
-            cdf.append(np.r_[norm(fwd).reshape(-1), norm(rev).reshape(-1)])
-            ncdf += fwd.size + rev.size
-            ctot0.append(ntot)
-            total.append(tot)
-            ntot += len(tot)
-        fcomp.append(ids)
-        names = ("r_lamb_front", "r_lamb_back", "t_lamb_front", "t_lamb_back")
-        flamb.append([getattr(sd, n) for n in names] + [v for n in names for v in sd.lamb_rgb(n)])
-    nfile, ncomp = len(fcomp), len(cval0)
-    lat_ints = np.c_[nphis, first].reshape(-1) if nphis else np.zeros(0)
-    i_file, i_comp = 0, 4 * nfile
-    i_basis = i_comp + COMP_INTS * ncomp
-    i_lat = i_basis + 3 * len(lat0)
-    i_plat = i_lat + len(lat_ints)
-    f_file, f_comp = 0, FILE_FLTS * nfile
-    f_lat = f_comp + 2 * ncomp
-    f_data = f_lat + 2 * len(tmin)
-    f_cdf = f_data + nval
-    f_tot = f_cdf + ncdf
-    comp = np.c_[np.asarray(cval0) + f_data, cninc, cnout, cbinc, cbout, np.asarray(cfwd0) + f_cdf,
-                 np.asarray(crev0) + f_cdf, np.asarray(ctot0) + f_tot, cfinc, cfout,
-                 np.asarray(crgb0) + f_data] if ncomp else np.zeros(0)
-    ints = np.concatenate([np.asarray(fcomp, np.int64).reshape(-1), np.asarray(comp, np.int64).reshape(-1),
-                           np.c_[lat0, nlat, patch0].reshape(-1) if lat0 else np.zeros(0, np.int64),
-                           np.asarray(lat_ints, np.int64), np.asarray(plat, np.int64), [0]])
-    flts = np.concatenate([np.asarray(flamb, np.float64).reshape(-1), np.c_[cmax, cmin].reshape(-1) if ncomp else [],
-                           np.c_[tmin, ohm].reshape(-1) if tmin else [], *values, *cdf, *total, [0.0]])
-    t.ints = wp.array(ints.astype(np.int32), dtype=wp.int32, device=device)
-    t.flts = wp.array(flts.astype(np.float32), dtype=float, device=device)
-    t.i_file, t.i_comp, t.i_basis, t.i_lat, t.i_plat = i_file, i_comp, i_basis, i_lat, i_plat
-    t.f_file, t.f_comp, t.f_lat = f_file, f_comp, f_lat
-    return t
-
-
-@wp.func
-def comp_int(t: BsdfTables, c: int, k: int) -> int:
-    return t.ints[t.i_comp + c * COMP_INTS + k]
-
-
-@wp.func
-def file_comps(t: BsdfTables, f: int) -> wp.vec4i:
-    i = t.i_file + 4 * f
-    return wp.vec4i(t.ints[i], t.ints[i + 1], t.ints[i + 2], t.ints[i + 3])
-
-
-@wp.func
-def file_lamb(t: BsdfTables, f: int) -> wp.vec4:
-    """The Lambertian parts' values: rLambFront, rLambBack, tLambFront, tLambBack (cieY)."""
-    i = t.f_file + FILE_FLTS * f
-    return wp.vec4(t.flts[i], t.flts[i + 1], t.flts[i + 2], t.flts[i + 3])
-
-
-@wp.func
-def lamb_rgb(t: BsdfTables, f: int, k: int) -> wp.vec3:
-    """Lambertian part k (as file_lamb) in RGB (cvt_sdcolor)."""
-    i = t.f_file + FILE_FLTS * f + 4 + 3 * k
-    return wp.vec3(t.flts[i], t.flts[i + 1], t.flts[i + 2])
-
-
-@wp.func
-def comp_maxhemi(t: BsdfTables, c: int) -> float:
-    return t.flts[t.f_comp + 2 * c]
-
-
-@wp.func
-def comp_minpsa(t: BsdfTables, c: int) -> float:
-    return t.flts[t.f_comp + 2 * c + 1]
 
 
 @wp.func
@@ -303,7 +148,10 @@ def comp_element(t: BsdfTables, c: int, k: int) -> wp.vec4:
 
 @wp.func
 def comp_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> wp.vec4:
-    """SDgetMtxBSDF: the matrix's value (RGB, Y) for this pair of directions, or for the pair reversed."""
+    """SDgetMtxBSDF: the matrix's value (RGB, Y) for this pair of directions, or for the pair reversed (a tensor
+    tree's: SDgetTreBSDF)."""
+    if comp_int(t, c, C_KIND) != 0:
+        return tree_value(t, c, vin, vout)
     i = inc_index(t, c, vin)
     o = out_index(t, c, vout)
     if i < 0 and o < 0:
@@ -376,6 +224,12 @@ def bsdf_size(t: BsdfTables, f: int, v1: wp.vec3, v2: wp.vec3, both: int) -> wp.
         if c < 0:
             continue
         found = 1
+        if comp_int(t, c, C_KIND) != 0:         # SDqueryTreProjSA
+            p = tree_psa(t, c, v1, v2, both)
+            hi = wp.max(hi, p[1])
+            if p[0] > 0.0 and p[0] < lo:
+                lo = p[0]
+            continue
         out_psa = patch_ohm(t, comp_int(t, c, C_BOUT), out_index(t, c, v1))     # SDqueryMtxProjSA
         inc_psa = patch_ohm(t, comp_int(t, c, C_BINC), inc_index(t, c, v2))
         if both != 0 and out_psa <= 0.0 and inc_psa <= 0.0:
@@ -409,6 +263,8 @@ def comp_dist(t: BsdfTables, c: int, vin: wp.vec3) -> wp.vec4i:
 @wp.func
 def comp_total(t: BsdfTables, c: int, vin: wp.vec3) -> float:
     """The distribution's total for an incident direction (cTotal: its directional-hemispherical part)."""
+    if comp_int(t, c, C_KIND) != 0:
+        return tree_total(t, c, vin)
     i = inc_index(t, c, vin)
     if i >= 0:
         return t.flts[comp_int(t, c, C_TOT0) + i]
@@ -431,6 +287,15 @@ def comp_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> Bsd
     search, then a point in the patch) and its value: cTotal in the colour of the matrix's value there (coef 0:
     nothing to sample)."""
     out = BsdfSample()
+    if comp_int(t, c, C_KIND) != 0:
+        ts = tree_sample(t, c, vin, x, r1)
+        if ts.total <= 1.0e-6:
+            return out
+        out.d = ts.d
+        out.coef = wp.vec3(ts.total)
+        if ts.value[3] > 0.0:
+            out.coef = clip_rgb(wp.vec3(ts.value[0], ts.value[1], ts.value[2]) * (ts.total / ts.value[3]), ts.total)
+        return out
     cd = comp_dist(t, c, vin)
     tot = comp_total(t, c, vin)
     if cd[1] == 0 or tot <= 1.0e-6:
