@@ -1077,6 +1077,9 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                            "mirror, dielectric and interface here)")
     if table.proxies:
         features.add("bsdf_proxy")                # BSDFs with a thickness (m_bsdf's proxies)
+    from radparse.bsdf_tree import Tree
+    if any(isinstance(getattr(sd, side), Tree) for sd in table.bsdf_files for side in ("rf", "rb", "tf", "tb")):
+        features.add("bsdf_tree")                 # tensor-tree BSDF files (materials/bsdf_tree.py)
     if table.dirrow:
         features.add("dirfunc")                   # directional functions of the light source (m_brdf.c dirbrdf)
     if len(srcs.kind):

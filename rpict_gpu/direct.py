@@ -31,7 +31,7 @@ from .materials.aniso import diraniso
 from .materials.ashikhmin import CIE_RGB, dirashik
 from .materials.antimatter import shadow_antimatter
 from .materials.brdf import dirbrdf, dirfunc_wanted
-from .materials.bsdf import BsdfDat, bsdf_setup, compute_through, dir_bsdf
+from .materials.bsdf import BsdfDat
 from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .materials.wgmdf import WgmdDat, dirwgmdf
 from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
@@ -109,7 +109,7 @@ def flat_cell(path: int, depth: int, org: wp.vec3, sloc: wp.vec3, ssu: wp.vec3, 
 
 def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_value=None, has_smooth: bool = False,
                   mix_coefficient=None, raytexture=None, has_mist: bool = False, wgmd_shadow=None,
-                  absdf_orientation=None, has_placed: bool = False):
+                  absdf_orientation=None, has_placed: bool = False, bsdf=None):
     """``material_pattern`` (patterns.apply): the scene's patterns, which change glass's and trans's
     transmission where ``has_patterns`` (some glass or trans has them: m_normal's mcolor includes them);
     ``brtd_value`` (patterns.apply make_brtd_func): where the scene has BRTDfunc, whose transmission
@@ -121,8 +121,10 @@ def make_transmit(has_glass: bool, material_pattern, has_patterns: bool, brtd_va
     ``wgmd_shadow`` (materials.wgmdf make_wgmd_hit): where the scene has WGMDfunc, what shadow rays keep;
     ``absdf_orientation`` (patterns.apply make_orientation_func): where the scene has aBSDF, whose up vector sets
     the frame its "through" component (what shadow rays keep) is found in (materials/bsdf.py), turned by an
-    instance's transform where ``has_placed`` (the placements' transforms are on the device)."""
+    instance's transform where ``has_placed`` (the placements' transforms are on the device); ``bsdf``
+    (materials.bsdf make_bsdf): the scene's BSDF functions, for aBSDF."""
     has_absdf = absdf_orientation is not None
+    bsdf_setup, compute_through = (bsdf.setup, bsdf.through) if has_absdf else (None, None)
     has_brdf = brtd_value is not None
     has_textures = raytexture is not None
     has_mixmat = mix_coefficient is not None
@@ -262,7 +264,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 has_smooth: bool = False, has_virtual: bool = False, has_mirror_patterns: bool = False,
                 has_clip: bool = False, mix_coefficient=None, has_ashik: bool = False, has_medium: bool = False,
                 raytexture=None, dir_function=None, has_mist: bool = False, wgmd_shadow=None, redirect=None,
-                has_bsdf: bool = False, absdf_orientation=None, has_placed: bool = False):
+                bsdf=None, absdf_orientation=None, has_placed: bool = False):
     """``material_pattern`` (patterns.apply): the scene's patterns; ``has_patterns``: some light source has
     them (its shadow rays evaluate them); ``has_transmit_patterns``: some glass, trans, dielectric or interface
     has (they change what shadow rays keep through it); ``has_aniso``: plastic2, metal2 or trans2 (diraniso);
@@ -277,7 +279,8 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     boundaries change what shadow rays are absorbed by, and whose sources scatter into rays (source_scatter);
     ``wgmd_shadow``: WGMDfunc's shadow rays, where the scene has it (whose coefficient is dirwgmdf's);
     ``redirect`` (patterns.apply make_redirect_func): where some virtual source is relayed by a prism
-    (materials/prism.py), which redirects its shadow rays; ``has_bsdf``: BSDF materials (dir_bsdf);
+    (materials/prism.py), which redirects its shadow rays; ``bsdf`` (materials.bsdf make_bsdf): where the scene
+    has BSDF materials, their functions (dir_bsdf);
     ``absdf_orientation``: where the scene has aBSDF, which passes shadow rays (make_transmit, with
     ``has_placed``).  Returns (direct, source_scatter)."""
     has_media = has_dielectric or has_medium
@@ -286,8 +289,10 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
     has_wgmd = wgmd_shadow is not None
     has_prism = redirect is not None
     prism_relay = make_prism_relay(redirect) if has_prism else None
+    has_bsdf = bsdf is not None
+    dir_bsdf = bsdf.dir_bsdf if has_bsdf else None
     transmit = make_transmit(has_glass, material_pattern, has_transmit_patterns, brtd_value, has_smooth,
-                             mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation, has_placed)
+                             mix_coefficient, raytexture, has_mist, wgmd_shadow, absdf_orientation, has_placed, bsdf)
 
     @wp.func
     def shadow_path(scene: SceneGPU, org: wp.vec3, d_in: wp.vec3, src_obj: int, distant: int,

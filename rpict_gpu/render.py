@@ -46,7 +46,7 @@ from .materials.antimatter import antimatter
 from .materials.aniso import agaussamp_dir, agaussamp_trans, aniso_setup
 from .materials.ashikhmin import ashik_setup, ashiksamp_dir
 from .materials.brdf import BRDF_METAL, BRDF_PLASTIC, BRDF_TRANS, brdf2_setup, brdf_setup
-from .materials.bsdf import BsdfDat, BsdfSample, bsdf_normdat, bsdf_sample, bsdf_setup, compute_through
+from .materials.bsdf import BsdfDat, BsdfSample, bsdf_normdat, make_bsdf
 from .materials.glass import glass_coefs
 from .materials.normal import NormDat, gaussamp_dir, gaussamp_trans, normal_setup, raynormal
 from .materials.wgmdf import (SP_TPURE, WgmdDat, make_wgmd_hit, wgmd_normdat, wgmd_refl_sample,
@@ -110,7 +110,8 @@ def make_source_ray_kernel(features: frozenset):
                                  make_mix_func(*_pattern_flags(features)) if "mixture" in features else None,
                                  texture if "glass_textures" in features else None, "mist" in features,
                                  wgmd_shadow, make_orientation_func(*_pattern_flags(features))
-                                 if "aBSDF" in features else None, "pattern_instances" in features)
+                                 if "aBSDF" in features else None, "pattern_instances" in features,
+                                 make_bsdf("bsdf_tree" in features) if "aBSDF" in features else None)
         _kernels[key] = make_shadow_kernel(_intersect_for(features), "distant" in features, transmit,
                                            pattern, "pattern_sources" in features, "virtual_sources" in features,
                                            "pattern_surfaces" in features, "antimatter" in features,
@@ -180,13 +181,15 @@ def make_kernel(features: frozenset) -> list:
     if extra:
         wp.set_module_options(json.loads(extra), module=wp.get_module(module))
     intersect = _intersect_for(features)
+    bsdf = make_bsdf("bsdf_tree" in features) if has_bsdf else None        # (tensor trees compiled where used)
+    bsdf_setup, compute_through, bsdf_sample = (bsdf.setup, bsdf.through, bsdf.sample) if has_bsdf else (None,) * 3
     direct, source_scatter = make_direct(intersect, has_distant, has_glass, has_dielectric, material_pattern,
                          "pattern_sources" in features, "pattern_transmit" in features, has_aniso,
                          brtd_value if has_brdf else None, has_smooth, "virtual_sources" in features,
                          has_patterns, has_clip, mix_coefficient if has_mixmat else None, has_ashik, has_medium,
                          raytexture if "glass_textures" in features else None,
                          dir_function if has_dirfunc else None, has_mist, wgmd_shadow,
-                         redirect if has_prism and "virtual_sources" in features else None, has_bsdf,
+                         redirect if has_prism and "virtual_sources" in features else None, bsdf,
                          orientation if has_absdf else None, has_placed)
 
     @wp.func

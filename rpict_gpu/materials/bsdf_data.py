@@ -55,6 +55,7 @@ FLIP_CODE = {"fi": 0, "bi": 1, "fo": 2, "bo": 3}
 def bsdf_tables(files: list, device) -> BsdfTables:
     """The device tables of radparse.bsdf BSDFs (in the order of ``files``)."""
     from radparse.bsdf import SIDES
+    from radparse.bsdf_tree import Tree
     t = BsdfTables()
     bases: list = []
     lat0, nlat, patch0, tmin, nphis, first, ohm, plat = [], [], [], [], [], [], [], []
@@ -97,7 +98,7 @@ def bsdf_tables(files: list, device) -> BsdfTables:
             ids.append(len(rows))
             cmax.append(m.max_hemi)
             cmin.append(m.min_proj_sa)
-            if not hasattr(m, "raw"):            # a tensor tree (radparse.bsdf_tree.Tree)
+            if isinstance(m, Tree):
                 rows.append(trees.add(m))
                 continue
             nout, ninc = m.raw.shape

@@ -11,6 +11,10 @@
 - ``tree_psa``: SDqueryTreProjSA, the projected solid angles of a pair's leaf or of a distribution's leaves;
 - ``tree_sample``: SDsampTreCDist then SDsampComponent's value: a leaf by the distribution, a point in its
   square (libBSDF walks a Hilbert curve through it: the same distribution), the disk, the side, the turn back.
+
+The four entry points are out of line (CUDA __noinline__): a BSDF's evaluations are inlined at many places of
+the render kernels, and a copy of the tree walks at each made NVRTC's work a third larger (the BSDF test room:
+PTX 1526 kB without trees, 2023 kB with them inlined; docs/benchmarks.md).
 """
 
 from __future__ import annotations
@@ -147,7 +151,7 @@ def tree_pos(t: BsdfTables, c: int, vin0: wp.vec3, vout0: wp.vec3) -> TreePos:
     return out
 
 
-@wp.func
+@wp.func(inline=False)
 def tree_value(t: BsdfTables, c: int, vin: wp.vec3, vout: wp.vec3) -> wp.vec4:
     """SDgetTreBSDF: (RGB, Y) of the component for the pair (zero where it is not this component's); in colour
     the u' and v' trees' chromaticity, in Radiance's RGB, not clipped (SDevalBSDF's sum is)."""
@@ -213,7 +217,7 @@ def tree_cdf(t: BsdfTables, c: int, v: wp.vec3) -> TreeCdf:
     return out
 
 
-@wp.func
+@wp.func(inline=False)
 def tree_total(t: BsdfTables, c: int, v: wp.vec3) -> float:
     """The distribution's cTotal (its directional-hemispherical part; 0 for none)."""
     cd = tree_cdf(t, c, v)
@@ -222,7 +226,7 @@ def tree_total(t: BsdfTables, c: int, v: wp.vec3) -> float:
     return t.flts[t.f_cdf + 3 * cd.id]
 
 
-@wp.func
+@wp.func(inline=False)
 def tree_psa(t: BsdfTables, c: int, v1: wp.vec3, v2: wp.vec3, both: int) -> wp.vec2:
     """SDqueryTreProjSA: (min, max) projected solid angle: of the pair's leaf (``both``), else of the smallest and
     the largest leaf of v1's distribution (0 for none)."""
@@ -248,7 +252,7 @@ class TreeSample:
     total: float
 
 
-@wp.func
+@wp.func(inline=False)
 def tree_sample(t: BsdfTables, c: int, vin: wp.vec3, x: float, r1: float) -> TreeSample:
     """SDsampTreCDist and SDsampComponent's evaluation: the entry whose cumulative share holds x (a binary search),
     the point of its leaf's square at x's place in it and r1, to the disk and the hemisphere of the
