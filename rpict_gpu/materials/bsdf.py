@@ -1,6 +1,7 @@
-"""BSDF: materials whose scattering is a Klems matrix from an XML file (rt/m_bsdf.c, common/bsdf.c, bsdf_m.c).
+"""BSDF: materials whose scattering is a Klems matrix or a tensor tree from an XML file (rt/m_bsdf.c, common/bsdf.c,
+bsdf_m.c).
 
-The files are read by radparse/bsdf.py; ``bsdf_tables`` puts every file a scene uses on the device
+The files are read by radparse/bsdf.py; ``bsdf_tables`` (bsdf_data.py) puts every file a scene uses on the device
 (``BsdfTables``): each matrix's values (with libBSDF's position-specific perturbation), the cumulative
 distributions sampling reads (for an incident patch, and for an outgoing one: libBSDF's reciprocity), and the
 angle bases.  On the device, as libBSDF:
@@ -21,7 +22,8 @@ the renderer's (render.py: which rays it hides from, where its transmitted sampl
 shadow rays start).  In colour (CIE-X, CIE-Z data) each value has its RGB beside its Y (radparse.bsdf: libBSDF's
 dithered chromaticities), sums and samples clipped to the gamut as cvt_sdcolor's ccy2rgb does them.  A component
 may instead be a tensor tree (C_KIND 3 or 4): comp_value, comp_total, comp_sample and bsdf_size then ask
-bsdf_tree.py.
+bsdf_tree.py.  The functions that may so ask, and all that call them, are made by ``make_bsdf(has_tree)``, the
+tree branches compiled only for a scene with tree files.
 """
 
 from __future__ import annotations
