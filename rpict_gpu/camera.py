@@ -151,30 +151,42 @@ def square2disk(seedx: float, seedy: float) -> wp.vec2:
 
 @wp.func
 def jitteraperture(v: ViewGPU, r: Ray, dia: float, u1: float, u2: float, u3: float) -> Ray:
-    """jitteraperture.c: a random point of the aperture (diameter -pd), the
-    ray aimed through the focus at vdist."""
+    """jitteraperture.c: the ray from a random point of the aperture (diameter -pd) about the view point, aimed
+    at where viewray's ray meets the focal distance vdist (perspective and parallel views; the others also
+    moved along vdir by up to pi/8 -pd), then moved forward to the fore clipping plane.  As Radiance's, a
+    parallel view's ray starts about the view point itself (viewray's offset over the view plane is not
+    kept: every ray of such a view goes through the point vdist ahead).  rmax 0 where the direction is null
+    (rpict: a black pixel)."""
     out = r
     df = square2disk(u1, u2) * (0.5 * dia)
-    org = r.org
+    org = wp.vec3(0.0)
+    d = wp.vec3(0.0)
     if v.vtype == 0 or v.vtype == 1:
         adj = float(1.0)
         if v.vtype == 0:
             adj = adj / wp.dot(r.dir, v.vdir)
-        dx = df[0] / wp.sqrt(v.hn2)
-        dy = df[1] / wp.sqrt(v.vn2)
-        vc = v.vp + adj * v.vdist * r.dir
-        org = org + dx * v.hvec + dy * v.vvec
-        out.dir = wp.normalize(vc - org)
+        org = v.vp + (df[0] / wp.sqrt(v.hn2)) * v.hvec + (df[1] / wp.sqrt(v.vn2)) * v.vvec
+        d = v.vp + adj * v.vdist * r.dir - org
     else:
-        dfd = PI / 4.0 * dia * (0.5 - u3)
+        shift = PI / 4.0 * dia * (0.5 - u3)
         dx = df[0]
         dy = df[1]
-        if v.vtype != 4 and v.vtype != 5:
-            if v.vtype != 2:
+        if v.vtype != 4 and v.vtype != 5:             # not angular fisheye or planisphere
+            if v.vtype != 2:                          # nor cylindrical panorama
                 dx = dx / wp.sqrt(v.hn2)
             dy = dy / wp.sqrt(v.vn2)
-        vc = v.vp + v.vdist * r.dir
-        org = org + dx * v.hvec + dy * v.vvec + dfd * v.vdir
-        out.dir = wp.normalize(vc - org)
+        org = v.vp + dx * v.hvec + dy * v.vvec + shift * v.vdir
+        d = v.vp + v.vdist * r.dir - org
+    dl = wp.length(d)
+    if dl == 0.0:
+        out.rmax = -1.0
+        return out
+    d = d / dl
+    fore = v.vfore
+    if fore > FTINY:
+        if v.vtype == 0:
+            fore = fore / wp.dot(d, v.vdir)
+        org = org + d * fore
     out.org = org
+    out.dir = d
     return out

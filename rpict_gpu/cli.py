@@ -239,9 +239,6 @@ def run(argv: list[str]) -> int:
     listed = set(opts.amblist)
     skip = [int((name in listed) != bool(opts.ambincl)) for name in compiled.modifier_names] if g.ambsel else []
     g.amb_skip = wp.array(np.array(skip + [0], dtype=np.int32), dtype=int, device=device)
-    if g.pd > 1e-6 and view.type != "v":
-        _warn(opts, f"-pd is not yet honoured for -vt{view.type} views (only -vtv): no depth of field")
-        g.pd = 0.0
     g.seed = int(time.time_ns() % 1000003) if opts.u else 0
     wp.load_module(make_kernel(render_features(compiled, g))[0].module, device=device)   # compile (or load cached)
     if opts.dv and compiled.sources is not None and len(compiled.sources.kind):

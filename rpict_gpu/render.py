@@ -1106,6 +1106,9 @@ def make_kernel(features: frozenset) -> list:
             return
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
+            if r.rmax < 0.0:
+                out[tid] = wp.vec4(0.0)
+                return
         res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1,
                          opts.me, int(has_medium))
         out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)

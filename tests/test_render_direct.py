@@ -330,10 +330,20 @@ def test_cornell_box_dielectric_matches_rpict(tmp_path):
     _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
 
 
-@pytest.mark.parametrize("extra", [["-vd", "0", "3", "-.3"], ["-vd", ".5", "1.5", "-.3", "-vh", "70"]])
+@pytest.mark.parametrize("extra", [
+    ["-vd", "0", "3", "-.3"], ["-vd", ".5", "1.5", "-.3", "-vh", "70"], ["-vd", "0", "3", "-.3", "-vo", ".8"],
+    ["-vd", "0", "3", "-.3", "-vth", "-vh", "150", "-vv", "150"], ["-vd", "0", "3", "-.3", "-vta", "-vh", "150",
+                                                                   "-vv", "150"],
+    ["-vd", "0", "3", "-.3", "-vtc", "-vh", "180", "-vv", "70"], ["-vd", "0", "3", "-.3", "-vts", "-vh", "150",
+                                                                  "-vv", "150"],
+    ["-vd", "0", "3", "-.3", "-vtl", "-vh", "2", "-vv", "1.5"]],
+    ids=["ahead", "oblique", "fore-clip", "fisheye", "angular", "cylindrical", "planisphere", "parallel"])
 def test_depth_of_field_mean_matches_rpict(extra, octrees, tmp_path):
     """-pd: one random aperture point per pixel (jitteraperture), focused at
-    |vd|; both pictures are noisy, so only the means are compared."""
+    |vd|, in every view type (a parallel view's rays all through the point
+    |vd| ahead, as Radiance's; the others' moved along the view direction
+    too) and with a fore clipping plane; both pictures are noisy, so only the
+    means are compared."""
     oct_path = octrees["spheres"]
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "64", "-y", "64", "-pd", ".15",
             "-vp", "3", ".3", "1.6", "-vu", "0", "0", "1", "-vh", "60", "-vv", "45", *extra]
