@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dr", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
+    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-pm", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
@@ -263,7 +263,7 @@ def run(argv: list[str]) -> int:
     sequence = _frames(opts, view)
     while True:
         try:
-            view, seq = next(sequence)
+            view, seq, lastview = next(sequence)
         except StopIteration:
             break
         except RadError as e:                    # a view line setview refuses
@@ -278,7 +278,7 @@ def run(argv: list[str]) -> int:
             _warn(opts, "empty output picture")
             continue
         code, records = _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path,
-                               ambfile, t0, t_read, t_scene, t_kernel)
+                               ambfile, t0, t_read, t_scene, t_kernel, lastview)
         if code:
             return code
         frames += 1
@@ -321,26 +321,32 @@ def _frame_name(pattern: str, seq: int) -> str:
 
 
 def _frames(opts, view):
-    """The views to render: the command line's, or with -S each view read from the standard input (rpict's
-    nextview: every line that is a view changes the previous view), numbered from -S's value."""
+    """The views to render, each with the view before it (for -pm) or None: the command line's, or with -S each
+    view read from the standard input (rpict's nextview: every line that is a view changes the previous view),
+    numbered from -S's value; as rpict's lastview, the first frame's previous view is the command line's where
+    -S starts above 1, and none at 1."""
     if opts.S <= 0:
-        yield view, 0
+        yield view, 0, None
         return
     import copy
     from radparse.view import isview, setview, sscanview
     seq = int(opts.S)
+    last = copy.deepcopy(view) if seq > 1 else None
     for line in sys.stdin:
         if not (isview(line) and sscanview(view, line) > 0):
             continue
         setview(view)                           # (RadError: the caller stops there)
-        yield copy.deepcopy(view), seq
+        this = copy.deepcopy(view)
+        yield this, seq, last
+        last = this
         seq += 1
 
 
 def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path, ambfile, t0, t_read,
-           t_scene, t_kernel):
+           t_scene, t_kernel, lastview=None):
     """One picture (frame seq of -S, or 0): rendered, written to out_path (or the standard output), with its
-    -z, -ao and -t reports.  Returns the exit code and the cache's records (device frame), or None."""
+    -z, -ao and -t reports; -pm blurs toward ``lastview``, the frame before (rpict's).  Returns the exit code and
+    the cache's records (device frame), or None."""
     from .camera import view_to_gpu
     from .render import render
     t_start = time.time()
@@ -350,6 +356,9 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         sys.stderr.write(f"FRAME {seq}:{fprintview(view)}\n")
     report = _progress_printer(opts, t0)
     view_gpu = view_to_gpu(view, compiled.origin)
+    blur = opts.pm > 1e-6 and lastview is not None
+    g.pm = float(opts.pm) if blur else 0.0
+    g.lastview = view_to_gpu(lastview, compiled.origin) if blur else view_gpu
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
                     ambfile=ambfile, others=others, keep_records=opts.S > 0)
@@ -357,7 +366,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)
     _material_warnings(opts, [compiled, *(c for c, _ in others)])
-    if opts.dv and opts.pd <= 1e-6 and compiled.sources is not None and len(compiled.sources.kind):
+    if opts.dv and opts.pd <= 1e-6 and not blur and compiled.sources is not None and len(compiled.sources.kind):
         from .render import make_source_ray_kernel
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,

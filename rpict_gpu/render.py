@@ -1104,6 +1104,17 @@ def make_kernel(features: frozenset) -> list:
         if r.rmax < 0.0:
             out[tid] = wp.vec4(0.0)
             return
+        if opts.pm > FTINY:                  # motion blur (rpict's pixvalue): toward the previous view's ray
+            lr = viewray(opts.lastview, x, y)
+            if lr.rmax >= -FTINY:
+                dd = opts.pm * (0.5 - wp.randf(rng))
+                r.rmax = (1.0 - dd) * r.rmax + dd * lr.rmax
+                r.org = (1.0 - dd) * r.org + dd * lr.org
+                dv = (1.0 - dd) * r.dir + dd * lr.dir
+                if wp.length(dv) == 0.0:
+                    out[tid] = wp.vec4(0.0)
+                    return
+                r.dir = wp.normalize(dv)
         if opts.pd > FTINY:                  # depth of field
             r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
             if r.rmax < 0.0:

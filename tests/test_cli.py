@@ -136,16 +136,17 @@ def test_octree_from_stdin(picture):
 
 
 def test_unhonoured_options_warn_once():
-    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-pm", ".5", "-ps", "4", "-ab", "2", "-ss", "4",
-                   "-pm", ".2", "-dr", "2", "-dp", "256", "room.oct"])
+    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "-ps", "4", "-ab", "2", "-ss", "4",
+                   "-cs", "3", "-dr", "2", "-dp", "256", "-pm", ".5", "room.oct"])
     err = p.stderr.decode()
     assert p.returncode == 0
-    assert err.count("-pm") == 1 and "every pixel is computed" in err and "-ab" not in err
+    assert err.count("-cs") == 1 and "every pixel is computed" in err and "-ab" not in err
+    assert "-pm" not in err                     # honoured (it blurs only within -S sequences, as rpict's)
     assert err.count("-ss 4: one sample per rough specular") == 1     # one specular sample, weighted
     # -dr is honoured (virtual sources), and -dp changes nothing without them: neither warns here
     assert "-dr" not in err and "-dp" not in err
-    quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-pm", ".5", "room.oct"])
-    assert b"-pm" not in quiet.stderr
+    quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "room.oct"])
+    assert b"-cs" not in quiet.stderr
 
 
 def test_defaults_and_version():
@@ -202,6 +203,47 @@ def test_sequence_of_views_from_stdin(tmp_path):
     p = rpict_gpu(["-S", "1", *base, str(oct_path)], input=b"VIEW= -vh 200\n")      # setview refuses it
     assert p.returncode == 1 and p.stdout == b"" and b"Traceback" not in p.stderr
     assert p.stderr.decode().strip().splitlines()[-1] == "rpict-gpu: fatal - illegal horizontal view size"
+
+
+def test_motion_blur_in_a_sequence(tmp_path):
+    """-pm: within -S, each pixel's ray moved a random share (up to -pm / 2 either way) toward the previous
+    frame's ray for the same pixel (rpict's lastview: none for the first frame at -S 1, the command line's
+    view for it at -S 2); none without -S.  Against real rpict, frames 45 degrees of turn apart: each frame's
+    mean within 3% (measured: under 1.7%), and its 8 x 8 pixel blocks within 7% RMS (measured: 3.5% to 4.7%; rpict
+    draws each pixel's share from its quasi-random urand, we from a random number: the same blur, other noise),
+    where rpict's frames without -pm are 11% to 19% from them; the first frame at -S 1 as rpict's, per pixel."""
+    import radcompare
+    oct_path = EXAMPLES / "room.oct"
+    views = b"VIEW= -vp 2 1.5 1.2 -vd 1 0 0\nVIEW= -vd 1 1 0\nVIEW= -vd 0 1 0\n"
+    base = ["-x", "48", "-y", "48", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0", "-vh", "40", "-vv", "40",
+            "-vp", "2", "1.5", "1.2", "-vd", "0", "1", "0"]
+
+    def blocks(px):
+        y = px.mean(-1)
+        return y.reshape(6, 8, 6, 8).mean(axis=(1, 3))
+
+    def rms(a, b):
+        return float(np.sqrt(((blocks(a) - blocks(b)) ** 2).mean()) / blocks(b).mean())
+
+    for start in ("1", "2"):
+        p = rpict_gpu(["-S", start, "-o", str(tmp_path / f"f{start}_%d.hdr"), "-pm", "1", *base, str(oct_path)],
+                      input=views)
+        assert p.returncode == 0, p.stderr.decode()[-1500:]
+        for name, pm in (("r", ["-pm", "1"]), ("n", [])):
+            run(["rpict", "-S", start, "-o", str(tmp_path / f"{name}{start}_%d.hdr"), *pm, *base, "-dt", "0",
+                 str(oct_path)], input=views)
+        for n in range(int(start), int(start) + 3):
+            ours, theirs, sharp = (read_picture(tmp_path / f"{k}{start}_{n}.hdr").pixels for k in "frn")
+            if n == 1:
+                radcompare.assert_matches(ours, theirs)             # the first frame at -S 1: not blurred
+                continue
+            radcompare.assert_matches(ours, theirs, mean_tol=0.03, per_pixel=False)
+            assert rms(ours, theirs) < 0.07 and rms(sharp, theirs) > 0.1, (start, n)
+    k = ["-x", "48", "-y", "48", "-vf", "room.vf"]      # without -S: no blur
+    for name, args in (("single.hdr", ["-pm", "1", *k]), ("single0.hdr", k)):
+        assert rpict_gpu(["-o", str(tmp_path / name), *args, str(oct_path)]).returncode == 0
+    np.testing.assert_array_equal(read_picture(tmp_path / "single.hdr").pixels,
+                                  read_picture(tmp_path / "single0.hdr").pixels)
 
 
 def test_sequence_shares_one_cache(tmp_path):
