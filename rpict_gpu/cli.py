@@ -37,7 +37,7 @@ HONOURED = {
     "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
-    "-af", "-ao", "-S",
+    "-af", "-ao", "-S", "-r", "-ro",
     "-me", "-ma", "-mg", "-ms",     # a global medium and mist (-mg and -ms act only in mist)
 }
 # accepted with a warning of their own (-dp: where the scene has virtual sources)
@@ -173,14 +173,26 @@ def run(argv: list[str]) -> int:
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
+    recover = None
+    if opts.r is not None and opts.S > 0:
+        _warn(opts, f"-r {opts.r} with -S is not yet honoured: every frame is rendered whole")
+    elif opts.r is not None:
+        recover = _recover_file(opts)
+        if isinstance(recover, int):
+            return recover
     if opts.o is not None and opts.S <= 0 and os.path.exists(opts.o):
         return _fatal(f'cannot open output file "{opts.o}": file exists')
     t0 = time.time()
     try:
         from radparse.octree import read_octree
         oct_ = read_octree(octree, load_tree=False)
-        # the picture size: normaspect, as rpict's main
-        pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
+        # the picture size: normaspect, as rpict's main (-r: the recover file's view and size, as rpict())
+        pa0, x0, y0 = opts.pa, opts.x, opts.y
+        if recover is not None:
+            size = _recovered_view(opts, recover, view)
+            if size is not None:
+                pa0, x0, y0 = 0.0, *size
+        pa, xres, yres = normaspect(viewaspect(view), pa0, x0, y0)
         if xres <= 0 or yres <= 0:
             return _fatal("illegal picture resolution")
         device = _choose_device(opts)
@@ -268,7 +280,8 @@ def run(argv: list[str]) -> int:
             break
         except RadError as e:                    # a view line setview refuses
             return _fatal(str(e))
-        pa, xres, yres = normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
+        pa, xres, yres = normaspect(viewaspect(view), pa0, x0, y0) if seq == 0 else \
+            normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
         out_path = opts.o if (opts.o is None or seq == 0) else _frame_name(opts.o, seq)
         if seq and out_path is not None and os.path.exists(out_path):
             if out_path == opts.o:                   # rpict: no %d in the name: every frame the same file
@@ -278,7 +291,7 @@ def run(argv: list[str]) -> int:
             _warn(opts, "empty output picture")
             continue
         code, records = _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path,
-                               ambfile, t0, t_read, t_scene, t_kernel, lastview)
+                               ambfile, t0, t_read, t_scene, t_kernel, lastview, recover if seq == 0 else None)
         if code:
             return code
         frames += 1
@@ -342,11 +355,53 @@ def _frames(opts, view):
         seq += 1
 
 
+def _recover_file(opts):
+    """-r/-ro: the file to recover from (rpict()): where it is also the output file, renamed first to a name of
+    rpict's RFTEMPLATE beside it; None where that file is not there ("new output file"); an exit code for a
+    rename that failed."""
+    import tempfile
+    prvr = opts.r
+    if opts.o is None or opts.o != prvr:
+        return prvr
+    folder = os.path.dirname(prvr) or "."
+    fd, tmp = tempfile.mkstemp(prefix="rf", dir=folder)
+    os.close(fd)
+    try:
+        os.replace(prvr, tmp)
+    except FileNotFoundError:
+        os.unlink(tmp)
+        _warn(opts, f'new output file "{prvr}"')
+        return None
+    except OSError as err:
+        os.unlink(tmp)
+        return _fatal(f'cannot rename "{prvr}" to "{tmp}": {err.strerror}')
+    return tmp
+
+
+def _recovered_view(opts, prvr: str, view):
+    """rpict()'s viewfile of the recover file: its header's view lines applied to the view, and its size
+    (width, height), or None with rpict's warning where there is none."""
+    from radparse.view import viewfile
+
+    from .picture import picture_size
+    try:
+        ok = viewfile(prvr, view)
+        size = picture_size(prvr) if ok > 0 else None
+    except (RadError, OSError, ValueError):
+        ok, size = 0, None
+    if not ok or size is None:
+        _warn(opts, f'cannot recover view parameters from "{prvr}"')
+        return None
+    return size
+
+
 def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path, ambfile, t0, t_read,
-           t_scene, t_kernel, lastview=None):
+           t_scene, t_kernel, lastview=None, recover=None):
     """One picture (frame seq of -S, or 0): rendered, written to out_path (or the standard output), with its
-    -z, -ao and -t reports; -pm blurs toward ``lastview``, the frame before (rpict's).  Returns the exit code and
-    the cache's records (device frame), or None."""
+    -z, -ao and -t reports; -pm blurs toward ``lastview``, the frame before (rpict's); ``recover`` (-r): the
+    file a killed run left, whose complete scanlines are kept and not rendered again (rpict's salvage), and
+    which is removed once the picture is written.  Returns the exit code and the cache's records (device
+    frame), or None."""
     from .camera import view_to_gpu
     from .render import render
     t_start = time.time()
@@ -355,13 +410,30 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     if seq and opts.t > 0:                      # rpict.c rpict(): each frame's view, with -t
         sys.stderr.write(f"FRAME {seq}:{fprintview(view)}\n")
     report = _progress_printer(opts, t0)
+    salvaged = None
+    if recover is not None:                     # rpict's salvage
+        from .picture import salvage_scanlines
+        try:
+            salvaged = salvage_scanlines(recover, xres, yres)
+        except FileNotFoundError:
+            _warn(opts, f'cannot open recover file "{recover}"')
+        except ValueError:
+            if recover != opts.r:               # (-ro: its data back under its own name, not left in the rf file)
+                os.replace(recover, opts.r)
+            return _fatal(f'resolution mismatch in recover file "{opts.r}"'), None
+        except OSError:
+            _warn(opts, f'cannot open recover file "{recover}"')
+        else:
+            if salvaged is None:
+                _warn(opts, f'bad recover file "{recover}" - not removed')
+    first_row = 0 if salvaged is None else len(salvaged)
     view_gpu = view_to_gpu(view, compiled.origin)
     blur = opts.pm > 1e-6 and lastview is not None
     g.pm = float(opts.pm) if blur else 0.0
     g.lastview = view_to_gpu(lastview, compiled.origin) if blur else view_gpu
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
-                    ambfile=ambfile, others=others, keep_records=opts.S > 0)
+                    ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row)
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)
@@ -371,6 +443,8 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         from .srcdraw import draw_sources
         draw_sources(pixels, None, compiled, view, view_gpu, max(1, min(16, opts.ps)), device,
                      make_source_ray_kernel(compiled.features), bool(opts.bv), medium=(opts.me, opts.ma))
+    if first_row:
+        pixels[:first_row] = salvaged           # (as they were: their sources drawn by the run that made them)
     t_render = time.time()
     xyz = opts.out_prims == "XYZ"
     if xyz:
@@ -383,8 +457,12 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     write_picture(buf, pixels, header, fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
     if z_path is not None:
         try:
+            depth = np.ascontiguousarray(result.depth, dtype=np.float32)
+            if first_row and os.path.exists(z_path):    # rpict: the z-file's salvaged scanlines kept
+                old = np.fromfile(z_path, dtype=np.float32, count=first_row * xres)
+                depth.reshape(-1)[:old.size] = old
             with open(z_path, "wb") as zf:
-                zf.write(np.ascontiguousarray(result.depth, dtype=np.float32).tobytes())
+                zf.write(depth.tobytes())
         except OSError as err:
             return _fatal(f'cannot open z-file "{z_path}": {err.strerror}'), None
     from .picture import OIIO_FORMATS, write_oiio
@@ -403,6 +481,11 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     else:
         sys.stdout.buffer.write(buf.getvalue())
         sys.stdout.buffer.flush()
+    if salvaged is not None:                    # rpict's salvage removes the file it recovered
+        try:
+            os.unlink(recover)
+        except OSError:
+            pass
     if ao_path is not None and result.cache_stats is not None:
         # -ao: where the first bounce found no record (the final gather's infill), as a picture
         if os.path.exists(ao_path):

@@ -253,6 +253,49 @@ def _read(f) -> Picture:
     return pic
 
 
+def picture_size(path: str):
+    """fgetsresolu after the header: a picture's (width, height), or None."""
+    with open(path, "rb") as f:
+        while True:
+            line = f.readline()
+            if not line:
+                return None
+            if line in (b"\n", b"\r\n"):
+                break
+        m = _RES.match(f.readline())
+    if not m or m.group(2) == m.group(5):
+        return None
+    s1, a1, n1, s2, a2, n2 = m.groups()
+    return (int(n2), int(n1)) if a1 == b"Y" else (int(n1), int(n2))
+
+
+def salvage_scanlines(path: str, width: int, height: int):
+    """rpict's salvage: the complete scanlines (from the top) of a picture a killed rpict left, as floats
+    (n, width, 3), or None where its header or resolution line cannot be read.  Raises ValueError for another
+    resolution."""
+    with open(path, "rb") as f:
+        while True:
+            line = f.readline()
+            if not line:
+                return None
+            if line in (b"\n", b"\r\n"):
+                break
+        m = _RES.match(f.readline())
+        if not m:
+            return None
+        s1, a1, n1, s2, a2, n2 = m.groups()
+        if a1 == a2 or int(n1) != height or int(n2) != width:
+            raise ValueError("resolution mismatch")
+        rows, prev = [], None
+        for _ in range(height):
+            try:
+                prev = _read_scanline(f, width, prev)
+            except (ValueError, EOFError, IndexError):
+                break
+            rows.append(prev)
+    return rgbe_to_float(np.asarray(rows, np.uint8).reshape(len(rows), width, 4))
+
+
 def write_picture(f, pixels: np.ndarray, header_lines: list[str], fmt: str = "32-bit_rle_rgbe") -> None:
     """Write a picture: the header lines (the first should be ``#?RADIANCE``),
     FORMAT=, a blank line, the resolution line and run-length scanlines."""

@@ -1158,7 +1158,8 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
-           progress=None, cache_opts=None, view=None, ambfile=None, others=(), keep_records=False) -> RenderResult:
+           progress=None, cache_opts=None, view=None, ambfile=None, others=(), keep_records=False,
+           first_row: int = 0) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
@@ -1169,7 +1170,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     ``others``: (compiled scene, device) pairs of further devices: each level's records are made on all of
     them (ambient.irradiance.DeviceShare) and gathered on ``device``, the finished cache is copied to each, and
     the picture's rows are split evenly among all of them, rendered at once.  ``keep_records``: the result
-    carries the cache's records (-S: the next frame starts from them)."""
+    carries the cache's records (-S: the next frame starts from them).  ``first_row``: the scanlines above it
+    (from the top) are not rendered (-r: salvaged from a killed run; their pixels are left for the caller)."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -1209,7 +1211,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             parts.append((comp_k, dev_k, cache_k, opts_k, wp.zeros(1, dtype=wp.int64, device=dev_k)))
     result = np.empty((height, width, 4), dtype=np.float32)
     uncovered = np.zeros((height, width), np.float32)
-    bounds = np.linspace(0, height, len(parts) + 1).round().astype(int)
+    result[:first_row] = 0.0
+    bounds = np.linspace(first_row, height, len(parts) + 1).round().astype(int)
     # each device its own rows: at once on distinct CUDA devices (a thread each, the modules loaded first;
     # Warp's launches and copies leave the GIL free), one after another elsewhere (two threads launching
     # on Warp's CPU device at once crash it)

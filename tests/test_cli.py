@@ -246,6 +246,62 @@ def test_motion_blur_in_a_sequence(tmp_path):
                                   read_picture(tmp_path / "single0.hdr").pixels)
 
 
+def test_recover_a_killed_picture(tmp_path):
+    """-r and -ro (rpict's salvage): the complete scanlines of a picture a killed run left are kept, the rest
+    rendered (as a whole render makes them), the recovered file removed (-ro: the output takes its name); its
+    header's view and size are used; a recover file of another size with no view: fatal, the file kept."""
+    oct_path = EXAMPLES / "room.oct"
+    base = ["-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0", "-vf", "room.vf"]
+    full = run(["rpict", *base, str(oct_path)], cwd=EXAMPLES)
+    part = full[:len(full) * 2 // 5]                 # killed about a third of the way
+    kept = read_picture_rows(part)
+    assert 5 < len(kept) < 40
+    ours = tmp_path / "ours.hdr"
+    assert rpict_gpu([*base, "-o", str(ours), str(oct_path)]).returncode == 0
+    whole = read_picture(ours).pixels
+    (tmp_path / "a.hdr").write_bytes(part)
+    p = rpict_gpu([*base, "-ro", str(tmp_path / "a.hdr"), str(oct_path)])
+    assert p.returncode == 0, p.stderr.decode()
+    got = read_picture(tmp_path / "a.hdr").pixels
+    np.testing.assert_array_equal(got[:len(kept)], kept)
+    np.testing.assert_array_equal(got[len(kept):], whole[len(kept):])
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["a.hdr", "ours.hdr"]      # no rf file left
+    (tmp_path / "b.hdr").write_bytes(part)
+    p = rpict_gpu([*base, "-r", str(tmp_path / "b.hdr"), str(oct_path)])
+    assert p.returncode == 0 and not (tmp_path / "b.hdr").exists()
+    np.testing.assert_array_equal(read_picture(p.stdout).pixels, got)
+    # the view and size from the file's header
+    other = run(["rpict", "-x", "40", "-y", "40", "-ps", "1", "-pj", "0", "-ab", "0", "-vf", "room.vf", "-vh", "40",
+                 "-vv", "30", str(oct_path)], cwd=EXAMPLES)
+    (tmp_path / "c.hdr").write_bytes(other[:len(other) // 2])
+    assert rpict_gpu([*base, "-ro", str(tmp_path / "c.hdr"), str(oct_path)]).returncode == 0
+    c = read_picture(tmp_path / "c.hdr")
+    assert c.view == read_picture(other).view and "-vh 40 -vv 30" in c.view
+    assert c.pixels.shape == read_picture(other).pixels.shape
+    # no view in the header (neither VIEW= nor rpict's command line, which isview also takes) and another size:
+    # fatal, the file as it was
+    bad = re.sub(rb"(VIEW=|rpict )[^\n]*\n", b"", other[:len(other) // 2])
+    (tmp_path / "d.hdr").write_bytes(bad)
+    p = rpict_gpu([*base, "-ro", str(tmp_path / "d.hdr"), str(oct_path)])
+    err = p.stderr.decode()
+    assert p.returncode == 1 and "cannot recover view parameters" in err and "resolution mismatch" in err
+    assert (tmp_path / "d.hdr").read_bytes() == bad and not list(tmp_path.glob("rf*"))
+
+
+def read_picture_rows(data: bytes):
+    """The complete scanlines of a truncated picture (through rpict-gpu's salvage)."""
+    import tempfile
+
+    from rpict_gpu.picture import picture_size, salvage_scanlines
+    with tempfile.NamedTemporaryFile(suffix=".hdr", delete=False) as f:
+        f.write(data)
+    try:
+        w, h = picture_size(f.name)
+        return salvage_scanlines(f.name, w, h)
+    finally:
+        Path(f.name).unlink()
+
+
 def test_sequence_shares_one_cache(tmp_path):
     """-S with the irradiance cache: later frames start from the records of the frames before (rpict keeps
     its records in memory across frames) and build only what they add; each frame's mean within the cache's
