@@ -174,10 +174,15 @@ def run(argv: list[str]) -> int:
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
     recover = None
-    if opts.r is not None and opts.S > 0:
-        _warn(opts, f"-r {opts.r} with -S is not yet honoured: every frame is rendered whole")
-    elif opts.r is not None:
-        recover = _recover_file(opts)
+    restart = 0                                 # -S with -r N: the frame to restart from (rpict())
+    if opts.r is not None and opts.S > 0 and opts.r.strip().lstrip("+-").isdigit():
+        restart = int(opts.r)
+        if restart < opts.S:
+            return _fatal("recover frame less than start frame")
+        if opts.o is None:
+            return _fatal("missing output file specification")
+    elif opts.r is not None and opts.S <= 0:
+        recover = _recover_file(opts, opts.r, opts.o)
         if isinstance(recover, int):
             return recover
     if opts.o is not None and opts.S <= 0 and os.path.exists(opts.o):
@@ -273,6 +278,7 @@ def run(argv: list[str]) -> int:
         _warn(opts, f"{name} is not yet supported by rpict-gpu: treated as void or skipped")
     frames = 0
     sequence = _frames(opts, view)
+    pending = opts.r if opts.S > 0 else None    # -S -r: the frame it recovers still to come
     while True:
         try:
             view, seq, lastview = next(sequence)
@@ -280,9 +286,17 @@ def run(argv: list[str]) -> int:
             break
         except RadError as e:                    # a view line setview refuses
             return _fatal(str(e))
-        pa, xres, yres = normaspect(viewaspect(view), pa0, x0, y0) if seq == 0 else \
-            normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
+        if restart and seq < restart:
+            continue                            # rpict: the views before the restart frame skipped
         out_path = opts.o if (opts.o is None or seq == 0) else _frame_name(opts.o, seq)
+        if pending is not None:                 # this frame recovers: from its own file (-r N) or the one named
+            pending, recover = None, _recover_file(opts, out_path if restart else opts.r, out_path)
+            if isinstance(recover, int):
+                return recover
+            size = _recovered_view(opts, recover, view) if recover is not None else None
+            pa0, x0, y0 = (0.0, *size) if size is not None else (opts.pa, opts.x, opts.y)
+        pa, xres, yres = normaspect(viewaspect(view), pa0, x0, y0) if (seq == 0 or recover is not None) else \
+            normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
         if seq and out_path is not None and os.path.exists(out_path):
             if out_path == opts.o:                   # rpict: no %d in the name: every frame the same file
                 return _fatal(f'cannot open output file "{out_path}"')
@@ -291,12 +305,15 @@ def run(argv: list[str]) -> int:
             _warn(opts, "empty output picture")
             continue
         code, records = _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path,
-                               ambfile, t0, t_read, t_scene, t_kernel, lastview, recover if seq == 0 else None)
+                               ambfile, t0, t_read, t_scene, t_kernel, lastview, recover)
+        recover = None
         if code:
             return code
         frames += 1
         if records is not None:     # one cache for the sequence: the next frame starts from this one's records
             ambfile = (None, records, "", None) if ambfile is None else (ambfile[0], records, *ambfile[2:])
+    if restart and pending is not None:
+        return _fatal("unexpected EOF on view input")
     if frames == 0:
         _warn(opts, "no output produced")
     return 0
@@ -355,13 +372,15 @@ def _frames(opts, view):
         seq += 1
 
 
-def _recover_file(opts):
-    """-r/-ro: the file to recover from (rpict()): where it is also the output file, renamed first to a name of
-    rpict's RFTEMPLATE beside it; None where that file is not there ("new output file"); an exit code for a
-    rename that failed."""
+_RENAMED: dict = {}                             # -ro's renamed recover files: their names before
+
+
+def _recover_file(opts, prvr: str, out: str | None):
+    """-r/-ro: the file to recover from (rpict()): where it is also the output file ``out``, renamed first to a
+    name of rpict's RFTEMPLATE beside it; None where that file is not there ("new output file"); an exit code
+    for a rename that failed."""
     import tempfile
-    prvr = opts.r
-    if opts.o is None or opts.o != prvr:
+    if out is None or out != prvr:
         return prvr
     folder = os.path.dirname(prvr) or "."
     fd, tmp = tempfile.mkstemp(prefix="rf", dir=folder)
@@ -375,6 +394,7 @@ def _recover_file(opts):
     except OSError as err:
         os.unlink(tmp)
         return _fatal(f'cannot rename "{prvr}" to "{tmp}": {err.strerror}')
+    _RENAMED[tmp] = prvr
     return tmp
 
 
@@ -418,9 +438,10 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
         except FileNotFoundError:
             _warn(opts, f'cannot open recover file "{recover}"')
         except ValueError:
-            if recover != opts.r:               # (-ro: its data back under its own name, not left in the rf file)
-                os.replace(recover, opts.r)
-            return _fatal(f'resolution mismatch in recover file "{opts.r}"'), None
+            if recover in _RENAMED:             # (-ro: its data back under its own name, not left in the rf file)
+                os.replace(recover, _RENAMED[recover])
+                recover = _RENAMED.pop(recover)
+            return _fatal(f'resolution mismatch in recover file "{recover}"'), None
         except OSError:
             _warn(opts, f'cannot open recover file "{recover}"')
         else:

@@ -249,7 +249,8 @@ def test_motion_blur_in_a_sequence(tmp_path):
 def test_recover_a_killed_picture(tmp_path):
     """-r and -ro (rpict's salvage): the complete scanlines of a picture a killed run left are kept, the rest
     rendered (as a whole render makes them), the recovered file removed (-ro: the output takes its name); its
-    header's view and size are used; a recover file of another size with no view: fatal, the file kept."""
+    header's view and size are used; a recover file of another size with no view: fatal, the file kept; in a
+    sequence, -r N restarts at frame N from its own file."""
     oct_path = EXAMPLES / "room.oct"
     base = ["-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0", "-vf", "room.vf"]
     full = run(["rpict", *base, str(oct_path)], cwd=EXAMPLES)
@@ -286,6 +287,25 @@ def test_recover_a_killed_picture(tmp_path):
     err = p.stderr.decode()
     assert p.returncode == 1 and "cannot recover view parameters" in err and "resolution mismatch" in err
     assert (tmp_path / "d.hdr").read_bytes() == bad and not list(tmp_path.glob("rf*"))
+    # -S with -r N: the views before frame N skipped, frame N recovered from its own file, later frames as usual
+    seqdir = tmp_path / "seq"
+    seqdir.mkdir()
+    views = b"VIEW= -vd 1 0 0\nVIEW= -vd 1 1 0\nVIEW= -vd 0 1 0\n"
+    frames = [*base, "-S", "1", "-o", str(seqdir / "f%d.hdr"), str(oct_path)]
+    assert rpict_gpu(frames, input=views).returncode == 0
+    second = read_picture(seqdir / "f2.hdr").pixels
+    data = (seqdir / "f2.hdr").read_bytes()
+    (seqdir / "f2.hdr").write_bytes(data[:len(data) // 2])
+    (seqdir / "f3.hdr").unlink()
+    kept = read_picture_rows(data[:len(data) // 2])
+    p = rpict_gpu([*frames[:-1], "-r", "2", str(oct_path)], input=views)
+    assert p.returncode == 0, p.stderr.decode()
+    again = read_picture(seqdir / "f2.hdr").pixels
+    np.testing.assert_array_equal(again[:len(kept)], kept)
+    np.testing.assert_array_equal(again[len(kept):], second[len(kept):])
+    assert sorted(x.name for x in seqdir.iterdir()) == ["f1.hdr", "f2.hdr", "f3.hdr"]
+    p = rpict_gpu([*frames[:-1], "-r", "5", str(oct_path)], input=views)
+    assert p.returncode == 1 and "unexpected EOF on view input" in p.stderr.decode()
 
 
 def read_picture_rows(data: bytes):
