@@ -253,17 +253,23 @@ def _read(f) -> Picture:
     return pic
 
 
+def _resolution_after_header(f):
+    """The resolution line's match after a picture's header (getheader, then fgetsresolu), or None."""
+    while True:
+        line = f.readline()
+        if not line:
+            return None
+        if line in (b"\n", b"\r\n"):
+            break
+    m = _RES.match(f.readline())
+    return m if m and m.group(2) != m.group(5) else None
+
+
 def picture_size(path: str):
-    """fgetsresolu after the header: a picture's (width, height), or None."""
+    """A picture's (width, height), or None."""
     with open(path, "rb") as f:
-        while True:
-            line = f.readline()
-            if not line:
-                return None
-            if line in (b"\n", b"\r\n"):
-                break
-        m = _RES.match(f.readline())
-    if not m or m.group(2) == m.group(5):
+        m = _resolution_after_header(f)
+    if m is None:
         return None
     s1, a1, n1, s2, a2, n2 = m.groups()
     return (int(n2), int(n1)) if a1 == b"Y" else (int(n1), int(n2))
@@ -274,17 +280,10 @@ def salvage_scanlines(path: str, width: int, height: int):
     (n, width, 3), or None where its header or resolution line cannot be read.  Raises ValueError for another
     resolution."""
     with open(path, "rb") as f:
-        while True:
-            line = f.readline()
-            if not line:
-                return None
-            if line in (b"\n", b"\r\n"):
-                break
-        m = _RES.match(f.readline())
-        if not m:
+        m = _resolution_after_header(f)
+        if m is None:
             return None
-        s1, a1, n1, s2, a2, n2 = m.groups()
-        if a1 == a2 or int(n1) != height or int(n2) != width:
+        if int(m.group(3)) != height or int(m.group(6)) != width:
             raise ValueError("resolution mismatch")
         rows, prev = [], None
         for _ in range(height):
