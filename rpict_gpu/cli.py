@@ -33,8 +33,8 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dr", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-pm", "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs",
-    "-vl", "-vf", "-e",
+    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-pm",
+    "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
     "-af", "-ao", "-S", "-r", "-ro",

@@ -47,7 +47,7 @@ def make_trees(d) -> None:
                                        ("aniso4", "4", "4", "aniso.cal", U4, V4)):
         xml = run(["bsdf2ttree", f"-t{rank}", "-g", res, "-f", cal, "bsdf"], cwd=d)
         (d / f"{name}.xml").write_bytes(xml)
-        args = [f"-a", f"t{rank}", "-s", "Visible"]
+        args = ["-a", f"t{rank}", "-s", "Visible"]
         for side, tree in _trees(xml).items():
             (d / f"{name}-{side}.tt").write_text(tree)
             (d / f"{name}-{side}u.tt").write_text(u)

@@ -1,19 +1,20 @@
 """BSDF and aBSDF (Radiance's rt/m_bsdf.c with libBSDF's Klems matrices and tensor trees, materials/bsdf.py,
 bsdf_tree.py) against real rpict, on Warp's CPU device.
 
-A room whose west wall is a window of files real wrapBSDF makes here from matrices (a transmission with a peak
-along the view and a floor, front and back reflections with floors of their own, so that every component has a
-Lambertian part; grey, and bluish through CIE-X and CIE-Z blocks): a third thin BSDF in colour, a third a grey
-BSDF proxy (thickness .1) for the slats just inside it, a third grey aBSDF; outside a sky, a sun and the ground, inside a lamp; on the floor a panel of radiance-test's sawtooth.xml
-(genBSDF's front reflection only) with added diffuse reflectance, another in an instance (turned, its up vector
-with it), a mixture of one with plastic, and a small one whose up vector lies along its normal; tensor trees
-(bsdf_trees.py) on the east wall and standing in the room.  The aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight
-through; the proxy passes view and shadow rays to the slats and only its outside's specular and ambient rays see
-it, its transmitted samples leaving from past the slats.  Per pixel with -st 1 -ss 0 (the matrices' specular parts
-below the threshold, folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the
-floor and the panels, with -bv- and with -i; by mean with the default sampling (-st .15 -ss 1: one sampled
-reflected and transmitted ray per hit, direct_specular_OK's jittered evaluations); at -ab 1 from inside and
-from outside (where the ground's ambient rays see the proxy); and the errors."""
+A room whose west wall is a window of files real wrapBSDF makes here from matrices (a transmission with a peak along
+the view and a floor, front and back reflections with floors of their own, so that every component has a Lambertian
+part; grey, and bluish through CIE-X and CIE-Z blocks): a third thin BSDF in colour, a third a grey BSDF proxy
+(thickness .1) for the slats just inside it, a third grey aBSDF; outside a sky, a sun and the ground, inside a lamp;
+on the floor a panel of radiance-test's sawtooth.xml (genBSDF's front reflection only) with added diffuse
+reflectance, another in an instance (turned, its up vector with it), a mixture of one with plastic, and a small one
+whose up vector lies along its normal; tensor trees (bsdf_trees.py) on the east wall and standing in the room. The
+aBSDF's "through" component passes the sun's shadow rays onto the floor and view rays straight through; the proxy
+passes view and shadow rays to the slats and only its outside's specular and ambient rays see it, its transmitted
+samples leaving from past the slats. Per pixel with -st 1 -ss 0 (the matrices' specular parts below the threshold,
+folded into the diffuse; no jitter: deterministic), from inside, from outside, toward the floor and the panels, with
+-bv- and with -i; by mean with the default sampling (-st .15 -ss 1: one sampled reflected and transmitted ray per
+hit, direct_specular_OK's jittered evaluations); at -ab 1 from inside and from outside (where the ground's ambient
+rays see the proxy); and the errors."""
 
 from __future__ import annotations
 
