@@ -451,10 +451,10 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     view_gpu = view_to_gpu(view, compiled.origin)
     blur = opts.pm > 1e-6 and lastview is not None
     g.pm = float(opts.pm) if blur else 0.0
-    g.lastview = view_to_gpu(lastview, compiled.origin) if blur else view_gpu
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
-                    ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row)
+                    ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row,
+                    lastview=view_to_gpu(lastview, compiled.origin) if blur else None)
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)

@@ -20,8 +20,6 @@ from typing import Any
 
 import warp as wp
 
-from .camera import ViewGPU
-
 STACK = 8                                               # pending rays per path
 AMB_LOOKUP = 0                                          # ambmode: diffuse hits read the cache
 AMB_SEEDS = 1                                           # ambmode: diffuse hits at the first bounce are seeds
@@ -52,8 +50,8 @@ class OptsGPU:
     pj: float       # -pj
     irrad: int      # -i
     pd: float       # -pd
-    pm: float       # -pm (mblur), 0 without a previous view: how far toward lastview's ray a pixel's may move
-    lastview: ViewGPU   # -S: the previous frame's view (rpict's lastview)
+    pm: float       # -pm (mblur), 0 without a previous view: how far toward the previous view's ray a pixel's
+                    # may move (the pixel kernel's lastview)
     ambounce: int   # -ab
     ambdiv: int     # -ad
     ambssamp: int   # -as

@@ -1076,8 +1076,9 @@ def make_kernel(features: frozenset) -> list:
         return res
 
     @wp.kernel(enable_backward=False, module=module)
-    def render_kernel(scene: SceneGPU, view: ViewGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, width: int, height: int,
-                      y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64), az: int):
+    def render_kernel(scene: SceneGPU, view: ViewGPU, lastview: ViewGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue,
+                      width: int, height: int, y0: int, out: wp.array(dtype=wp.vec4), nrays: wp.array(dtype=wp.int64),
+                      az: int):
         """One pixel's path per thread; or, with az > 0, Accelerad's -az seeds: one path per direction of
         az/2 x az of equal solid angle around the eye (one kernel, so trace_path is compiled once)."""
         tid = wp.tid()
@@ -1105,7 +1106,7 @@ def make_kernel(features: frozenset) -> list:
             out[tid] = wp.vec4(0.0)
             return
         if opts.pm > FTINY:                  # motion blur (rpict's pixvalue): toward the previous view's ray
-            lr = viewray(opts.lastview, x, y)
+            lr = viewray(lastview, x, y)
             if lr.rmax >= -FTINY:
                 dd = opts.pm * (0.5 - wp.randf(rng))
                 r.rmax = (1.0 - dd) * r.rmax + dd * lr.rmax
@@ -1159,7 +1160,7 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
            progress=None, cache_opts=None, view=None, ambfile=None, others=(), keep_records=False,
-           first_row: int = 0) -> RenderResult:
+           first_row: int = 0, lastview: ViewGPU | None = None) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
@@ -1171,7 +1172,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     them (ambient.irradiance.DeviceShare) and gathered on ``device``, the finished cache is copied to each, and
     the picture's rows are split evenly among all of them, rendered at once.  ``keep_records``: the result
     carries the cache's records (-S: the next frame starts from them).  ``first_row``: the scanlines above it
-    (from the top) are not rendered (-r: salvaged from a killed run; their pixels are left for the caller)."""
+    (from the top) are not rendered (-r: salvaged from a killed run; their pixels are left for the caller).
+    ``lastview``: the previous frame's view, toward whose rays -pm (opts.pm) blurs."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -1228,7 +1230,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     def do(k):
         (comp_k, dev_k, cache_k, opts_k, counter_k), r0, r1 = jobs[k]
         gathered[k] = _gather_rows(comp_k, view_gpu, opts_k, cache_k, kernels, ambient, width, height, r0, r1, dev_k,
-                                   counter_k, result, uncovered, progress if k == 0 else None)
+                                   counter_k, result, uncovered, progress if k == 0 else None, lastview)
     if not concurrent:
         for k in range(len(jobs)):
             do(k)
@@ -1257,7 +1259,7 @@ def _opts_on(opts: OptsGPU, device) -> OptsGPU:
 
 
 def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width: int, height: int, r0: int, r1: int,
-                 device, counter, result: np.ndarray, uncovered: np.ndarray, progress=None) -> int:
+                 device, counter, result: np.ndarray, uncovered: np.ndarray, progress=None, last_view=None) -> int:
     """Rows [r0, r1) of the picture on ``device`` (in bands of scanlines), into ``result`` (value and first-hit
     distance) and ``uncovered``; returns the hemispheres gathered (the final gather's infill, with the cache)."""
     rows = r1 - r0
@@ -1283,8 +1285,8 @@ def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width:
             q = hemis.queues[0] if ambient else no_queue
             q.count.zero_()
             rays_before = int(counter.numpy()[0]) if ambient else 0
-            wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, opts, cache, q, width, height, y0,
-                                                       out, counter, 0], device=device)
+            wp.launch(kernels[0], dim=n * width, inputs=[compiled.gpu, view_gpu, last_view or view_gpu, opts, cache,
+                                                       q, width, height, y0, out, counter, 0], device=device)
             if not ambient:
                 break
             accum.zero_()

@@ -413,11 +413,11 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     for _ in range(6):
         q = new_queue(cap, device)
         if az > 1:
-            wp.launch(kernels[0], dim=nprim, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
-                                                     counter, az], device=device)
-        else:
-            wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, opts, store.cache, q, sw, sh, 0, out,
-                                                       counter, 0], device=device)
+            wp.launch(kernels[0], dim=nprim, inputs=[compiled.gpu, view_gpu, view_gpu, opts, store.cache, q, sw, sh, 0,
+                                                     out, counter, az], device=device)
+        else:                                   # (the seeds not blurred by -pm: their view is their last)
+            wp.launch(kernels[0], dim=sw * sh, inputs=[compiled.gpu, view_gpu, view_gpu, opts, store.cache, q, sw, sh,
+                                                       0, out, counter, 0], device=device)
         nseeds = int(q.count.numpy()[0])
         if nseeds <= cap:
             break
