@@ -22,7 +22,7 @@ from radparse.errors import RadError
 from radparse.view import fprintview, normaspect, view_string, viewaspect
 
 from . import __version__
-from .options import UsageError, parse_args, print_defaults, printargs, warn_unhonoured
+from .options import STDPRIMS, UsageError, parse_args, print_defaults, printargs, warn_unhonoured
 
 PROGNAME = "rpict-gpu"
 RADIANCE_VERSION = "6.0a"
@@ -33,7 +33,7 @@ WHTEFFICACY = 179.0        # color.h: luminous efficacy of uniform white light
 HONOURED = {
     "-x", "-y", "-pa", "-pj", "-bv", "-dt", "-dc", "-dj", "-ds", "-dr", "-dv", "-ss", "-st", "-av", "-lr",
     "-lw", "-t", "-w", "-o", "-z", "-pRGB", "-pXYZ", "-u", "-g", "-ab", "-aa", "-ar", "-ad", "-as",
-    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-pm",
+    "-aw", "-ai", "-ae", "-aI", "-aE", "-i", "-pd", "-pm", "-pc",
     "-vt", "-vp", "-vd", "-vu", "-vh", "-vv", "-vo", "-va", "-vs", "-vl", "-vf", "-e",
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
@@ -99,8 +99,9 @@ def _more_devices(opts, device) -> list:
 
 
 def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspect: float,
-                 xyz: bool, frame: int = 0) -> list[str]:
-    """The header rpict writes (rpmain.c, rpict.c), octree lines first; FRAME= for a frame of -S."""
+                 xyz: bool, frame: int = 0, prims=None) -> list[str]:
+    """The header rpict writes (rpmain.c, rpict.c), octree lines first; FRAME= for a frame of -S; ``prims``: -pc's
+    primaries (rpict's scolor_out keeps a 3-sample RGB as it is for them: only the header says so)."""
     lines = [h.rstrip("\n") for h in octree_header if not h.startswith("FORMAT=")]
     if not lines or not lines[0].startswith("#?"):
         lines.insert(0, "#?RADIANCE")
@@ -116,8 +117,8 @@ def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspec
     now = time.time()
     lines.append("CAPDATE= " + time.strftime("%Y:%m:%d %H:%M:%S", time.localtime(now)))
     lines.append("GMT= " + time.strftime("%Y:%m:%d %H:%M:%S", time.gmtime(now)))
-    if not xyz:
-        lines.append("PRIMARIES= 0.6400 0.3300 0.2900 0.6000 0.1500 0.0600 0.3333 0.3333")
+    if not xyz:                                 # fputprims: -pc's primaries, else the standard ones
+        lines.append("PRIMARIES= " + " ".join(f"{c:.4f}" for c in (prims or STDPRIMS)))
     return lines
 
 
@@ -474,7 +475,8 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     from .picture import write_picture
     import io
     buf = io.BytesIO()
-    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz, frame=seq)
+    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz, frame=seq,
+                          prims=opts.pc if opts.out_prims == "custom" else None)
     write_picture(buf, pixels, header, fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
     if z_path is not None:
         try:

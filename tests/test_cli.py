@@ -52,6 +52,21 @@ def test_header_and_tools(picture, tmp_path):
     assert run(["vwrays", "-d", str(picture)]).split()[:4] == [b"-x", b"48", b"-y", b"36"]
 
 
+def test_output_primaries(picture):
+    """-pc: rpict's scolor_out keeps a 3-sample RGB as it is for other primaries, so only the header's PRIMARIES=
+    changes (as real rpict's); -pc of the standard primaries is -pRGB; unreasonable ones: rpict's error."""
+    prims = [".68", ".32", ".265", ".69", ".15", ".06", ".3127", ".329"]
+    p = rpict_gpu(["-x", "48", "-y", "48", "-vf", "room.vf", "-pc", *prims, "room.oct"])
+    assert p.returncode == 0 and b"-pc" not in p.stderr
+    theirs = run(["rpict", "-x", "8", "-y", "8", "-vf", "room.vf", "-pc", *prims, "room.oct"], cwd=EXAMPLES)
+    line = [h for h in read_picture(theirs).header if h.startswith("PRIMARIES=")]
+    assert line and line == [h for h in read_picture(p.stdout).header if h.startswith("PRIMARIES=")]
+    np.testing.assert_array_equal(read_picture(p.stdout).pixels, read_picture(picture).pixels)
+    p = rpict_gpu(["-x", "8", "-y", "8", "-vf", "room.vf", "-pc", "1", "1", "1", "1", ".15", ".06", ".3", ".3",
+                   "room.oct"])
+    assert p.returncode == 1 and b"illegal primary chromaticities" in p.stderr
+
+
 def test_evalglare_reads_a_fisheye(tmp_path):
     p = rpict_gpu(["-x", "64", "-y", "64", "-vta", "-vp", "2", "1", "1.2", "-vd", "0", "1", "0",
                    "-vh", "180", "-vv", "180", "room.oct"])
