@@ -37,8 +37,8 @@ def _task(args: list[str], view_line: str, seq: int, out: str, device: str | Non
 
 
 def frame_tasks(argv: list[str]):
-    """(frame number, whole view line, output file) of each frame -S would render, and the command line's
-    words less -S and -o (for the tasks)."""
+    """(frame number, whole view line, output file, the frame before's view options) of each frame -S would
+    render, and the command line's words less -S, -o and -r (for the tasks)."""
     from radparse.view import fprintview
 
     from radparse.errors import RadError
@@ -53,15 +53,18 @@ def frame_tasks(argv: list[str]):
         raise ValueError("-S and -o (a file name with %d) are needed: each frame is a file of its own")
     rest, i = [], 0
     while i < len(argv):
-        if argv[i] in ("-S", "-o"):
+        if argv[i] in ("-S", "-o", "-r", "-ro"):  # (-r: a task's frame is skipped where its file exists anyway)
             i += 2
             continue
         rest.append(argv[i])
         i += 1
     tasks = []
     try:
-        for v, seq in _frames(opts, view):
-            tasks.append((seq, "VIEW=" + fprintview(v) + "\n", _frame_name(opts.o, seq)))
+        for v, seq, last in _frames(opts, view):
+            # -pm: the frame before as the task's command-line view, toward which the task's own -S frame then
+            # blurs (rpict's lastview), as in the whole sequence
+            before = fprintview(last).split() if last is not None and opts.pm > 1e-6 else []
+            tasks.append((seq, "VIEW=" + fprintview(v) + "\n", _frame_name(opts.o, seq), before))
     except RadError as err:
         raise ValueError(str(err)) from None
     return tasks, rest
@@ -72,10 +75,11 @@ def render_frames(client, argv: list[str], devices: list[str] | None = None, cwd
     of the Dask ``client``; returns the number of frames that failed (their messages on stderr)."""
     tasks, rest = frame_tasks(argv)
     cwd = cwd or os.getcwd()
-    futures = [client.submit(_task, rest, line, seq, out, devices[k % len(devices)] if devices else None, cwd,
-                             pure=False) for k, (seq, line, out) in enumerate(tasks)]
+    futures = [client.submit(_task, [*rest[:-1], *before, *rest[-1:]], line, seq, out,   # (before the octree)
+                             devices[k % len(devices)] if devices else None, cwd, pure=False)
+               for k, (seq, line, out, before) in enumerate(tasks)]
     failed = 0
-    for (seq, _, out), (code, err) in zip(tasks, client.gather(futures)):
+    for (seq, _, out, _), (code, err) in zip(tasks, client.gather(futures)):
         for line in err.splitlines():
             if line.startswith(f"{PROGNAME}:") and ("warning" in line or "fatal" in line):
                 sys.stderr.write(f"{PROGNAME}: frame {seq}: {line[len(PROGNAME) + 2:]}\n")
