@@ -42,6 +42,19 @@ def test_frames_on_workers_are_the_sequence(client, tmp_path, monkeypatch):
         radcompare.assert_matches(ours.pixels, read_picture(tmp_path / f"r00{n}.hdr").pixels)
 
 
+def test_blurred_frames_on_workers_are_the_sequence(client, tmp_path, monkeypatch):
+    """-pm: each task blurs toward the frame before it (its command-line view), as the sequence does."""
+    from rpict_gpu.distributed import render_frames
+    base = ["-x", "16", "-y", "16", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0", "-pm", "1",
+            str(EXAMPLES / "room.oct")]
+    monkeypatch.setattr(sys, "stdin", __import__("io").StringIO(VIEWS.decode()))
+    assert render_frames(client, ["-S", "2", "-o", str(tmp_path / "w%d.hdr"), *base], cwd=str(tmp_path)) == 0
+    assert rpict_gpu(["-S", "2", "-o", str(tmp_path / "s%d.hdr"), *base], input=VIEWS).returncode == 0
+    for n in (2, 3, 4):
+        np.testing.assert_array_equal(read_picture(tmp_path / f"w{n}.hdr").pixels,
+                                      read_picture(tmp_path / f"s{n}.hdr").pixels)
+
+
 def test_frames_share_one_ambient_file(client, tmp_path, monkeypatch):
     from rpict_gpu.distributed import render_frames
     amb = tmp_path / "shared.amb"
