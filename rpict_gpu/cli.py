@@ -171,7 +171,8 @@ def run(argv: list[str]) -> int:
             sys.stderr = open(opts.e, "a")
         except OSError as err:
             return _fatal(f'cannot open error file "{opts.e}": {err.strerror}')
-    warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST, progname=PROGNAME)
+    rgb = {"-cs"} if opts.cs == 3 else set()    # -cs 3: the three samples of RGB, which is what we render
+    warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST | rgb, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL:
         _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
     recover = None

@@ -151,8 +151,8 @@ def test_octree_from_stdin(picture):
 
 
 def test_unhonoured_options_warn_once():
-    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "-ps", "4", "-ab", "2", "-ss", "4",
-                   "-cs", "3", "-dr", "2", "-dp", "256", "-pm", ".5", "room.oct"])
+    p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "5", "-ps", "4", "-ab", "2", "-ss", "4",
+                   "-cs", "4", "-dr", "2", "-dp", "256", "-pm", ".5", "room.oct"])
     err = p.stderr.decode()
     assert p.returncode == 0
     assert err.count("-cs") == 1 and "every pixel is computed" in err and "-ab" not in err
@@ -160,8 +160,10 @@ def test_unhonoured_options_warn_once():
     assert err.count("-ss 4: one sample per rough specular") == 1     # one specular sample, weighted
     # -dr is honoured (virtual sources), and -dp changes nothing without them: neither warns here
     assert "-dr" not in err and "-dp" not in err
-    quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "room.oct"])
+    quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "4", "room.oct"])
     assert b"-cs" not in quiet.stderr
+    rgb = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "room.oct"])    # RGB: what we render
+    assert rgb.returncode == 0 and b"-cs" not in rgb.stderr
 
 
 def test_defaults_and_version():
