@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -103,13 +103,6 @@ def parse_tree(text: str, nd: int, name: str, where: str) -> Node:
     if pos < len(toks):
         raise RadError(f"Extra characters at end of ScatteringData in '{name}'", where)
     return st
-
-
-def smallest_leaf(st: Node) -> float:
-    """SDsmallestLeaf: the width of the smallest leaf."""
-    if st.lg < 0:
-        return 0.5 * min(smallest_leaf(k) for k in st.kids)
-    return 1.0 / (1 << st.lg)
 
 
 def tree_min(st: Node) -> float:
@@ -277,15 +270,19 @@ class Tree:
     v: Node | None = None
     max_hemi: float = 0.0
     min_proj_sa: float = math.pi
-    step: float = 1.0               # the smallest leaf's width
     fixed_xy: tuple | None = None   # every value's chromaticity where the u' and v' trees were lost
+    _leaves: tuple | None = field(default=None, repr=False, compare=False)
 
     @property
     def color(self) -> bool:
         return self.u is not None and self.v is not None
 
     def leaves(self):
-        return leaves(self.y, self.nd)
+        """The Y tree's leaves (the module's ``leaves``), once the file is read: made once, for the forward and the
+        reversed distributions and the device tables (the loader changes the values until then)."""
+        if self._leaves is None:
+            self._leaves = leaves(self.y, self.nd)
+        return self._leaves
 
     def distributions(self, rev: bool):
         """make_cdist for every incident cell: a tree over the incident coordinates (the first nd - 2 of the
@@ -338,8 +335,7 @@ def _extrema(t: Tree) -> None:
     outgoing coordinates of a slab of incident cells of the smallest leaf's width (at least 1/32): as avg_box's,
     each leaf adding its value times its volume in the slabs it covers (a difference array per dimension)."""
     lo, size, val = leaves(t.y, t.nd)
-    step = float(size.min())
-    t.step = step
+    step = float(size.min())                    # SDsmallestLeaf
     t.min_proj_sa = math.pi * step * step
     step = max(step, .03125)
     nic = t.nd - 2
