@@ -51,6 +51,9 @@ def frame_tasks(argv: list[str]):
         raise ValueError(str(err)) from None
     if opts.S <= 0 or opts.o is None:
         raise ValueError("-S and -o (a file name with %d) are needed: each frame is a file of its own")
+    if opts.r is not None:                      # (never silently different)
+        sys.stderr.write(f"{PROGNAME}: warning - {'-ro' if '-ro' in opts.explicit else '-r'} {opts.r} is not "
+                         "honoured by distributed frames: a frame whose file exists is kept, the others made whole\n")
     rest, i = [], 0
     while i < len(argv):
         if argv[i] in ("-S", "-o", "-r", "-ro"):  # (-r: a task's frame is skipped where its file exists anyway)
