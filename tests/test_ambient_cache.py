@@ -21,7 +21,7 @@ from radiance_tools import SCENES as SCENE_DIR, run
 from radparse.octree import read_octree
 from rpict_gpu.ambient.cache import AmbCache, RecordStore, sumambient
 from rpict_gpu.ambient.irradiance import records_at
-from rpict_gpu.ambient.kmeans import kmeans
+from rpict_gpu.ambient.kmeans import assign, kmeans
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.compile import compile_scene
 from rpict_gpu.picture import read_picture
@@ -219,6 +219,35 @@ def test_kmeans_clusters_by_position_and_normal():
     rp, rnm = pos[cl.chosen], nrm[cl.chosen]
     d = np.linalg.norm(pos[:, None] - rp[None], axis=2) + np.sqrt(np.maximum(2 - 2 * nrm @ rnm.T, 0))
     assert d.min(axis=1).mean() < 0.3
+
+
+@pytest.mark.parametrize("alpha", [0.0, 2.0, 1e4])
+def test_kmeans_assignment_is_brute_force(alpha):
+    """The Bvh search of the centres finds each point's nearest centre in the metric, as a scan of all of
+    them does (the lowest index of equal distances), from no guess and from a wrong one alike."""
+    rng = np.random.default_rng(7)
+    n, k = 3000, 97
+    pos = rng.uniform(-1, 4, (n, 3)).astype(np.float32)
+    pos[: n // 2, 2] = 0.0                                  # half on a floor
+    nrm = rng.normal(size=(n, 3))
+    nrm[: n // 2] = [0, 0, 1]
+    nrm = (nrm / np.linalg.norm(nrm, axis=1)[:, None]).astype(np.float32)
+    cp, cn = pos[::31][:k].copy(), nrm[::31][:k].copy()
+    cp[::2] += 0.05                                         # centres off the points
+    d = alpha * np.linalg.norm(pos[:, None] - cp[None], axis=2) + np.sqrt(np.maximum(2 - 2 * nrm @ cn.T, 0))
+    for guess in (np.full(n, -1), rng.integers(0, k, n)):
+        member = wp.array(guess.astype(np.int32), dtype=int, device=CPU)
+        dist = wp.zeros(n, dtype=float, device=CPU)
+        changed = wp.zeros(1, dtype=int, device=CPU)
+        assign(wp.array(pos, dtype=wp.vec3, device=CPU), wp.array(nrm, dtype=wp.vec3, device=CPU), n,
+               wp.array(cp, dtype=wp.vec3, device=CPU), wp.array(cn, dtype=wp.vec3, device=CPU), alpha, 0.01,
+               member, dist, changed, CPU)
+        m = member.numpy()
+        # float32's sqrt(2 - 2 n.n') is good to about 4e-4 where the normals nearly agree
+        assert np.allclose(dist.numpy(), d.min(axis=1), rtol=1e-5, atol=1e-3)
+        assert np.allclose(d[np.arange(n), m], d.min(axis=1), rtol=1e-5, atol=1e-3)
+        assert (m == d.argmin(axis=1)).mean() > 0.99         # float32 against float64: near-ties may differ
+        assert changed.numpy()[0] == (m != guess).sum()
 
 
 ROOM = """

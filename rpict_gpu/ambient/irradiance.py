@@ -302,7 +302,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             # nearly a record per point: a random choice of them does as well as clustering
             up = _subset(up, kn, 300 + 31 * lv + refine)
         elif kn < len(up):
-            # k-means is brute force (points x clusters): among a random subset where there are many
+            # k-means among a random subset where there are many (its cost grows with the points)
             up = _subset(up, max(2 * kn, KMEANS_POINTS), 200 + 31 * lv + refine)
             cl = kmeans(wp.array(up.pos, dtype=wp.vec3, device=device), wp.array(up.nrm, dtype=wp.vec3, device=device),
                         len(up), kn, alpha, int(ropts.an), float(ropts.at), device)

@@ -3,9 +3,13 @@ candidate points, as in Jones & Reinhart's parallel irradiance cache.
 
 Points are (position, normal) pairs; the distance is the paper's (Wang et
 al. 2009) ``alpha |dp| + sqrt(2 - 2 n.n')``.  Both steps run on the device:
-the assignment (brute force over the centres, counting the points that
+the assignment (each point's nearest centre, counting the points that
 changed cluster) and the centroid update (sums by atomics, then means, the
 normals renormalised); Accelerad's host-side update was its bottleneck.
+The assignment finds what brute force over all centres would (the lowest
+index of equal distances) through a wp.Bvh of the centres: the normal term
+is never negative, so a centre nearer than one already found lies within
+that distance over alpha of the point, and growing boxes search only there.
 It stops after ``iterations`` or when at most ``threshold`` of the points
 changed.  Each cluster is then represented by its real member nearest the
 centre, so records lie on real surfaces.
@@ -13,6 +17,7 @@ centre, so records lie on real surfaces.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -28,18 +33,35 @@ def ic_error(alpha: float, p0: wp.vec3, n0: wp.vec3, p1: wp.vec3, n1: wp.vec3) -
 
 @wp.kernel(enable_backward=False)
 def _assign(pos: wp.array(dtype=wp.vec3), nrm: wp.array(dtype=wp.vec3), cpos: wp.array(dtype=wp.vec3),
-            cnrm: wp.array(dtype=wp.vec3), k: int, alpha: float, member: wp.array(dtype=int),
-            dist: wp.array(dtype=float), changed: wp.array(dtype=int)):
+            cnrm: wp.array(dtype=wp.vec3), centres: wp.uint64, k: int, n: int, alpha: float, r0: float,
+            member: wp.array(dtype=int), dist: wp.array(dtype=float), changed: wp.array(dtype=int)):
     i = wp.tid()
     p = pos[i]
-    n = nrm[i]
-    best = int(-1)
-    bd = float(BIG)
-    for c in range(k):
-        d = ic_error(alpha, p, n, cpos[c], cnrm[c])
-        if d < bd:
-            bd = d
-            best = c
+    q = nrm[i]
+    best = member[i]                        # the last iteration's centre, else one whose start point is near i
+    if best < 0:
+        best = wp.min(k - 1, int(float(i) * float(k) / float(n)))
+    bd = ic_error(alpha, p, q, cpos[best], cnrm[best])
+    lim = float(BIG)                        # without a position term, every centre is searched at once
+    if alpha > 0.0:
+        lim = bd / alpha                    # every nearer centre lies within this of p
+    half = wp.min(r0, lim)
+    if alpha <= 0.0:
+        half = lim
+    while True:
+        r = wp.vec3(half * 1.0001)
+        query = wp.bvh_query_aabb(centres, p - r, p + r)
+        c = int(0)
+        while wp.bvh_query_next(query, c):
+            d = ic_error(alpha, p, q, cpos[c], cnrm[c])
+            if d < bd or (d == bd and c < best):
+                bd = d
+                best = c
+        if alpha > 0.0:
+            lim = bd / alpha
+        if half >= lim:
+            break
+        half = wp.min(4.0 * half, lim)
     if member[i] != best:
         wp.atomic_add(changed, 0, 1)
         member[i] = best
@@ -87,15 +109,28 @@ class Clustering:
     iterations: int
 
 
+def assign(pos: wp.array, nrm: wp.array, n: int, cpos: wp.array, cnrm: wp.array, alpha: float, r0: float,
+           member: wp.array, dist: wp.array, changed: wp.array, device):
+    """Points [0, n) to their nearest centres (``member``, a start guess or -1, and ``dist`` rewritten),
+    adding to ``changed`` the number that moved; ``r0`` is the first search box's half-size."""
+    changed.zero_()
+    centres = wp.Bvh(cpos, cpos)
+    wp.launch(_assign, dim=n, inputs=[pos, nrm, cpos, cnrm, centres.id, len(cpos), n, alpha, r0, member, dist,
+                                      changed], device=device)
+
+
 def kmeans(pos: wp.array, nrm: wp.array, n: int, k: int, alpha: float, iterations: int, threshold: float,
            device) -> Clustering:
     """Cluster points [0, n) of ``pos``/``nrm`` into at most ``k`` clusters."""
     if n <= k:                              # as Accelerad: every point is a record location
         return Clustering(np.arange(n), 0)
     start = (np.arange(k, dtype=np.int64) * n) // k      # initial centres: evenly spread over the points
+    host = pos.numpy()[:n]
+    extent = float(np.ptp(host, axis=0).max())
+    r0 = max(extent / math.sqrt(k), 1e-9 * (1.0 + float(np.abs(host).max())))    # the first search box's half-size
     cpos = wp.zeros(k, dtype=wp.vec3, device=device)
     cnrm = wp.zeros(k, dtype=wp.vec3, device=device)
-    wp.copy(cpos, wp.array(pos.numpy()[:n][start], dtype=wp.vec3, device=device))
+    wp.copy(cpos, wp.array(host[start], dtype=wp.vec3, device=device))
     wp.copy(cnrm, wp.array(nrm.numpy()[:n][start], dtype=wp.vec3, device=device))
     member = wp.full(n, -1, dtype=int, device=device)
     dist = wp.zeros(n, dtype=float, device=device)
@@ -105,8 +140,7 @@ def kmeans(pos: wp.array, nrm: wp.array, n: int, k: int, alpha: float, iteration
     cnt = wp.zeros(k, dtype=int, device=device)
     it = 0
     for it in range(1, max(1, iterations) + 1):
-        changed.zero_()
-        wp.launch(_assign, dim=n, inputs=[pos, nrm, cpos, cnrm, k, alpha, member, dist, changed], device=device)
+        assign(pos, nrm, n, cpos, cnrm, alpha, r0, member, dist, changed, device)
         if it > 1 and int(changed.numpy()[0]) <= threshold * n:
             break
         if it == iterations:
