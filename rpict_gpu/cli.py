@@ -38,6 +38,7 @@ HONOURED = {
     "-ac", "-an", "-at", "-ax", "-al", "-ag", "-az",       # Accelerad's, for the irradiance cache
     "-au",                                                 # rpict-gpu's: the cache's coverage
     "-af", "-ao", "-S", "-r", "-ro",
+    "-n",                           # rtpict's: CUDA devices, or processes on the CPU
     "-me", "-ma", "-mg", "-ms",     # a global medium and mist (-mg and -ms act only in mist)
 }
 # accepted with a warning of their own (-dp: where the scene has virtual sources)
@@ -88,14 +89,25 @@ def _more_devices(opts, device) -> list:
     if names:
         return [wp.get_device(n) for n in names[1:]]
     n = int(getattr(opts, "n", 1) or 1)
-    if n > 1 and not device.is_cuda:
-        _warn(opts, f"-n {n}: no CUDA device: the picture is rendered on one CPU device")
     if n <= 1 or not device.is_cuda:
         return []
     cuda = wp.get_cuda_devices()
     if n > len(cuda):
         _warn(opts, f"-n {n}: only {len(cuda)} CUDA devices visible")
     return [d for d in cuda if d != device][: max(0, n - 1)]
+
+
+def _cpu_processes(opts, device) -> int:
+    """-n N on the CPU: the processes among which each level's records and the picture's rows are split
+    (rpict_gpu.forked), as rtpict's rtrace processes; 1 on a CUDA device or where RPICT_GPU_DEVICES names them."""
+    n = int(getattr(opts, "n", 1) or 1)
+    if n <= 1 or device.is_cuda or os.environ.get("RPICT_GPU_DEVICES", "").strip():
+        return 1
+    from .forked import can_fork
+    if not can_fork():
+        _warn(opts, f"-n {n}: no fork on this system: the picture is rendered by one process")
+        return 1
+    return n
 
 
 def header_lines(octree_header: list[str], argv_words: list[str], view, pixaspect: float,
@@ -207,6 +219,7 @@ def run(argv: list[str]) -> int:
             import warp as wp
             device = wp.get_device(os.environ["RPICT_GPU_DEVICES"].split(",")[0].strip())
         others = _more_devices(opts, device)
+        processes = _cpu_processes(opts, device)
         from .camera import view_to_gpu
         from .compile import compile_scene
         from .render import OptsGPU, make_kernel, render, render_features
@@ -307,7 +320,7 @@ def run(argv: list[str]) -> int:
             _warn(opts, "empty output picture")
             continue
         code, records = _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path,
-                               ambfile, t0, t_read, t_scene, t_kernel, lastview, recover)
+                               ambfile, t0, t_read, t_scene, t_kernel, lastview, recover, processes)
         recover = None
         if code:
             return code
@@ -418,11 +431,11 @@ def _recovered_view(opts, prvr: str, view):
 
 
 def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path, ambfile, t0, t_read,
-           t_scene, t_kernel, lastview=None, recover=None):
+           t_scene, t_kernel, lastview=None, recover=None, processes=1):
     """One picture (frame seq of -S, or 0): rendered, written to out_path (or the standard output), with its
     -z, -ao and -t reports; -pm blurs toward ``lastview``, the frame before (rpict's); ``recover`` (-r): the
     file a killed run left, whose complete scanlines are kept and not rendered again (rpict's salvage), and
-    which is removed once the picture is written.  Returns the exit code and the cache's records (device
+    which is removed once the picture is written; ``processes``: -n N on the CPU.  Returns the exit code and the cache's records (device
     frame), or None."""
     from .camera import view_to_gpu
     from .render import render
@@ -456,7 +469,7 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     result = render(compiled, view_gpu, g, xres, yres, device,
                     progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
                     ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row,
-                    lastview=view_to_gpu(lastview, compiled.origin) if blur else None)
+                    lastview=view_to_gpu(lastview, compiled.origin) if blur else None, processes=processes)
     pixels = result.pixels
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)

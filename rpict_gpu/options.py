@@ -41,7 +41,7 @@ Extensions (options real rpict refuses):
   ``-an``, ``-at``, ``-ax``; not ``-ay``/``-gv``, as in Accelerad) in a block of
   their own, after a "# Accelerad ..." line, after everything rpict prints.
 * ``-n nproc`` (rxpict's and rtpict's process count): the picture split over the first nproc visible
-  CUDA devices (cli._more_devices).
+  CUDA devices (cli._more_devices), or on the CPU over nproc processes (cli._cpu_processes).
 
 Values are converted as C does: ``atoi`` (wrapping to a 32-bit int, as glibc's
 ``(int)strtol``), ``atof``; colours (``-av``, ``-me``, ``-ma``), primaries and

@@ -1160,7 +1160,7 @@ def render_features(compiled, opts: OptsGPU) -> frozenset:
 
 def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, device,
            progress=None, cache_opts=None, view=None, ambfile=None, others=(), keep_records=False,
-           first_row: int = 0, lastview: ViewGPU | None = None) -> RenderResult:
+           first_row: int = 0, lastview: ViewGPU | None = None, processes: int = 1) -> RenderResult:
     """Render every pixel (in bands of scanlines, for progress reports).
     With the cache (-aa > 0), ``cache_opts`` (the command line's options:
     -ac, -an, -at, -ax, -al, -ar, -ab, -ad, -lr, -lw) builds it first
@@ -1173,7 +1173,9 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     the picture's rows are split evenly among all of them, rendered at once.  ``keep_records``: the result
     carries the cache's records (-S: the next frame starts from them).  ``first_row``: the scanlines above it
     (from the top) are not rendered (-r: salvaged from a killed run; their pixels are left for the caller).
-    ``lastview``: the previous frame's view, toward whose rays -pm (opts.pm) blurs."""
+    ``lastview``: the previous frame's view, toward whose rays -pm (opts.pm) blurs.  ``processes`` > 1 (-n N
+    on the CPU, where ``others`` is empty): each level's records and the picture's rows are split among that
+    many forked processes (rpict_gpu.forked)."""
     features = render_features(compiled, opts)
     kernels = make_kernel(features)
     ambient = "ambient" in features
@@ -1182,7 +1184,10 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     stats = None
     if "ambcache" in features:
         from .ambient.irradiance import DeviceShare, build_cache
-        share = DeviceShare(others, kernels, _opts_on) if others else None   # each level's records split too
+        share = DeviceShare(others, kernels, _opts_on, processes) if (others or processes > 1) else None
+        if share is not None:                           # each level's records split too
+            for k in kernels:                           # (loaded before any fork: compiled once)
+                wp.load_module(k.module, device=device)
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
                                    view=view, preload=None if ambfile is None else ambfile[1], share=share)
         writes = ambfile is not None and ambfile[3] is not None
@@ -1218,6 +1223,12 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     # each device its own rows: at once on distinct CUDA devices (a thread each, the modules loaded first;
     # Warp's launches and copies leave the GIL free), one after another elsewhere (two threads launching
     # on Warp's CPU device at once crash it)
+    if processes > 1 and len(parts) == 1:
+        gathered = _gather_forked(compiled, view_gpu, opts, cache, kernels, ambient, width, height, first_row,
+                                  processes, device, counter, result, uncovered, progress, lastview)
+        return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
+                            seconds=time.perf_counter() - t0, rays=int(counter.numpy()[0]), cache_stats=stats,
+                            gathered=gathered, uncovered=uncovered, records=records)
     jobs = [(part, int(bounds[k]), int(bounds[k + 1])) for k, part in enumerate(parts)]
     devices = [part[1] for part in parts]
     concurrent = len(parts) > 1 and all(d.is_cuda for d in devices) and len(set(map(str, devices))) == len(devices)
@@ -1230,7 +1241,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     def do(k):
         (comp_k, dev_k, cache_k, opts_k, counter_k), r0, r1 = jobs[k]
         gathered[k] = _gather_rows(comp_k, view_gpu, opts_k, cache_k, kernels, ambient, width, height, r0, r1, dev_k,
-                                   counter_k, result, uncovered, progress if k == 0 else None, lastview)
+                                   counter_k, result, uncovered,
+                                   _share_progress(progress, first_row, r0, r1, height) if k == 0 else None, lastview)
     if not concurrent:
         for k in range(len(jobs)):
             do(k)
@@ -1256,6 +1268,45 @@ def _opts_on(opts: OptsGPU, device) -> OptsGPU:
             v = wp.array(v.numpy(), dtype=v.dtype, device=device)
         setattr(o, name, v)
     return o
+
+
+def _share_progress(progress, first_row: int, r0: int, r1: int, height: int):
+    """The progress of rows [r0, r1), the first share of a split picture, reported as the whole picture's."""
+    if progress is None or r1 <= r0 or (r0 == first_row and r1 == height):
+        return progress
+    return lambda y, h: progress(first_row + (y - r0) * (height - first_row) // (r1 - r0), h)
+
+
+def _gather_forked(compiled, view_gpu, opts, cache, kernels, ambient: bool, width: int, height: int, first_row: int,
+                   processes: int, device, counter, result: np.ndarray, uncovered: np.ndarray, progress=None,
+                   last_view=None) -> int:
+    """_gather_rows with the rows split among ``processes`` forked copies of this one, at once (-n N on the
+    CPU); their rows, uncovered counts and rays gathered here.  Returns the hemispheres gathered."""
+    from .forked import run_forked
+    bounds = np.linspace(first_row, height, processes + 1).round().astype(int)
+    for k in kernels:                                   # (loaded before the fork: compiled once)
+        wp.load_module(k.module, device=device)
+
+    def task(k):
+        r0, r1 = int(bounds[k]), int(bounds[k + 1])
+
+        def rows():
+            rays0 = int(counter.numpy()[0])
+            made = _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient, width, height, r0, r1, device,
+                                counter, result, uncovered,
+                                _share_progress(progress, first_row, r0, r1, height) if k == 0 else None, last_view)
+            if k == 0:
+                return made
+            return result[r0:r1].copy(), uncovered[r0:r1].copy(), made, int(counter.numpy()[0]) - rays0
+        return rows
+    gathered, *theirs = run_forked([task(k) for k in range(processes)])
+    for k, (px, unc, made, rays) in enumerate(theirs, 1):
+        r0, r1 = int(bounds[k]), int(bounds[k + 1])
+        result[r0:r1] = px
+        uncovered[r0:r1] = unc
+        gathered += made
+        counter.assign(counter.numpy() + rays)
+    return gathered
 
 
 def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width: int, height: int, r0: int, r1: int,

@@ -57,6 +57,7 @@ class CacheStats:
     loaded_from: str = "the ambient file"               # (or, with -S, the frames before)
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
+    made_by_processes: bool = False                     # (-n N on the CPU: by each process)
     seconds: dict = field(default_factory=dict)
 
     def lines(self) -> list[str]:
@@ -75,7 +76,8 @@ class CacheStats:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
                            + f" ({len(fr) - 1} refinement passes)")
         if len(self.device_records) > 1:
-            out.append(f"  records made on {len(self.device_records)} devices: "
+            where = "by {} processes" if self.made_by_processes else "on {} devices"
+            out.append(f"  records made {where.format(len(self.device_records))}: "
                        + ", ".join(map(str, self.device_records)))
         out.append("  " + ", ".join(f"{k} {v:.3f} s" for k, v in self.seconds.items()))
         return out
@@ -205,14 +207,20 @@ class DeviceShare:
     """Further devices (-n N) among which each level's records are split: every device makes makeambient's
     records for its share of the level's locations, reading a copy of the records of the levels below, and the
     new records are gathered into the first device's store before the next level reads them.  The picture
-    is then the same in distribution as one device's (each share draws its own random numbers)."""
+    is then the same in distribution as one device's (each share draws its own random numbers).
+    ``processes`` > 1 (-n N on the CPU): the shares are made at once by forked copies of this process
+    (rpict_gpu.forked), each in its copy of the store, rather than on further devices."""
 
-    def __init__(self, others, kernels, opts_on):
+    def __init__(self, others, kernels, opts_on, processes: int = 1):
         self.others = list(others)          # (compiled scene, device) of each further device
         self.kernels = kernels
         self.opts_on = opts_on              # render._opts_on: the device options copied to a device
+        self.processes = max(1, processes)
         self.hemis = [None] * len(self.others)
-        self.made = [0] * (1 + len(self.others))
+        self.made = [0] * (max(self.processes, 1 + len(self.others)))
+
+    def parts(self) -> int:
+        return max(self.processes, 1 + len(self.others))
 
 
 def _make_into(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, maxarad, counter, device):
@@ -227,43 +235,62 @@ def _make_into(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, m
 def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, maxarad, counter, device,
                  share=None):
     """makeambient's records of level lv at points ``pts``, appended to ``store``, whose Bvh is rebuilt;
-    split among ``share``'s devices as well where there is one."""
-    if share is None or not share.others or len(pts) < 2 * (1 + len(share.others)):
+    split among ``share``'s devices or processes as well where there is one."""
+    nparts = 1 if share is None else share.parts()
+    if nparts == 1 or len(pts) < 2 * nparts:
         made = _make_into(compiled, opts, store, hemis, pts, ns, wt, lv, minarad, maxarad, counter, device)
         store.rebuild(store.count + made)
         if share is not None:
             share.made[0] += made
         return
-    from .cache import copy_store
-    parts = np.array_split(np.arange(len(pts)), 1 + len(share.others))
+    parts = np.array_split(np.arange(len(pts)), nparts)
     n0 = store.count
-    gathered = []
-    # the further devices' shares, each into a copy of the store (one after another: two threads
-    # launching on Warp's CPU device at once crash it, and a CUDA device's launches return at once)
-    for k, ((comp_k, dev_k), idx) in enumerate(zip(share.others, parts[1:])):
-        store_k = copy_store(store, dev_k, capacity=n0 + len(idx))
-        opts_k = share.opts_on(opts, dev_k)
-        opts_k.seed = int(opts.seed) + 1000003 * (k + 1)      # its own random numbers
-        if share.hemis[k] is None or share.hemis[k].capacity < len(idx):
-            share.hemis[k] = Hemispheres(share.kernels[1:], dev_k, max(len(idx), 64), 1 << 22)
-        counter_k = wp.zeros(1, dtype=wp.int64, device=dev_k)
-        made = _make_into(comp_k, opts_k, store_k, share.hemis[k], pts.take(idx), ns, wt, lv, minarad,
-                          maxarad, counter_k, dev_k)
-        gathered.append((store_k, made, counter_k))
-    made = _make_into(compiled, opts, store, hemis, pts.take(parts[0]), ns, wt, lv, minarad, maxarad,
-                      counter, device)
+    if share.processes > 1:
+        from ..forked import run_forked
+
+        def task(k):
+            def make():
+                rays0 = int(counter.numpy()[0])
+                if k > 0:                   # (the child's own copy of the options)
+                    opts.seed = int(opts.seed) + 1000003 * k
+                made = _make_into(compiled, opts, store, hemis, pts.take(parts[k]), ns, wt, lv, minarad, maxarad,
+                                  counter, device)
+                if k == 0:
+                    return made
+                return ({name: arr[n0:] for name, arr in store.numpy(n0 + made).items()}, made,
+                        int(counter.numpy()[0]) - rays0)
+            return make
+        made, *gathered = run_forked([task(k) for k in range(nparts)])
+    else:
+        from .cache import copy_store
+        gathered = []
+        # the further devices' shares, each into a copy of the store (one after another: two threads
+        # launching on Warp's CPU device at once crash it, and a CUDA device's launches return at once)
+        for k, ((comp_k, dev_k), idx) in enumerate(zip(share.others, parts[1:])):
+            store_k = copy_store(store, dev_k, capacity=n0 + len(idx))
+            opts_k = share.opts_on(opts, dev_k)
+            opts_k.seed = int(opts.seed) + 1000003 * (k + 1)      # its own random numbers
+            if share.hemis[k] is None or share.hemis[k].capacity < len(idx):
+                share.hemis[k] = Hemispheres(share.kernels[1:], dev_k, max(len(idx), 64), 1 << 22)
+            counter_k = wp.zeros(1, dtype=wp.int64, device=dev_k)
+            made_k = _make_into(comp_k, opts_k, store_k, share.hemis[k], pts.take(idx), ns, wt, lv, minarad,
+                                maxarad, counter_k, dev_k)
+            gathered.append((store_k, made_k, counter_k))
+        made = _make_into(compiled, opts, store, hemis, pts.take(parts[0]), ns, wt, lv, minarad, maxarad,
+                          counter, device)
+        gathered = [({name: arr[n0:] for name, arr in store_k.numpy(n0 + made_k).items()}, made_k,
+                     int(counter_k.numpy()[0])) for store_k, made_k, counter_k in gathered]
     share.made[0] += made
-    end = store.count + made
-    for k, (store_k, made_k, counter_k) in enumerate(gathered):
+    end = n0 + made
+    for k, (new, made_k, rays_k) in enumerate(gathered):
         take = min(made_k, store.capacity - end)
         if take > 0:
-            for name, arr in store_k.numpy(n0 + made_k).items():
+            for name, arr in new.items():
                 dst = getattr(store.cache, name)
-                wp.copy(dst, wp.array(arr[n0:n0 + take], dtype=dst.dtype, device=device), dest_offset=end,
-                        count=take)
+                wp.copy(dst, wp.array(arr[:take], dtype=dst.dtype, device=device), dest_offset=end, count=take)
         end += max(take, 0)
         share.made[k + 1] += max(take, 0)
-        counter.assign(counter.numpy() + counter_k.numpy())      # the rays traced there count too
+        counter.assign(counter.numpy() + rays_k)      # the rays traced there count too
     store.rebuild(end)
 
 
@@ -516,6 +543,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
     if share is not None:
         stats.device_records = list(share.made)
+        stats.made_by_processes = share.processes > 1
     stats.seconds["total"] = time.perf_counter() - t0
     return store, stats
 
