@@ -126,6 +126,10 @@ class Points:
         return cls(q.pos.numpy()[:n], q.onrm.numpy()[:n], q.cext.numpy()[:n], q.scat.numpy()[:n])
 
     @classmethod
+    def concat(cls, parts: list["Points"]) -> "Points":
+        return cls(*(np.concatenate([getattr(p, name) for p in parts]) for name in ("pos", "nrm", "cext", "scat")))
+
+    @classmethod
     def in_global_medium(cls, pos, nrm, opts) -> "Points":
         """Points given without rays: in the global medium of -me, outside any mist."""
         n = len(pos)
@@ -178,6 +182,34 @@ def _hemisphere_seeds(compiled, opts, ropts, store, above: Points, lv, hemis, ke
     qs = hemis.queues[1]
     n = min(int(qs.count.numpy()[0]), qs.capacity)
     return hemis, Points.from_queue(qs, n), nrays
+
+
+def _hemisphere_seeds_shared(compiled, opts, ropts, store, above: Points, lv, hemis, kernels, counter, device,
+                             share=None):
+    """_hemisphere_seeds, split among ``share``'s processes where it has several (-n N on the CPU): each
+    casts the rays of its share of ``above``, with random numbers of its own; the candidates in their order."""
+    nparts = 1 if share is None else share.processes
+    if nparts == 1 or len(above) < 2 * nparts:
+        return _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, counter, device)
+    from ..forked import run_forked
+    parts = np.array_split(np.arange(len(above)), nparts)
+
+    def task(k):
+        def seeds():
+            if k == 0:
+                return _hemisphere_seeds(compiled, opts, ropts, store, above.take(parts[0]), lv, hemis, kernels,
+                                         counter, device)
+            rays0 = int(counter.numpy()[0])
+            opts.seed = int(opts.seed) + 1000003 * k        # (the child's own copy of the options)
+            _, pts, nrays = _hemisphere_seeds(compiled, opts, ropts, store, above.take(parts[k]), lv, None, kernels,
+                                              counter, device)
+            return pts, nrays, int(counter.numpy()[0]) - rays0
+        return seeds
+    (hemis, pts, nrays), *theirs = run_forked([task(k) for k in range(nparts)])
+    for _, nrays_k, rays_k in theirs:
+        nrays += nrays_k
+        counter.assign(counter.numpy() + rays_k)
+    return hemis, Points.concat([pts, *(t[0] for t in theirs)]), nrays
 
 
 def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
@@ -480,8 +512,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             queries.append(queries[1])                  # the first bounce's hits stand for the deeper ones
         if lv > 0 and (lv == 1 or stats.placement == "open"):
             # 2. hemisphere rays from the level above: their first diffuse hits
-            hemis, pts, nrays = _hemisphere_seeds(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
-                                                  kernels, counter, device)
+            hemis, pts, nrays = _hemisphere_seeds_shared(compiled, opts, ropts, store, locs[lv - 1], lv, hemis,
+                                                         kernels, counter, device, share)
             if lv == 1:
                 stats.escape_fraction = max(0.0, 1.0 - len(pts) / max(1, nrays))
                 stats.in_view = _fraction_in_view(view, pts.pos + compiled.origin)
