@@ -71,8 +71,11 @@ def _warn(opts, msg: str) -> None:
 def _choose_device(opts):
     import warp as wp
 
+    from .kernel_cache import share_precompiled_header
+
     wp.config.log_level = wp.LOG_WARNING     # Warp's messages would go to stdout
     wp.init()
+    share_precompiled_header()
     if opts.g and wp.is_cuda_available():
         return wp.get_cuda_device()
     if opts.g and "-g" in opts.explicit:
