@@ -23,7 +23,7 @@ from rpict_gpu.picture import read_picture
 from test_ambient_cache import ROOM, VIEW
 
 
-@pytest.mark.parametrize("extra", [["-ab", "0"], ["-ab", "2", "-aa", ".1", "-ac", "128"]])
+@pytest.mark.parametrize("extra", [["-ab", "0"], ["-ab", "2", "-aa", ".1", "-ac", "128", "-ad", "256", "-as", "64"]])
 def test_split_picture_equals_single_device(tmp_path, extra):
     (tmp_path / "s.rad").write_text(ROOM)
     (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
