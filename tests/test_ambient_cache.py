@@ -308,7 +308,7 @@ def test_cached_instances_scene_matches_rpict(ab, tmp_path):
     cwd = os.getcwd()
     os.chdir(where)                         # the instances' octree is found relative to the scene
     try:
-        assert rpict_gpu(["-w-", *args, "-ac", "1024", "-o", str(out), str(oct_path)]) == 0
+        assert rpict_gpu(["-w-", *args, "-ac", "256", "-o", str(out), str(oct_path)]) == 0    # (refined)
     finally:
         os.chdir(cwd)
     theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=where)).pixels
