@@ -188,8 +188,8 @@ def run(argv: list[str]) -> int:
             return _fatal(f'cannot open error file "{opts.e}": {err.strerror}')
     rgb = {"-cs"} if opts.cs == 3 else set()    # -cs 3: the three samples of RGB, which is what we render
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST | rgb, progname=PROGNAME)
-    if opts.explicit & EVERY_PIXEL:
-        _warn(opts, "every pixel is computed (-ps and -pt have no effect)")
+    if opts.explicit & EVERY_PIXEL and opts.ps > 1:     # (rpict's -ps 1 computes every pixel too, -pt unused)
+        _warn(opts, f"-ps {opts.ps}: every pixel is computed (-ps and -pt have no effect)")
     recover = None
     restart = 0                                 # -S with -r N: the frame to restart from (rpict())
     if opts.r is not None and opts.S > 0 and opts.r.strip().lstrip("+-").isdigit():

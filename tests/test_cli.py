@@ -162,8 +162,9 @@ def test_unhonoured_options_warn_once():
     assert "-dr" not in err and "-dp" not in err
     quiet = rpict_gpu(["-w-", "-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "4", "room.oct"])
     assert b"-cs" not in quiet.stderr
-    rgb = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "room.oct"])    # RGB: what we render
-    assert rgb.returncode == 0 and b"-cs" not in rgb.stderr
+    # RGB: what we render; -ps 1: every pixel, as here (then -pt does nothing in rpict either)
+    rgb = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-cs", "3", "-ps", "1", "-pt", ".1", "room.oct"])
+    assert rgb.returncode == 0 and b"-cs" not in rgb.stderr and b"every pixel" not in rgb.stderr
 
 
 def test_defaults_and_version():
