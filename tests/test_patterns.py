@@ -195,7 +195,8 @@ def test_daylit_tutorial_room_with_gendaylit_matches_rpict(tmp_path):
     # the tutorial room (its materials, walls and glazing) under a gendaylit sky and sun, two ambient bounces
     # through the cache: mean radiance within the cache's 5% of real rpict at -ab 2.  rpict itself at -ad 256
     # varies by +-4% from one random seed to another here (-u+), so its picture is made at settings where it
-    # has converged (-ad 2048 -as 512 -aa .05: 9.63 against 9.45 at -aa 0 -ad 1024)
+    # has converged (-ad 2048 -as 512 -aa .05: 9.63 against 9.45 at -aa 0 -ad 1024); ours at -ac 256 (refined),
+    # within 1.1% of it, as at -ac 4096
     from radiance_tools import SCENES
     room = SCENES / "tutorial-rooms" / "room"
     (tmp_path / "sky.rad").write_text(
@@ -210,7 +211,7 @@ def test_daylit_tutorial_room_with_gendaylit_matches_rpict(tmp_path):
     theirs = read_picture(run(["rpict", *args, "-aa", ".05", "-ad", "2048", "-as", "512", "-dt", "0", str(oct_path)],
                               cwd=tmp_path)).pixels
     out = tmp_path / "ours.hdr"
-    assert rpict_gpu([*args, "-aa", "0.1", "-ad", "256", "-as", "64", "-o", str(out), str(oct_path)]) == 0
+    assert rpict_gpu([*args, "-aa", "0.1", "-ad", "256", "-as", "64", "-ac", "256", "-o", str(out), str(oct_path)]) == 0
     ours = read_picture(out).pixels
     m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
     assert np.all(np.abs(m1 - m2) <= 0.05 * m2), f"mean {m1} vs rpict {m2}"
