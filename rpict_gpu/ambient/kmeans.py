@@ -17,7 +17,6 @@ centre, so records lie on real surfaces.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,7 +126,10 @@ def kmeans(pos: wp.array, nrm: wp.array, n: int, k: int, alpha: float, iteration
     start = (np.arange(k, dtype=np.int64) * n) // k      # initial centres: evenly spread over the points
     host = pos.numpy()[:n]
     extent = float(np.ptp(host, axis=0).max())
-    r0 = max(extent / math.sqrt(k), 1e-9 * (1.0 + float(np.abs(host).max())))    # the first search box's half-size
+    # the first search box's half-size: small, since a box too small costs a few more rounds (each 4x wider)
+    # and one too large visits every centre in it; extent/sqrt(k) took 6.2 s against 0.09 s for the first
+    # assignment of 113534 points to 4096 centres in the daylit tutorial room (its ground 380 m wide)
+    r0 = max(extent / k, 1e-9 * (1.0 + float(np.abs(host).max())))
     cpos = wp.zeros(k, dtype=wp.vec3, device=device)
     cnrm = wp.zeros(k, dtype=wp.vec3, device=device)
     wp.copy(cpos, wp.array(host[start], dtype=wp.vec3, device=device))
