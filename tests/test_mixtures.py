@@ -15,7 +15,7 @@ import numpy as np
 import radcompare
 from radiance_tools import SCENES, run
 from rpict_gpu.cli import run as rpict_gpu
-from test_patterns import COMMON, _compare, _pictures
+from test_patterns import COMMON, _compare, _pictures, _theirs
 
 MIXED = """
 void light bright 0 0 3 40 40 40
@@ -86,12 +86,12 @@ def test_mixfunc_of_patterns_textures_and_void_matches_rpict(tmp_path, monkeypat
     (tmp_path / "mix.cal").write_text(MIX_CAL)
     ours, theirs = _pictures(MIXED, tmp_path, COMMON + VIEW)
     _compare(ours, theirs)
-    # the mixture matters here: the picture without it (the foreground alone) fails this comparison
+    # the mixture matters here: rpict's picture without it (the foreground alone) fails this comparison
     other = tmp_path / "alone"
     other.mkdir()
     shutil.copy(tmp_path / "mix.cal", other / "mix.cal")
     monkeypatch.chdir(other)
-    alone, _ = _pictures(MIXED.replace("blend plastic", "warm plastic"), other, COMMON + VIEW)
+    alone = _theirs(MIXED.replace("blend plastic", "warm plastic"), other, COMMON + VIEW)
     assert np.abs(alone.mean() / theirs.mean() - 1) > 0.02 or not _passes(alone, theirs)
 
 
@@ -191,12 +191,13 @@ def test_patterns_on_and_before_mixtures_of_materials_match_rpict(tmp_path, monk
     _compare(ours, theirs)
     ok, why = radcompare.check(ours, theirs, rms=0.01)
     assert ok, why
-    # the patterns matter: without the stripes, or without the texture and brightfunc, the picture differs
+    # the patterns matter: without the stripes, or without the texture and brightfunc, rpict's picture fails
+    # the comparison that ours passed
     for change in (("stripes plastic striped", "void plastic striped"), ("wavy sphere ball", "half sphere ball"),
                    ("dim sphere ball2", "half sphere ball2")):
         other = tmp_path / change[1].split()[-1]
         other.mkdir()
-        alone, _ = _pictures(PATTERNED_SIDES.replace(*change), other, args)
+        alone = _theirs(PATTERNED_SIDES.replace(*change), other, args)
         assert not radcompare.check(alone, theirs, rms=0.01)[0], change
     (tmp_path / "bad.rad").write_text("void plastic red 0 0 5 .7 .2 .2 0 0\n"
                                       "void texfunc wavy 4 .3*sin(9*Px) 0 0 . 0 0\n"

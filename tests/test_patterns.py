@@ -36,12 +36,18 @@ SKIES = {
 }
 
 
-def _pictures(rad_text, tmp_path, args):
+def _theirs(rad_text, tmp_path, args):
+    """Real rpict's picture of the scene ``rad_text`` (written to tmp_path/scene.rad and .oct)."""
     rad = tmp_path / "scene.rad"
     rad.write_text(rad_text)
     oct_path = tmp_path / "scene.oct"
     oct_path.write_bytes(run(["oconv", str(rad)], cwd=tmp_path))
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
+    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
+
+
+def _pictures(rad_text, tmp_path, args):
+    theirs = _theirs(rad_text, tmp_path, args)
+    oct_path = tmp_path / "scene.oct"
     out = tmp_path / "ours.hdr"
     assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
     return read_picture(out).pixels, theirs
