@@ -17,6 +17,7 @@ centre, so records lie on real surfaces.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -126,10 +127,13 @@ def kmeans(pos: wp.array, nrm: wp.array, n: int, k: int, alpha: float, iteration
     start = (np.arange(k, dtype=np.int64) * n) // k      # initial centres: evenly spread over the points
     host = pos.numpy()[:n]
     extent = float(np.ptp(host, axis=0).max())
-    # the first search box's half-size: small, since a box too small costs a few more rounds (each 4x wider)
-    # and one too large visits every centre in it; extent/sqrt(k) took 6.2 s against 0.09 s for the first
-    # assignment of 113534 points to 4096 centres in the daylit tutorial room (its ground 380 m wide)
-    r0 = max(extent / k, 1e-9 * (1.0 + float(np.abs(host).max())))
+    # the first search box's half-size.  The first assignment's guesses are far from the best centres, so
+    # it starts small (a box too small costs a few more rounds, each 4x wider; one too large visits every
+    # centre in it: extent/sqrt(k) took 6.2 s against 0.09 s for 113534 points and 4096 centres in the daylit
+    # tutorial room, its ground 380 m wide); later ones start from the last centre's distance, rarely more
+    # than extent/sqrt(k)
+    floor = 1e-9 * (1.0 + float(np.abs(host).max()))
+    r_first, r_later = max(extent / k, floor), max(extent / math.sqrt(k), floor)
     cpos = wp.zeros(k, dtype=wp.vec3, device=device)
     cnrm = wp.zeros(k, dtype=wp.vec3, device=device)
     wp.copy(cpos, wp.array(host[start], dtype=wp.vec3, device=device))
@@ -142,7 +146,7 @@ def kmeans(pos: wp.array, nrm: wp.array, n: int, k: int, alpha: float, iteration
     cnt = wp.zeros(k, dtype=int, device=device)
     it = 0
     for it in range(1, max(1, iterations) + 1):
-        assign(pos, nrm, n, cpos, cnrm, alpha, r0, member, dist, changed, device)
+        assign(pos, nrm, n, cpos, cnrm, alpha, r_first if it == 1 else r_later, member, dist, changed, device)
         if it > 1 and int(changed.numpy()[0]) <= threshold * n:
             break
         if it == iterations:
