@@ -184,6 +184,29 @@ def _hemisphere_seeds(compiled, opts, ropts, store, above: Points, lv, hemis, ke
     return hemis, Points.from_queue(qs, n), nrays
 
 
+SHARE_SEED_STEP = 1000003                  # share k's random numbers: opts.seed + k x this
+
+
+def _forked_shares(opts, counter, nparts: int, work) -> list:
+    """``work(k)`` for each share k < nparts at once: share 0 in this process, the others in forked children
+    (-n N on the CPU, rpict_gpu.forked), each with random numbers of its own (its copy of ``opts``); the rays
+    the children traced are added to ``counter``.  The results in share order."""
+    from ..forked import run_forked
+
+    def task(k):
+        def run():
+            if k == 0:
+                return work(0)
+            rays0 = int(counter.numpy()[0])
+            opts.seed = int(opts.seed) + SHARE_SEED_STEP * k        # (the child's own copy of the options)
+            return work(k), int(counter.numpy()[0]) - rays0
+        return run
+    first, *theirs = run_forked([task(k) for k in range(nparts)])
+    for _, rays in theirs:
+        counter.assign(counter.numpy() + rays)
+    return [first, *(out for out, _ in theirs)]
+
+
 def _hemisphere_seeds_shared(compiled, opts, ropts, store, above: Points, lv, hemis, kernels, counter, device,
                              share=None):
     """_hemisphere_seeds, split among ``share``'s processes where it has several (-n N on the CPU): each
@@ -191,25 +214,14 @@ def _hemisphere_seeds_shared(compiled, opts, ropts, store, above: Points, lv, he
     nparts = 1 if share is None else share.processes
     if nparts == 1 or len(above) < 2 * nparts:
         return _hemisphere_seeds(compiled, opts, ropts, store, above, lv, hemis, kernels, counter, device)
-    from ..forked import run_forked
     parts = np.array_split(np.arange(len(above)), nparts)
 
-    def task(k):
-        def seeds():
-            if k == 0:
-                return _hemisphere_seeds(compiled, opts, ropts, store, above.take(parts[0]), lv, hemis, kernels,
-                                         counter, device)
-            rays0 = int(counter.numpy()[0])
-            opts.seed = int(opts.seed) + 1000003 * k        # (the child's own copy of the options)
-            _, pts, nrays = _hemisphere_seeds(compiled, opts, ropts, store, above.take(parts[k]), lv, None, kernels,
-                                              counter, device)
-            return pts, nrays, int(counter.numpy()[0]) - rays0
-        return seeds
-    (hemis, pts, nrays), *theirs = run_forked([task(k) for k in range(nparts)])
-    for _, nrays_k, rays_k in theirs:
-        nrays += nrays_k
-        counter.assign(counter.numpy() + rays_k)
-    return hemis, Points.concat([pts, *(t[0] for t in theirs)]), nrays
+    def seeds(k):
+        hemis_k, pts, nrays = _hemisphere_seeds(compiled, opts, ropts, store, above.take(parts[k]), lv,
+                                                hemis if k == 0 else None, kernels, counter, device)
+        return (hemis_k if k == 0 else None), pts, nrays      # (a child's queues stay there)
+    shares = _forked_shares(opts, counter, nparts, seeds)
+    return shares[0][0], Points.concat([pts for _, pts, _ in shares]), sum(nrays for _, _, nrays in shares)
 
 
 def averaged_ambient(av, aw: int, vals: np.ndarray) -> np.ndarray:
@@ -278,21 +290,13 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
     parts = np.array_split(np.arange(len(pts)), nparts)
     n0 = store.count
     if share.processes > 1:
-        from ..forked import run_forked
-
-        def task(k):
-            def make():
-                rays0 = int(counter.numpy()[0])
-                if k > 0:                   # (the child's own copy of the options)
-                    opts.seed = int(opts.seed) + 1000003 * k
-                made = _make_into(compiled, opts, store, hemis, pts.take(parts[k]), ns, wt, lv, minarad, maxarad,
-                                  counter, device)
-                if k == 0:
-                    return made
-                return ({name: arr[n0:] for name, arr in store.numpy(n0 + made).items()}, made,
-                        int(counter.numpy()[0]) - rays0)
-            return make
-        made, *gathered = run_forked([task(k) for k in range(nparts)])
+        def make(k):
+            made = _make_into(compiled, opts, store, hemis, pts.take(parts[k]), ns, wt, lv, minarad, maxarad,
+                              counter, device)
+            if k == 0:
+                return made
+            return {name: arr[n0:] for name, arr in store.numpy(n0 + made).items()}, made, 0   # (rays: counted)
+        made, *gathered = _forked_shares(opts, counter, nparts, make)
     else:
         from .cache import copy_store
         gathered = []
@@ -301,7 +305,7 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
         for k, ((comp_k, dev_k), idx) in enumerate(zip(share.others, parts[1:])):
             store_k = copy_store(store, dev_k, capacity=n0 + len(idx))
             opts_k = share.opts_on(opts, dev_k)
-            opts_k.seed = int(opts.seed) + 1000003 * (k + 1)      # its own random numbers
+            opts_k.seed = int(opts.seed) + SHARE_SEED_STEP * (k + 1)      # its own random numbers
             if share.hemis[k] is None or share.hemis[k].capacity < len(idx):
                 share.hemis[k] = Hemispheres(share.kernels[1:], dev_k, max(len(idx), 64), 1 << 22)
             counter_k = wp.zeros(1, dtype=wp.int64, device=dev_k)
