@@ -36,7 +36,7 @@ from .materials.normal import NormDat, dirnorm, raynormal, trans_shadow
 from .materials.wgmdf import WgmdDat, dirwgmdf
 from .medium import MAXSSAMP, NO_MEDIUM, ShadowMedium, extinction_factor, hg_phase, mist_crossing
 from .patterns.apply import FuncHit
-from .trace import FHUGE, Hit, surface_offset
+from .trace import FHUGE, Hit, cone_solid_angle, surface_offset
 
 MAXSPART = 64
 MAXRELAY = 8        # mirrors a virtual source's shadow ray is relayed by, at most (-dr)
@@ -324,7 +324,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                     t = wp.cw_mul(t, extinction_factor(med.cext, rot))
             if h.hit == 0:
                 if distant != 0 and wp.max(t) > 0.0:
-                    if bent == 0 or 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.src_loc[s])) <= scene.src_ss2[s]:
+                    if bent == 0 or cone_solid_angle(d, scene.src_loc[s]) <= scene.src_ss2[s]:
                         reached = 1
                         sp.n = -d
                         sp.p = o
@@ -514,7 +514,7 @@ def make_direct(intersect, has_distant: bool, has_glass: bool, has_dielectric: b
                 return wp.vec4(0.0)          # glow: beyond its reach
             sm = scene.src_mat[s]
             if scene.mat_kind[sm] == MAT_SPOT:   # srcray: spotout, then the focal distance
-                if scene.mat_spot[sm][3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(scene.src_aim[s], d)):
+                if scene.mat_spot[sm][3] < cone_solid_angle(scene.src_aim[s], -d):
                     return wp.vec4(0.0)
                 dd = dist + scene.mat_flen[sm]
                 dom = dom * dist * dist / (dd * dd)

@@ -58,7 +58,7 @@ from .raytree import (AMB_LOOKUP, AMB_SEEDS, STACK, OptsGPU, ray_row, ray_row_cl
 from .patterns.apply import (make_brtd_func, make_dirfunc_funcs, make_mix_func, make_orientation_func,
                              make_pattern_funcs, make_redirect_func, no_func_hit)
 from .patterns.table import program_for
-from .trace import FHUGE, Hit, distant_hit, make_intersect, surface_offset
+from .trace import FHUGE, Hit, cone_solid_angle, distant_hit, make_intersect, surface_offset
 
 __all__ = ["OptsGPU", "make_kernel", "render", "RenderResult"]
 
@@ -243,7 +243,7 @@ def make_kernel(features: frozenset) -> list:
             return wp.vec3(0.0)              # back side is black
         if kind == MAT_SPOT:                 # black outside the cone (spotout)
             sp = scene.mat_spot[m]
-            if sp[3] < 2.0 * PI * (1.0 + wp.dot(wp.vec3(sp[0], sp[1], sp[2]), d)):
+            if sp[3] < cone_solid_angle(wp.vec3(sp[0], sp[1], sp[2]), -d):
                 return wp.vec3(0.0)
         return scene.mat_color[m]
 

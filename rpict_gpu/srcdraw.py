@@ -25,7 +25,7 @@ from .camera import ViewGPU, viewray
 from .compile import MAT_MIST, MAT_PRISM1, MAT_PRISM2, MAT_SPOT, SRC_DISTANT, SRC_FLAT, SceneGPU
 from .materials.antimatter import shadow_antimatter
 from .medium import NO_MEDIUM, ShadowMedium, extinction_factor, mist_crossing, shadow_medium_at
-from .trace import FHUGE, distant_hit
+from .trace import FHUGE, cone_solid_angle, distant_hit
 
 FTINY = 1e-6
 MAXVERT = 10
@@ -254,7 +254,7 @@ def make_shadow_kernel(intersect, has_distant: bool, transmit, material_pattern,
                 out[k] = wp.cw_mul(tr, c)
                 sm = scene.src_mat[s]
                 if scene.mat_kind[sm] == MAT_SPOT:  # outside the spot
-                    if scene.mat_spot[sm][3] < 2.0 * 3.14159265358979 * (1.0 + wp.dot(scene.src_aim[s], d)):
+                    if scene.mat_spot[sm][3] < cone_solid_angle(scene.src_aim[s], -d):
                         out[k] = wp.vec3(0.0)
                 return
             if wp.static(has_clip):

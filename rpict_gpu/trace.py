@@ -252,9 +252,19 @@ def surface_offset(scene: SceneGPU, p: wp.vec3, t: float) -> float:
 
 
 @wp.func
+def cone_solid_angle(d: wp.vec3, s: wp.vec3) -> float:
+    """2 pi (1 - d.s), the solid angle of the cone about unit s that reaches unit d, as pi |d - s|^2: the
+    same in exact arithmetic, but float32's 1 - d.s near 1 resolves only 3.5e-4 rad, 8% of the sun's
+    radius (its disc came out jagged and 0.1 pixel off at 384 pixels for 2 degrees); the difference of two
+    nearby unit vectors keeps its digits."""
+    e = d - s
+    return 3.14159265358979 * wp.dot(e, e)
+
+
+@wp.func
 def distant_hit(scene: SceneGPU, d: wp.vec3) -> int:
     """sourcehit: the first distant source whose disc contains direction d, or -1."""
     for i in range(scene.ndsrc):
-        if 2.0 * 3.14159265358979 * (1.0 - wp.dot(d, scene.dsrc_dir[i])) <= scene.dsrc_ss2[i]:
+        if cone_solid_angle(d, scene.dsrc_dir[i]) <= scene.dsrc_ss2[i]:
             return i
     return -1

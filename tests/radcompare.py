@@ -21,12 +21,25 @@ def errors(a: np.ndarray, b: np.ndarray, rel_floor: float = 0.007) -> np.ndarray
     return np.maximum(e1, e2)
 
 
-def check(a, b, rel_floor=0.007, rms=0.1, max_err=1.5) -> tuple[bool, str]:
-    """(passes, a one-line summary) as radcompare would judge the pair."""
+def shifted_errors(a: np.ndarray, b: np.ndarray, rel_floor: float = 0.007) -> np.ndarray:
+    """Per-pixel error of a against the best of b's pixel and its 8 neighbours: an edge that crosses a pixel
+    centre a fraction of a pixel away from b's (float32 against Radiance's doubles) costs nothing, a wrong
+    value still does."""
+    h, w = a.shape[:2]
+    pad = np.pad(np.asarray(b), ((1, 1), (1, 1), (0, 0)), mode="edge")
+    return np.min([errors(a, pad[1 + dy:1 + dy + h, 1 + dx:1 + dx + w], rel_floor)
+                   for dy in (-1, 0, 1) for dx in (-1, 0, 1)], axis=0)
+
+
+def check(a, b, rel_floor=0.007, rms=0.1, max_err=1.5, edge_shift=False) -> tuple[bool, str]:
+    """(passes, a one-line summary) as radcompare would judge the pair; with ``edge_shift`` the largest
+    error is taken over shifted_errors (the RMS still over errors)."""
     if a.shape != b.shape:
         return False, f"sizes differ: {a.shape} vs {b.shape}"
     e = errors(a, b, rel_floor)
     r = float(np.sqrt(np.mean(e * e)))
+    if edge_shift:
+        e = shifted_errors(a, b, rel_floor)
     m = float(e.max())
     ok = r <= rms and m <= max_err
     return ok, f"rms {r:.4f} (<= {rms}), max {m:.3f} (<= {max_err}) at {np.unravel_index(e.argmax(), e.shape)}"

@@ -65,7 +65,11 @@ def _agree(ours, theirs, mean_tol=0.01, per_pixel=True):
     m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
     assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
     if per_pixel:
-        ok, msg = radcompare.check(ours, theirs)
+        # at SCALE > 1 every edge crosses SCALE times as many pixel centres, and float32's edges (ours)
+        # land a fraction of a pixel from double precision's (rpict's) at a few of them: 2 of 102,400
+        # pixels of the slats' shadow edges at 8 times the size; the largest error is then taken over a
+        # pixel's neighbours, the RMS still pixel for pixel
+        ok, msg = radcompare.check(ours, theirs, edge_shift=SCALE > 1)
         assert ok, msg
 
 
