@@ -144,10 +144,11 @@ def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight
         maxangle = (maxangle - PI / 2.0) * wp.pow(rweight, 0.13) + PI / 2.0
     best = int(-1)
     bestd = c.reach * c.reach
-    # a cube growing from 4 minarad to the reach (doubling): the first one holding an acceptable record no
-    # farther than its half-size holds the nearest (every record centred within that distance is in it), so
-    # a lookup visits the records near it, not all of those within the reach
-    half = wp.min(4.0 * c.minarad, c.reach)
+    # a cube growing from minarad * aa (the smallest record's reach) to the reach, doubling: the first one
+    # holding an acceptable record no farther than its half-size holds the nearest (every record centred
+    # within that distance is in it), so a lookup visits the records near it, not all of those within the
+    # reach (16 doublings from aa 0.002 reach 64 minarad)
+    half = wp.min(c.minarad * wp.max(c.ambacc, 0.002), c.reach)
     for _ in range(16):
         r = wp.vec3(half)
         query = wp.bvh_query_aabb(c.bvh, rop - r, rop + r)
