@@ -44,6 +44,8 @@ def plot_error_time(res, name, sc, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     runs = [r for r in _ok(sc["runs"]) if "rel_rms" in r]
+    if not runs:
+        return False                        # no reference finished: nothing to plot
     fig, axes = plt.subplots(1, 2, figsize=(10, 4))
     marks = {"cold": "o", "refined": "o", "paper": "s", "bf": "D"}
     for ax, key, title in ((axes[0], "rel_rms", "per-pixel relative RMS"),
@@ -68,19 +70,25 @@ def plot_error_time(res, name, sc, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return True
 
 
 def plot_speedup(entries, path):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(5, 3.5))
+    lines = {}
     for res, _, name, sc in entries:
         pts = sorted((r["ab"], r["speedup"]) for r in _ok(sc["runs"])
                      if r.get("speedup") and r["mode"] == "refined" and r["scale"] == 1 and r["ad"] == 1024
                      and r["ac"] == 4096)
         if pts:
-            ax.plot(*zip(*pts), marker="o", label=name)
+            lines[name] = pts
+    if not lines:
+        return False                        # real rpict finished nowhere
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    for name, pts in lines.items():
+        ax.plot(*zip(*pts), marker="o", label=name)
     ax.set_yscale("log")
     ax.set_xlabel("-ab")
     ax.set_ylabel("speedup over real rpict (one core)")
@@ -88,6 +96,7 @@ def plot_speedup(entries, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    return True
 
 
 def tonemap(pixels):
@@ -135,10 +144,14 @@ def plot_pictures(d, name, sc, path):
 def table(res, name, sc):
     f = lambda v, p=3: "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{p}f}"  # noqa
     ceil = sc.get("ceiling", {})
+    refs = sc.get("ref", {})
+    reference = (f"reference: real Radiance on {next(iter(refs.values())).get('cores', '?')} cores at "
+                 f"{res['ref_size'][0]}x{res['ref_size'][1]}, `{' '.join(res['refopts'])}`" if refs else
+                 f"reference: real Radiance at {res['ref_size'][0]}x{res['ref_size'][1]}, `{' '.join(res['refopts'])}`, "
+                 "not finished in this run, so no error columns")
     lines = [f"**{name}** ({ceil.get('triangles', '?')} triangles): card {res['card']}, commit {res['commit']}, "
              f"`python bench/sweep.py OUT --scenes {name} --size {res['size'][0]}x{res['size'][1]}` "
-             f"(reference: real Radiance on {next(iter(sc.get('ref', {}).values()), {}).get('cores', '?')} cores "
-             f"at {res['ref_size'][0]}x{res['ref_size'][1]}, `{' '.join(res['refopts'])}`; Warp's ceiling on this "
+             f"({reference}; Warp's ceiling on this "
              f"scene: {f(ceil.get('coherent_rays_per_s', float('nan')) / 1e9, 2)} G rays/s coherent, "
              f"{f(ceil.get('incoherent_rays_per_s', float('nan')) / 1e9, 2)} incoherent)", "",
              "| point | size | wall s | kernels s | BVH s | cache s | gather s | x rpict | mean/ref | rel RMS | "
@@ -151,12 +164,12 @@ def table(res, name, sc):
             continue
         st = r.get("stages_s", {})
         g = r.get("glare")
+        rays_per_s = r.get("rays_per_s", r["rays"] / r["ray_s"] if r.get("ray_s") else float("nan"))
         lines.append(
             f"| {r['tag']} | {r['size'][0]}x{r['size'][1]} | {f(r['wall_s'], 2)} | {f(st.get('kernels'), 1)} | "
             f"{f(st.get('bvh'), 2)} | {f(st.get('cache'), 2)} | {f(st.get('gather'), 2)} | {f(r.get('speedup'), 1)} | "
             f"{f(r.get('mean_ratio'))} | {f(r.get('rel_rms'))} | {f(r.get('lum_err'))} | "
-            f"{f(r.get('rays_per_s', float('nan')) / 1e6, 0)} | "
-            f"{f(100 * r.get('rays_per_s', float('nan')) / inc, 1)} | "
+            f"{f(rays_per_s / 1e6, 0)} | {f(100 * rays_per_s / inc, 1)} | "
             f"{r.get('device_mib') or ''} | {r.get('host_mib') or ''} |"
             + (f" DGP {g.get('dgp')}, Ev {g.get('ev')}" if g else ""))
     for key, ref in sc.get("ref", {}).items():
@@ -164,7 +177,7 @@ def table(res, name, sc):
             lines.append(f"\nreference ({key} view): DGP {ref['glare'].get('dgp')}, Ev {ref['glare'].get('ev')} lx")
     rp = ", ".join(f"-ab {ab}: {f(v['s'], 1)} s at {res['rpict_size'][0]}x{res['rpict_size'][1]} "
                    f"({f(v['scaled_s'], 0)} s scaled)" for ab, v in sc.get("rpict", {}).items())
-    lines.append(f"\nreal rpict, one core, this run: {rp}")
+    lines.append(f"\nreal rpict, one core, this run: {rp or 'did not finish'}")
     return "\n".join(lines)
 
 
@@ -183,12 +196,11 @@ def main():
         if args.check:
             continue
         img.mkdir(parents=True, exist_ok=True)
-        plot_error_time(res, name, sc, img / f"sweep-{name}.png")
-        parts.append(f"\n![{name}: error against run time](img/sweep-{name}.png)")
+        if plot_error_time(res, name, sc, img / f"sweep-{name}.png"):
+            parts.append(f"\n![{name}: error against run time](img/sweep-{name}.png)")
         if plot_pictures(d, name, sc, img / f"sweep-{name}-pictures.png"):
             parts.append(f"\n![{name}: rpict-gpu, the reference and the error](img/sweep-{name}-pictures.png)")
-    if not args.check and entries:
-        plot_speedup(entries, img / "sweep-speedup.png")
+    if not args.check and entries and plot_speedup(entries, img / "sweep-speedup.png"):
         parts.append("\n![speedup against -ab](img/sweep-speedup.png)")
     text = "\n\n".join(parts)
     if args.check:
@@ -202,7 +214,10 @@ def main():
     else:
         body = body.rstrip() + "\n\n## The benchmark sweep (bench/sweep.py)\n\n" + block + "\n"
     md.write_text(body)
-    print(f"wrote {md} and {len(entries)} scenes' plots under {img}")
+    plots = sorted(img.glob("sweep-*.png")) if img.is_dir() else []
+    if img.is_dir() and not any(img.iterdir()):
+        img.rmdir()                         # made for plots that had nothing to show
+    print(f"wrote {md}" + (f" and {len(plots)} plots under {img}" if plots else " (no plots: no errors, no speed-ups)"))
 
 
 if __name__ == "__main__":
