@@ -16,7 +16,9 @@ One call of the device machine (10 minutes at most) runs, in this order and in p
     converged reference, whose 16 pixels per reference pixel average its noise down).
 Error of each run: mean radiance ratio and per-pixel relative RMS against the reference (rpict-gpu's picture
 filtered down to its size with pfilt -1), and against the brute-force picture where the plan has one.
-Full results: OUT/results.json (rewritten after every run), OUT/*.hdr; a short table is printed last.
+Full results: OUT/results.json (rewritten after every run), OUT/pictures/*.hdr (a folder of their own: the
+device tool brings back 8 files, a folder's own files first, so results.json comes back whatever the count);
+a short table is printed last.
 """
 
 from __future__ import annotations
@@ -139,6 +141,8 @@ def main():
                "ref": str(args.ref_file or ref_cmd), "ref_s": ref_s if args.ref_file else None,
                "ref_cores": ref_cores, "rpict_small": [rw, rh], "runs": []}
     rows = results["runs"]
+    pics = out / "pictures"
+    pics.mkdir(parents=True, exist_ok=True)
 
     def save():
         (out / "results.json").write_text(json.dumps(results, indent=1))
@@ -170,7 +174,7 @@ def main():
                              re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", pr.stderr)}
             m = re.search(r"; (\d+) rays in", pr.stderr)
             r["rays"] = int(m.group(1)) if m else 0
-            shutil.copy(p, out / f"{label}.hdr")
+            shutil.copy(p, pics / f"{label}.hdr")
         rows.append(r)
         save()
         print(f"RUN {label} rc={pr.returncode} wall={dt:.2f}s "
@@ -188,7 +192,7 @@ def main():
             print("waiting for the real Radiance reference ...", flush=True)
         results["ref_s"] = ref_job.result()
         if np.isfinite(results["ref_s"]):
-            shutil.copy(ref_path, out / "ref.hdr")
+            shutil.copy(ref_path, pics / "ref.hdr")
         else:
             print(f"the reference did not finish in {args.ref_timeout:.0f} s", flush=True)
     bf = next((r for r in rows if r["mode"] == "bf" and r["rc"] == 0), None)
@@ -196,7 +200,7 @@ def main():
         ref = read_picture(ref_path.read_bytes()).pixels.astype(np.float64)
     else:                                   # no real reference: compare with the brute-force picture only
         fw, fh = map(int, args.ref_size.split("x"))
-        ref = np.zeros((fh, fw, 3)) if bf is None else small(out / f"{bf['label']}.hdr", np.zeros((fh, fw, 3)))
+        ref = np.zeros((fh, fw, 3)) if bf is None else small(pics / f"{bf['label']}.hdr", np.zeros((fh, fw, 3)))
     rh_, rw_ = ref.shape[:2]
     rpict_s = rpict_job.result()
     rpict_done = bool(np.isfinite(rpict_s))
@@ -204,11 +208,11 @@ def main():
     ref_scaled = results["ref_s"] / (rw_ * rh_) * W * H      # the reference's time scaled to --size
     results.update(rpict_small_s=rpict_s, rpict_finished=rpict_done, rpict_scaled_s=rpict_scaled,
                    ref_size=[rw_, rh_], ref_scaled_s=ref_scaled, elapsed_s=time.perf_counter() - t0)
-    bf_small = small(out / f"{bf['label']}.hdr", ref) if bf else None
+    bf_small = small(pics / f"{bf['label']}.hdr", ref) if bf else None
     for r in rows:
         if r["rc"] != 0:
             continue
-        img = small(out / f"{r['label']}.hdr", ref)
+        img = small(pics / f"{r['label']}.hdr", ref)
         r["mean_ratio"], r["rel_rms"] = errors(img, ref) if np.isfinite(results["ref_s"]) else (np.nan, np.nan)
         if bf_small is not None:
             r["mean_ratio_bf"], r["rel_rms_bf"] = errors(img, bf_small)

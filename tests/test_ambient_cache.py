@@ -303,6 +303,8 @@ def test_cached_instances_scene_matches_rpict(ab, tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", "basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad",
                               "porsches.rad", "spotlights.rad", "rect_fixture.rad", "glowbulb.rad"], cwd=where))
     args = ["-vf", str(where / "inside.vf"), "-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-ab", str(ab)]
+    if ab == 2:     # both at -ad 256 -as 64: rpict 5.9 s instead of 17.7 s, its mean within 0.1% of its default's
+        args += ["-ad", "256", "-as", "64"]
     out = tmp_path / "ours.hdr"
     import os
     cwd = os.getcwd()
