@@ -104,9 +104,11 @@ pane polygon window 0 0 12 -1 2 0.01  1 2 0.01  1 2 2  -1 2 2
 """
 
 
-def test_sun_of_millions_seen_directly_and_through_glass(tmp_path):
+@pytest.mark.parametrize("width", ["2", ".7"])
+def test_sun_of_millions_seen_directly_and_through_glass(width, tmp_path):
     # gensky's sun is about 6e6 W/sr/m2 in a 0.5 degree disc: a narrow view centred on it, half the
-    # frame seen through a pane
+    # frame seen through a pane; at 0.7 degrees a pixel is 0.015 degrees, finer than float32's
+    # 2 pi (1 - d.s) resolves near the disc's edge (trace.cone_solid_angle: 3 pixels were wrong)
     text = run(["gensky", "6", "21", "12", "+s", "-a", "40", "-o", "100", "-m", "105"]).decode()
     sun = [line for line in text.splitlines() if line.strip() and "source sun" in text and line.split()[:1]]
     d = None
@@ -118,7 +120,7 @@ def test_sun_of_millions_seen_directly_and_through_glass(tmp_path):
     eye = np.array([0.0, -1.0, 1.0])
     at = eye + 5 * np.array(d)
     args = ["-ps", "1", "-pj", "0", "-dj", "0", *_size(48), "-ab", "0", "-vp", *map(str, eye),
-            "-vd", *map(str, at - eye), "-vu", "0", "0", "1", "-vh", "2", "-vv", "2", "-vs", "0"]
+            "-vd", *map(str, at - eye), "-vu", "0", "0", "1", "-vh", width, "-vv", width, "-vs", "0"]
     ours = _ours(args, oct_path, tmp_path)
     theirs = _rpict(args, oct_path)
     assert theirs.max() > 1e6                      # the sun is in the frame
