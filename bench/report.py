@@ -145,9 +145,11 @@ def table(res, name, sc):
     f = lambda v, p=3: "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{p}f}"  # noqa
     ceil = sc.get("ceiling", {})
     refs = sc.get("ref", {})
+    k = res.get("ref_oversample", 1)
+    size = f"{res['ref_size'][0]}x{res['ref_size'][1]}" + (f" (rendered {k}x larger, filtered down)" if k > 1 else "")
     reference = (f"reference: real Radiance on {next(iter(refs.values())).get('cores', '?')} cores at "
-                 f"{res['ref_size'][0]}x{res['ref_size'][1]}, `{' '.join(res['refopts'])}`" if refs else
-                 f"reference: real Radiance at {res['ref_size'][0]}x{res['ref_size'][1]}, `{' '.join(res['refopts'])}`, "
+                 f"{size}, `{' '.join(res['refopts'])}`" if refs else
+                 f"reference: real Radiance at {size}, `{' '.join(res['refopts'])}`, "
                  "not finished in this run, so no error columns")
     lines = [f"**{name}** ({ceil.get('triangles', '?')} triangles): card {res['card']}, commit {res['commit']}, "
              f"`python bench/sweep.py OUT --scenes {name} --size {res['size'][0]}x{res['size'][1]}` "

@@ -15,7 +15,9 @@ at 10:30 on its open ground.
 For each scene, in one run:
   - the converged reference: real Radiance on all but two of the host's cores (vwrays | rtrace -n, every rpict
     option set explicitly: rtrace's defaults differ), -ab 5 -ad 3000 -aa 0.05 -as 128 -lw 0.002, at
-    --ref-size, started first and stopped at --ref-timeout;
+    --ref-size (rendered --ref-oversample times larger each way and filtered down with pfilt, as the points'
+    pictures are: one ray per pixel at 48 x 48 missed 6% of the women's light in small bright reflections),
+    started first and stopped at --ref-timeout;
   - real rpict on one core at --rpict-size for each -ab of the plan, with the point's -ad and -aa 0.1, its time
     scaled per pixel to --size (said so: at a tiny size rpict shares each record among fewer pixels);
   - Warp's ray-casting ceiling on the scene's own mesh (bench_ceiling.py), in this process;
@@ -207,6 +209,8 @@ def main():
     ap.add_argument("--budget", type=float, default=480.0, help="start no point after this many seconds")
     ap.add_argument("--shared", default=str(ROOT.parent / "shared" / "scenes"), help="the shared scenes")
     ap.add_argument("--ref-size", default="64x48")
+    ap.add_argument("--ref-oversample", type=int, default=2,
+                    help="render the reference this many times larger each way, then filter it to --ref-size")
     ap.add_argument("--ref-timeout", type=float, default=400.0)
     ap.add_argument("--rpict-size", default="16x12")
     ap.add_argument("--rpict-timeout", type=float, default=300.0)
@@ -239,7 +243,8 @@ def main():
     wp.config.quiet = True
     wp.init()
     card = wp.get_cuda_device().name if wp.is_cuda_available() else "cpu"
-    results = {"card": card, "commit": commit, "size": [W, H], "ref_size": [fw, fh], "rpict_size": [rw, rh],
+    results = {"card": card, "commit": commit, "size": [W, H], "ref_size": [fw, fh],
+               "ref_oversample": max(1, args.ref_oversample), "rpict_size": [rw, rh],
                "quick": args.quick, "plan": args.plan, "host_cores": ncpu, "refopts": refopts, "scenes": {}}
 
     def save():
@@ -255,8 +260,10 @@ def main():
         d = octs[name].parent
         for label, vargs in SCENES[name][4].items():
             vw = " ".join(vargs)
-            cmd = (f"vwrays -ff {vw} -x {fw} -y {fh} | rtrace -n {ref_cores} -ffc "
-                   f"$(vwrays -d {vw} -x {fw} -y {fh}) {' '.join(refopts)} {name}.oct")
+            k = max(1, args.ref_oversample)
+            cmd = (f"vwrays -ff {vw} -x {fw * k} -y {fh * k} | rtrace -n {ref_cores} -ffc "
+                   f"$(vwrays -d {vw} -x {fw * k} -y {fh * k}) {' '.join(refopts)} {name}.oct"
+                   + (f" | pfilt -1 -x {fw} -y {fh}" if k > 1 else ""))
             jobs[name, "ref", label] = (start_timed(["sh", "-c", cmd], env, d, d / f"ref_{label}.hdr",
                                                     timeout=args.ref_timeout), cmd)
         for ab in sorted({p["ab"] for p in plan}):
