@@ -116,8 +116,10 @@ def main():
     else:
         fw, fh = map(int, args.ref_size.split("x"))
         ref_cores = max(1, ncpu - 2)        # two cores left for rpict and rpict-gpu's host side
+        # -af: rtrace -n's processes share their records through the file (as ../shared/refs/office-256-ab5.hdr
+        # was made); without it each process builds its own cache and the cores barely help
         ref_cmd = (f"vwrays -ff -vf {vf} -x {fw} -y {fh} | rtrace -n {ref_cores} -ffc "
-                   f"$(vwrays -d -vf {vf} -x {fw} -y {fh}) {' '.join(radopts)} {scene}.oct")
+                   f"$(vwrays -d -vf {vf} -x {fw} -y {fh}) {' '.join(radopts)} -af ref.amb {scene}.oct")
         ref_path = work / "ref.hdr"
         ref_job = start_timed(["sh", "-c", ref_cmd], env, work, ref_path, timeout=args.ref_timeout)
     rw, rh = map(int, args.rpict_size.split("x"))

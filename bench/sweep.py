@@ -261,8 +261,9 @@ def main():
         for label, vargs in SCENES[name][4].items():
             vw = " ".join(vargs)
             k = max(1, args.ref_oversample)
+            # -af: rtrace -n's processes share their records through the file; without it each builds its own
             cmd = (f"vwrays -ff {vw} -x {fw * k} -y {fh * k} | rtrace -n {ref_cores} -ffc "
-                   f"$(vwrays -d {vw} -x {fw * k} -y {fh * k}) {' '.join(refopts)} {name}.oct"
+                   f"$(vwrays -d {vw} -x {fw * k} -y {fh * k}) {' '.join(refopts)} -af ref_{label}.amb {name}.oct"
                    + (f" | pfilt -1 -x {fw} -y {fh}" if k > 1 else ""))
             jobs[name, "ref", label] = (start_timed(["sh", "-c", cmd], env, d, d / f"ref_{label}.hdr",
                                                     timeout=args.ref_timeout), cmd)
