@@ -295,8 +295,8 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
                               counter, device)
             if k == 0:
                 return made
-            return {name: arr[n0:] for name, arr in store.numpy(n0 + made).items()}, made, 0   # (rays: counted)
-        made, *gathered = _forked_shares(opts, counter, nparts, make)
+            return {name: arr[n0:] for name, arr in store.numpy(n0 + made).items()}, made
+        made, *gathered = _forked_shares(opts, counter, nparts, make)        # (the children's rays counted)
     else:
         from .cache import copy_store
         gathered = []
@@ -314,11 +314,13 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
             gathered.append((store_k, made_k, counter_k))
         made = _make_into(compiled, opts, store, hemis, pts.take(parts[0]), ns, wt, lv, minarad, maxarad,
                           counter, device)
-        gathered = [({name: arr[n0:] for name, arr in store_k.numpy(n0 + made_k).items()}, made_k,
-                     int(counter_k.numpy()[0])) for store_k, made_k, counter_k in gathered]
+        for _, _, counter_k in gathered:
+            counter.assign(counter.numpy() + int(counter_k.numpy()[0]))      # the rays traced there count too
+        gathered = [({name: arr[n0:] for name, arr in store_k.numpy(n0 + made_k).items()}, made_k)
+                    for store_k, made_k, _ in gathered]
     share.made[0] += made
     end = n0 + made
-    for k, (new, made_k, rays_k) in enumerate(gathered):
+    for k, (new, made_k) in enumerate(gathered):
         take = min(made_k, store.capacity - end)
         if take > 0:
             for name, arr in new.items():
@@ -326,7 +328,6 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
                 wp.copy(dst, wp.array(arr[:take], dtype=dst.dtype, device=device), dest_offset=end, count=take)
         end += max(take, 0)
         share.made[k + 1] += max(take, 0)
-        counter.assign(counter.numpy() + rays_k)      # the rays traced there count too
     store.rebuild(end)
 
 
