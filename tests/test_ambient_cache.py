@@ -20,6 +20,7 @@ import radcompare
 from radiance_tools import SCENES as SCENE_DIR, run
 from radparse.octree import read_octree
 from rpict_gpu.ambient.cache import AmbCache, RecordStore, sumambient
+from rpict_gpu.ambient.hemisphere import ambdirgrad
 from rpict_gpu.ambient.irradiance import records_at
 from rpict_gpu.ambient.kmeans import assign, kmeans
 from rpict_gpu.cli import run as rpict_gpu
@@ -198,6 +199,42 @@ def test_lookup_follows_sumambient():
                                                                                         device=CPU),
                                    wp.array(np.full(n, 2, np.int32), dtype=int, device=CPU), out], device=CPU)
     assert np.all(np.isfinite(out.numpy())) and np.all(out.numpy()[:, 3] >= 0.99)
+
+
+@wp.kernel
+def _dirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
+             hitp: wp.array(dtype=wp.vec3), nn: int, pos: wp.vec3, onrm: wp.vec3, ux: wp.vec3, uy: wp.vec3,
+             out: wp.array(dtype=wp.vec2)):
+    out[0] = ambdirgrad(val, xval, xok, hitp, 0, nn, pos, onrm, ux, uy, 1.0, 0.0)
+
+
+def test_rotation_gradient_is_finite_at_the_horizon():
+    """ambcomp.c ambdirgrad sums each stratum's value times tan(theta): in doubles no sample reaches the
+    horizon, but in float32 a last-row direction (or hitp - pos) can lie in the tangent plane.  With such a
+    sample among ordinary ones the gradient stays finite (before, it was infinite, and -af failed to write
+    the record), and with none it is Radiance's sum."""
+    rng = np.random.default_rng(3)
+    nn = 16
+    pos, onrm, ux, uy = np.array([37.0, 8.4, 0.8]), np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])
+    d = rng.normal(size=(nn, 3))
+    d[:, 2] = np.abs(d[:, 2]) + 0.2
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    val = rng.uniform(0.5, 2.0, (nn, 3))
+    hit = pos + d * rng.uniform(0.5, 3.0, (nn, 1))
+    g = val.mean(1) / ((hit - pos) @ onrm)                      # Radiance's sum, in doubles
+    want = np.array([-(((hit - pos) @ uy) * g).sum(), (((hit - pos) @ ux) * g).sum()]) / nn
+    for horizon in (False, True):
+        h = hit.copy()
+        if horizon:
+            h[5] = pos + 2.0 * np.array([0.6, 0.8, 0.0])            # in the tangent plane
+        out = wp.zeros(1, dtype=wp.vec2, device=CPU)
+        wp.launch(_dirgrad, 1, inputs=[wp.array(val, dtype=wp.vec3, device=CPU), wp.zeros(nn, dtype=wp.vec3, device=CPU),
+                                       wp.zeros(nn, dtype=int, device=CPU), wp.array(h, dtype=wp.vec3, device=CPU),
+                                       nn, wp.vec3(*pos), wp.vec3(*onrm), wp.vec3(*ux), wp.vec3(*uy), out], device=CPU)
+        got = out.numpy()[0]
+        assert np.isfinite(got).all()
+        if not horizon:
+            np.testing.assert_allclose(got, want, rtol=2e-4)
 
 
 def test_kmeans_clusters_by_position_and_normal():

@@ -31,7 +31,6 @@ AMBMAGIC = 561
 RECSIZE = 1 + FLTSIZE + 3 * FLTSIZE + 4 + 4 + 6 * FLTSIZE + 4 + 4       # 67
 FHUGE = 1e10                      # rtmath.h
 DCSCALE = 11584.5                 # dircode.c: ((1<<13)-.5)*sqrt(2)
-FHUGE = 1e10                      # rtmath.h
 FXNEG, FYNEG, FZNEG, F1X, F2Z, F1SFT, F2SFT, FMASK = 0o1, 0o2, 0o4, 0o10, 0o20, 5, 18, 0x1fff
 
 

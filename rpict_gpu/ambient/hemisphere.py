@@ -186,7 +186,10 @@ def ambdirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok:
         v = stratum_value(val, xval, xok, b + k)
         vn = (v[0] + v[1] + v[2]) / 3.0 * dn + kk
         vd = hitp[b + k] - pos
-        g = vn / wp.dot(onrm, vd)
+        # brightness over cosine, the cosine kept above 1e-4: Radiance's doubles never reach the horizon, but
+        # in float32 a last-row stratum's direction (square2disk radius rounding to 1) or hitp - pos can lie
+        # in the tangent plane, and the gradient (and the -af record) would be infinite
+        g = vn / wp.max(wp.dot(onrm, vd), 1.0e-4 * wp.length(vd))
         dg0 = dg0 - wp.dot(uy, vd) * g
         dg1 = dg1 + wp.dot(ux, vd) * g
     return wp.vec2(dg0, dg1) / float(nn)

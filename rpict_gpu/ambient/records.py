@@ -239,6 +239,8 @@ def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: in
             pg1 = pg1 * dcap
     if ra0 <= FTINY:
         return
+    if not (wp.isfinite(acol) and wp.isfinite(wp.vec4(pg0, pg1, dg0, dg1)) and wp.isfinite(ra1)):
+        return                                          # (ambio.c ambvalOK would refuse it in a file)
     slot = wp.atomic_add(count, 0, 1)
     if slot >= capacity:
         return
