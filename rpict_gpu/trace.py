@@ -219,7 +219,9 @@ def make_intersect(has_mesh: bool, prim_kinds: frozenset, with_inst: bool = Fals
         if wp.static(has_prims):
             query = wp.bvh_query_ray(scene.prim_bvh, org, d)
             i = int(0)
-            while wp.bvh_query_next(query, i):
+            # only the boxes the ray enters before the nearest hit so far (the mesh's, or tmax): a box it
+            # enters later holds no nearer surface (a margin of 1e-5 for the float32 slab test)
+            while wp.bvh_query_next(query, i, h.t * 1.00001 + 1.0e-6):
                 kind = scene.prim_type[i]
                 if wp.static(with_inst):
                     t_before = h.t                      # to see whether this primitive is the nearest
