@@ -27,7 +27,8 @@ MINANGLE = 10.0 * PI / 180.0
 
 @wp.struct
 class AmbCache:
-    bvh: wp.uint64
+    bvh: wp.uint64                      # the records' disc boxes (sumambient)
+    centres: wp.uint64                  # the records' positions, as points (nearest_record)
     n: int                              # records
     pos: wp.array(dtype=wp.vec3)
     ndir: wp.array(dtype=wp.vec3)       # the unperturbed normal, turned to the sampled side
@@ -147,11 +148,13 @@ def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight
     # a cube growing from minarad * aa (the smallest record's reach) to the reach, doubling: the first one
     # holding an acceptable record no farther than its half-size holds the nearest (every record centred
     # within that distance is in it), so a lookup visits the records near it, not all of those within the
-    # reach (16 doublings from aa 0.002 reach 64 minarad)
+    # reach (16 doublings from aa 0.002 reach 64 minarad).  The cube is tested against the records'
+    # centres, not their disc boxes: where records are few their discs are large, and a box test would
+    # visit every record whose disc reaches the cube
     half = wp.min(c.minarad * wp.max(c.ambacc, 0.002), c.reach)
     for _ in range(16):
         r = wp.vec3(half)
-        query = wp.bvh_query_aabb(c.bvh, rop - r, rop + r)
+        query = wp.bvh_query_aabb(c.centres, rop - r, rop + r)
         i = int(0)
         while wp.bvh_query_next(query, i):
             lv = c.lvl[i]
@@ -194,8 +197,9 @@ class RecordStore:
         c.reach = 64.0 * float(minarad)
         c.n = 0
         c.bvh = wp.uint64(0)
+        c.centres = wp.uint64(0)
         self.cache = c
-        self._bvh = None
+        self._bvh = self._centres = None
         self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
         self.uppers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
 
@@ -205,12 +209,14 @@ class RecordStore:
         c = self.cache
         c.n = count
         if count == 0:
-            self._bvh = None
-            c.bvh = wp.uint64(0)
+            self._bvh = self._centres = None
+            c.bvh = c.centres = wp.uint64(0)
             return
         wp.launch(_record_bounds, dim=count, inputs=[c, self.lowers, self.uppers], device=self.device)
         self._bvh = wp.Bvh(self.lowers[:count], self.uppers[:count])
         c.bvh = self._bvh.id
+        self._centres = wp.Bvh(c.pos[:count], c.pos[:count])
+        c.centres = self._centres.id
 
     def numpy(self, count: int | None = None) -> dict:
         """Records [0, count) (the cache's, by default) as host arrays."""
