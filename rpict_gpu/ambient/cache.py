@@ -182,7 +182,8 @@ def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight
 
 class RecordStore:
     """The records of every level built so far, on the device, with the
-    Bvh of their disc boxes rebuilt after each level."""
+    Bvhs of their disc boxes (sumambient) and of their centres
+    (nearest_record) rebuilt after each level."""
 
     def __init__(self, capacity: int, ambacc: float, minarad: float, device):
         self.device = device
