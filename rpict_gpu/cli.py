@@ -68,13 +68,41 @@ def _warn(opts, msg: str) -> None:
         sys.stderr.write(f"{PROGNAME}: warning - {msg}\n")
 
 
+def _init_warp():
+    """wp.init(), less the native library's "Could not find or load the NVIDIA CUDA driver" line: on a
+    machine without a GPU the CPU device is what rpict-gpu renders on, and stderr stays as rpict's (-g
+    says so where a GPU was asked for).  Whatever else the native init writes to stderr passes through."""
+    import tempfile
+
+    import warp as wp
+    sys.stderr.flush()
+    try:
+        fd = sys.stderr.fileno()
+    except (AttributeError, OSError, ValueError):      # stderr is not a file (captured): left as it is
+        wp.init()
+        return
+    saved = os.dup(fd)
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), fd)
+        try:
+            wp.init()
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, fd)
+            os.close(saved)
+        tmp.seek(0)
+        text = tmp.read().decode(errors="replace")
+    sys.stderr.write("".join(line for line in text.splitlines(True)
+                             if "Could not find or load the NVIDIA CUDA driver" not in line))
+
+
 def _choose_device(opts):
     import warp as wp
 
     from .kernel_cache import share_precompiled_header
 
     wp.config.log_level = wp.LOG_WARNING     # Warp's messages would go to stdout
-    wp.init()
+    _init_warp()
     share_precompiled_header()
     if opts.g and wp.is_cuda_available():
         return wp.get_cuda_device()

@@ -52,6 +52,16 @@ def test_header_and_tools(picture, tmp_path):
     assert run(["vwrays", "-d", str(picture)]).split()[:4] == [b"-x", b"48", b"-y", b"36"]
 
 
+def test_stderr_as_quiet_as_rpicts(tmp_path):
+    """A plain render writes nothing to stderr, as real rpict's: on a machine without a GPU, Warp's native
+    "Could not find or load the NVIDIA CUDA driver" line is not passed on (the CPU device is what renders)."""
+    args = ["-x", "8", "-y", "8", "-vf", "room.vf", "room.oct"]
+    theirs = subprocess.run(["rpict", *args], cwd=EXAMPLES, capture_output=True)
+    ours = rpict_gpu(args)
+    assert theirs.returncode == 0 and ours.returncode == 0
+    assert theirs.stderr == b"" and ours.stderr == b"", ours.stderr.decode()
+
+
 def test_output_primaries(picture):
     """-pc: rpict's scolor_out keeps a 3-sample RGB as it is for other primaries, so only the header's PRIMARIES=
     changes (as real rpict's); -pc of the standard primaries is -pRGB; unreasonable ones: rpict's error."""
