@@ -52,7 +52,7 @@ def test_header_and_tools(picture, tmp_path):
     assert run(["vwrays", "-d", str(picture)]).split()[:4] == [b"-x", b"48", b"-y", b"36"]
 
 
-def test_stderr_as_quiet_as_rpicts(tmp_path):
+def test_stderr_as_quiet_as_rpicts():
     """A plain render writes nothing to stderr, as real rpict's: on a machine without a GPU, Warp's native
     "Could not find or load the NVIDIA CUDA driver" line is not passed on (the CPU device is what renders)."""
     args = ["-x", "8", "-y", "8", "-vf", "room.vf", "room.oct"]
