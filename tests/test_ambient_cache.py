@@ -422,7 +422,9 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
     refined = illuminance(tmp_path / "refined.hdr")
     assert abs(plain - expected) <= 0.03 * expected, (plain, expected)
     assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
-    assert re.search(rb"level 3 uncovered: [0-9.]+% -> ", p.stderr), p.stderr.decode()[-1500:]
+    assert re.search(rb"level 3 uncovered: [0-9.]+% -> .*refinement passes; (at most -au uncovered|pass budget "
+                     rb"spent|every placement point covered|no record could be made)", p.stderr), \
+        p.stderr.decode()[-1500:]
 
 
 def test_ambient_file_round_trips_with_radiance(tmp_path):

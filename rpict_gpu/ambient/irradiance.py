@@ -56,6 +56,7 @@ class CacheStats:
     loaded_uncovered: float = 0.0                       # the fraction of seeds they leave uncovered
     loaded_from: str = "the ambient file"               # (or, with -S, the frames before)
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
+    refine_stops: list = field(default_factory=list)   # per level (deepest first): why its refinement stopped
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     made_by_processes: bool = False                     # (-n N on the CPU: by each process)
     seconds: dict = field(default_factory=dict)
@@ -71,10 +72,11 @@ class CacheStats:
         for lv in range(self.levels):
             out.append(f"  level {lv}: {self.seeds[lv]} candidates, {self.locations[lv]} locations "
                        f"({self.kmeans_iterations[lv]} k-means iterations), {self.records[lv]} records")
-        for lv, fr in zip(range(self.levels - 1, -1, -1), self.uncovered):
+        stops = self.refine_stops + [""] * (len(self.uncovered) - len(self.refine_stops))
+        for lv, fr, why in zip(range(self.levels - 1, -1, -1), self.uncovered, stops):
             if fr:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
-                           + f" ({len(fr) - 1} refinement passes)")
+                           + f" ({len(fr) - 1} refinement passes" + (f"; {why}" if why else "") + ")")
         if len(self.device_records) > 1:
             where = "by {} processes" if self.made_by_processes else "on {} devices"
             out.append(f"  records made {where.format(len(self.device_records))}: "
@@ -336,12 +338,15 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     """-au: test the level's lookup points ``query`` (measured, placement: _lookup_points) against the
     records, cluster the uncovered placement points into new locations and make records there, until at
     most -au of the measured points is uncovered (or REFINE_PASSES).
-    Returns the hemisphere sampler and the uncovered fraction before each pass."""
+    Returns the hemisphere sampler, the uncovered fraction before each pass and why refinement stopped
+    (the measured points are other lookups than the placement points: where a record covers little more than
+    its own placement point, at low resolution, measured points can stay uncovered when no placement point is)."""
     measured, placing = query
     qpos, qnrm = measured.pos, measured.nrm
     rweight = 1.0 if lv == 0 else wt
     uncovered = []
     per_record = None                   # measured points each new record covered in the last pass
+    stop = ""
     for refine in range(REFINE_PASSES + 1):
         if len(qpos) == 0 or len(placing) == 0:
             break
@@ -349,13 +354,18 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         uncovered.append(float(1.0 - cov.mean()))
         if refine > 0:
             per_record = max(0.0, uncovered[-2] - uncovered[-1]) * len(qpos) / max(1, made)
-        if uncovered[-1] <= float(ropts.au) or refine == REFINE_PASSES:
+        if uncovered[-1] <= float(ropts.au):
+            stop = "at most -au uncovered"
+            break
+        if refine == REFINE_PASSES:
+            stop = "pass budget spent"
             break
         if per_record is None:          # the first pass: as many as the level's records cover each
             per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
         pcov = _covered(store, placing.pos, placing.nrm, rweight, lv, device)
         up = placing.take(pcov == 0)
         if len(up) == 0:
+            stop = "every placement point covered"
             break
         # enough new records to cover the uncovered points at the last pass's rate (records made where
         # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
@@ -377,8 +387,9 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         _add_records(compiled, opts, store, hemis, up, ns, wt, lv, minarad, maxarad, counter, device, share)
         made = store.count - n0
         if made == 0:
-            break                                   # no record could be made there
-    return hemis, uncovered
+            stop = "no record could be made where points are uncovered"
+            break
+    return hemis, uncovered, stop
 
 
 def refine_per_pass(k: int) -> int:
@@ -572,9 +583,10 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             if int(ropts.aw) > 0:
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
-        hemis, uncovered = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k, alpha,
-                                   minarad, maxarad, kernels, counter, device, share)
+        hemis, uncovered, stop = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k,
+                                         alpha, minarad, maxarad, kernels, counter, device, share)
         stats.uncovered.append(uncovered)
+        stats.refine_stops.append(stop)
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
