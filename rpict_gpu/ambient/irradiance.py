@@ -354,6 +354,9 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         uncovered.append(float(1.0 - cov.mean()))
         if refine > 0:
             per_record = max(0.0, uncovered[-2] - uncovered[-1]) * len(qpos) / max(1, made)
+        if float(ropts.au) >= 1.0:
+            stop = "-au 1: no refinement"
+            break
         if uncovered[-1] <= float(ropts.au):
             stop = "at most -au uncovered"
             break
