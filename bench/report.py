@@ -8,7 +8,8 @@ of every point against the reference, wall time on a log axis, real rpict's scal
 sweep-speedup.png (speedup over single-core rpict against -ab, per scene) and sweep-<scene>-pictures.png (the
 base point's picture beside the reference, both filtered to its size, and their luminance error map).  Then
 replaces the text between the markers <!-- sweep:begin --> and <!-- sweep:end --> in docs/benchmarks.md with
-one table per scene (card, commit, command).  --check only reads and prints, writing nothing.
+one table per scene (card, commit, command); --keep-others replaces only the given sweeps' scenes there (a
+sweep of one scene updates its table and plots, the others stay).  --check only reads and prints, writing nothing.
 Needs matplotlib (pip install '.[bench]').
 """
 
@@ -17,6 +18,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 from pathlib import Path
 
@@ -183,11 +185,29 @@ def table(res, name, sc):
     return "\n".join(lines)
 
 
+def merge_scenes(old: str, new: str) -> str:
+    """The section's text with each scene of ``new`` (blocks opening with "**name** (") in place of that
+    scene's block in ``old``; the other scenes' blocks kept, in their order."""
+    def blocks(text):
+        found = {}
+        for part in re.split(r"(?m)^(?=\*\*\w+\*\* \()", text.strip()):
+            m = re.match(r"\*\*(\w+)\*\* \(", part)
+            if m:
+                found[m.group(1)] = part.strip()
+        return found
+    merged = blocks(old)
+    merged.update(blocks(new))
+    return "\n\n".join(merged.values())
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("dirs", nargs="+")
     ap.add_argument("--docs", default=str(ROOT / "docs"))
     ap.add_argument("--check", action="store_true")
+    ap.add_argument("--keep-others", action="store_true",
+                    help="replace only the given sweeps' scenes in the section, keeping the other scenes' tables "
+                         "(and the speed-up plot, which needs every scene)")
     args = ap.parse_args()
     entries = list(load(args.dirs))
     docs = Path(args.docs)
@@ -202,7 +222,7 @@ def main():
             parts.append(f"\n![{name}: error against run time](img/sweep-{name}.png)")
         if plot_pictures(d, name, sc, img / f"sweep-{name}-pictures.png"):
             parts.append(f"\n![{name}: rpict-gpu, the reference and the error](img/sweep-{name}-pictures.png)")
-    if not args.check and entries and plot_speedup(entries, img / "sweep-speedup.png"):
+    if not args.check and not args.keep_others and entries and plot_speedup(entries, img / "sweep-speedup.png"):
         parts.append("\n![speedup against -ab](img/sweep-speedup.png)")
     text = "\n\n".join(parts)
     if args.check:
@@ -210,6 +230,8 @@ def main():
         return
     md = docs / "benchmarks.md"
     body = md.read_text()
+    if args.keep_others and BEGIN in body and END in body:
+        text = merge_scenes(body[body.index(BEGIN) + len(BEGIN):body.index(END)], text)
     block = f"{BEGIN}\n{text}\n{END}"
     if BEGIN in body and END in body:
         body = body[:body.index(BEGIN)] + block + body[body.index(END) + len(END):]
