@@ -159,12 +159,14 @@ def find_interval(offs: wp.array(dtype=int), n: int, k: int) -> int:
 
 
 @wp.struct
-class Sample:
-    ok: int
-    color: wp.vec3      # the ray's value times its coefficient (ambsample's v)
-    zd: float           # its distance (raydistance)
+class HemiRay:
+    """A stratum's sample ray, before it is traced (ambsample up to its rayvalue)."""
+    ok: int             # 0: rayorigin refused it (-lw, -lr)
+    org: wp.vec3
     dir: wp.vec3
-    nrays: int
+    coef: wp.vec3       # its coefficient (the hemisphere's, over n x n, times rayorigin's scale)
+    w: float            # its weight
+    lvl: int            # its reflection level
 
 
 @wp.func
@@ -209,10 +211,12 @@ def make_hemisphere_kernels(key, trace_path, module):
         return _kernels[key]
 
     @wp.func
-    def hemi_sample(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r: int, i: int, j: int,
-                    ux: wp.vec3, tid: int, slot: int, rng: wp.uint32) -> Sample:
-        """ambsample: trace stratum (i, j) of hemisphere r."""
-        s = Sample()
+    def hemi_ray(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, r: int, i: int, j: int, ux: wp.vec3,
+                 rng: wp.uint32) -> HemiRay:
+        """ambsample up to its rayvalue: the ray of stratum (i, j) of hemisphere r.  (The kernel traces it
+        itself: trace_path is out of line, and called from a function its structure arguments would be copied
+        to the thread's stack first, 8 kB of local memory.)"""
+        h = HemiRay()
         n = q.ns[r]
         onrm = q.onrm[r]
         acoef = q.ac[r] / float(n * n)
@@ -226,19 +230,14 @@ def make_hemisphere_kernels(key, trace_path, module):
         s0 = wp.randf(rng)
         s1 = wp.randf(rng)
         if o.ok == 0:
-            return s
-        d = hemi_dir(onrm, ux, i, j, n, s0, s1)
-        org = q.pos[r] + onrm * surface_offset(scene, q.pos[r], 0.0)
-        res = trace_path(scene, opts, cache, qn, org, d, 0.0, tid, acoef * o.scale, o.w, lvl, 1, q.adepth[r],
-                         q.coef[r], q.pix[r], slot, q.cext[r], q.scat[r])
-        s.ok = 1
-        s.color = res.color
-        s.zd = res.depth
-        if s.zd <= 0.0:
-            s.zd = FHUGE
-        s.dir = d
-        s.nrays = res.nrays
-        return s
+            return h
+        h.ok = 1
+        h.dir = hemi_dir(onrm, ux, i, j, n, s0, s1)
+        h.org = q.pos[r] + onrm * surface_offset(scene, q.pos[r], 0.0)
+        h.coef = acoef * o.scale
+        h.w = o.w
+        h.lvl = lvl
+        return h
 
     @wp.func
     def frame_of(q: AmbQueue, r: int, frame_seed: int) -> wp.vec3:
@@ -263,21 +262,31 @@ def make_hemisphere_kernels(key, trace_path, module):
         n = q.ns[r]
         local = k - offs[lr]
         rng = wp.rand_init(opts.seed, t)
-        s = hemi_sample(scene, opts, cache, q, qn, r, local // n, local % n, frame_of(q, r, frame_seed), t, k, rng)
+        h = hemi_ray(scene, opts, q, r, local // n, local % n, frame_of(q, r, frame_seed), rng)
+        color = wp.vec3(0.0)
+        zd = FHUGE
+        traced = 0
+        if h.ok != 0:
+            res = trace_path(scene, opts, cache, qn, h.org, h.dir, 0.0, t, h.coef, h.w, h.lvl, 1, q.adepth[r],
+                             q.coef[r], q.pix[r], k, q.cext[r], q.scat[r])
+            color = res.color
+            if res.depth > 0.0:
+                zd = res.depth
+            traced = res.nrays
         if extra != 0:
-            if s.ok != 0:
-                wp.atomic_add(xval, k, s.color)
+            if h.ok != 0:
+                wp.atomic_add(xval, k, color)
                 wp.atomic_add(xok, k, 1)
-                wp.atomic_max(dinv, k, 1.0 / s.zd)
-                wp.atomic_add(nrays, 0, wp.int64(s.nrays))
+                wp.atomic_max(dinv, k, 1.0 / zd)
+                wp.atomic_add(nrays, 0, wp.int64(traced))
             return
-        okf[k] = s.ok
-        val[k] = s.color
+        okf[k] = h.ok
+        val[k] = color
         dinv[k] = 0.0
-        if s.ok != 0:
-            dinv[k] = 1.0 / s.zd
-            hitp[k] = q.pos[r] + s.dir * wp.min(s.zd, 10.0 * opts.cusize + 1000.0)
-            wp.atomic_add(nrays, 0, wp.int64(s.nrays))
+        if h.ok != 0:
+            dinv[k] = 1.0 / zd
+            hitp[k] = q.pos[r] + h.dir * wp.min(zd, 10.0 * opts.cusize + 1000.0)
+            wp.atomic_add(nrays, 0, wp.int64(traced))
 
     @wp.kernel(enable_backward=False, module=module)
     def supersample_alloc(opts: OptsGPU, q: AmbQueue, r0: int, offs: wp.array(dtype=int),
