@@ -1,16 +1,22 @@
 """The CUDA compile of a scene's render module, measured without a GPU: NVRTC for sm_90 (the H100's), as
 Warp compiles it on the device for a cold start.
 
-    python bench/compile_nvrtc.py scene.oct [--ambient] [--arch 90] [--out DIR]
+    python bench/compile_nvrtc.py scene.oct [--ambient] [--arch 90] [--out DIR] [--ptxas PATH]
 
 Prints the feature set, the sizes of the generated CUDA source and PTX, and the compile time (one core).
-Warp needs only NVRTC for this (its wheel carries it), not a driver or a card.
+Warp needs only NVRTC for this (its wheel carries it), not a driver or a card.  --ptxas PATH (a CUDA
+toolkit's ptxas, e.g. /usr/local/bin/ptxas) also assembles the PTX with -v and prints each kernel's registers,
+stack frame (local memory per thread) and spills: what wp.get_cuda_kernel_properties reports on the card
+(the same numbers, checked on the H200 for the office).  A ptxas older than NVRTC is given the PTX with its
+.version lowered to the one it reads, which holds as long as the code uses nothing newer.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -26,6 +32,7 @@ def main():
     ap.add_argument("--ambient", action="store_true", help="with the ambient and cache kernels (-ab > 0 -aa > 0)")
     ap.add_argument("--arch", type=int, default=90)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--ptxas", help="a ptxas to assemble the PTX with -v: each kernel's registers, stack, spills")
     args = ap.parse_args()
     wp.config.quiet = True
     wp.init()
@@ -44,6 +51,31 @@ def main():
     cu = [f for f in Path(out).iterdir() if f.suffix == ".cu"]
     print(f"CUDA source {sum(os.path.getsize(f) for f in cu) / 1e3:.0f} kB, PTX "
           f"{sum(os.path.getsize(f) for f in files) / 1e3:.0f} kB, NVRTC sm_{args.arch} compile {dt:.1f} s")
+    if args.ptxas:
+        for f in files:
+            kernel_resources(args.ptxas, Path(f), args.arch)
+
+
+def kernel_resources(ptxas: str, ptx: Path, arch: int) -> None:
+    """Prints ptxas -v's registers, stack frame and spills of each kernel (entry function) in ptx."""
+    text = ptx.read_bytes().rstrip(b"\0").decode()
+    have = re.search(r"current version is '([0-9.]+)'",
+                     subprocess.run([ptxas, "-arch", f"sm_{arch}", "-o", os.devnull, "-"], input=".version 99.9\n",
+                                    capture_output=True, text=True).stderr)
+    if have:                                # an older ptxas: the version it reads
+        text = re.sub(r"(?m)^\.version [0-9.]+", f".version {have.group(1)}", text, count=1)
+    p = subprocess.run([ptxas, "-arch", f"sm_{arch}", "-v", "-o", os.devnull, "-"], input=text,
+                       capture_output=True, text=True)
+    log = p.stdout + p.stderr
+    if p.returncode != 0:
+        print("ptxas failed:", log[-500:])
+        return
+    pat = (r"Function properties for (\S+)_cuda_kernel_forward\s+(\d+) bytes stack frame, (\d+) bytes spill stores, "
+           r"(\d+) bytes spill loads\s+ptxas info\s+: Used (\d+) registers")
+    print(f"{'kernel':<48} {'registers':>9} {'stack B':>8} {'spill st':>8} {'spill ld':>8}")
+    for name, stack, st, ld, regs in re.findall(pat, log):
+        name = re.sub(r"_[0-9a-f]{8}$", "", name).split("__locals__")[-1]
+        print(f"{name:<48} {regs:>9} {stack:>8} {st:>8} {ld:>8}")
 
 
 if __name__ == "__main__":
