@@ -214,8 +214,8 @@ def make_hemisphere_kernels(key, trace_path, module):
     def hemi_ray(scene: SceneGPU, opts: OptsGPU, q: AmbQueue, r: int, i: int, j: int, ux: wp.vec3,
                  rng: wp.uint32) -> HemiRay:
         """ambsample up to its rayvalue: the ray of stratum (i, j) of hemisphere r.  (The kernel traces it
-        itself: trace_path is out of line, and called from a function its structure arguments would be copied
-        to the thread's stack first, 8 kB of local memory.)"""
+        itself: trace_path is out of line, and called from inside another function it would get copies of its
+        structure arguments on the thread's stack, 8 kB of local memory; docs/design.md.)"""
         h = HemiRay()
         n = q.ns[r]
         onrm = q.onrm[r]
