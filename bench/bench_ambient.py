@@ -12,8 +12,11 @@ One call of the device machine (10 minutes at most) runs, in this order and in p
     --rpict-timeout;
   - rpict-gpu's runs of --plan, in its order, each a command line as a user runs it, until --budget seconds have
     passed: entries AB:AC[:MODE] with MODE cold (refined, empty kernel cache), refined (the default, coverage
-    refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level) or bf (-aa 0, brute force: the
-    converged reference, whose 16 pixels per reference pixel average its noise down).
+    refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level), bf (-aa 0, brute force: the
+    converged reference, whose 16 pixels per reference pixel average its noise down) or atref (refined, at the
+    reference's own size with -pa 0: the reference's rays, one per pixel, compared ray for ray; a reference
+    traced one ray per pixel cannot be compared with a larger picture filtered down where the scene has thin
+    bright things, as the hall has: docs/benchmarks.md).
 Error of each run: mean radiance ratio and per-pixel relative RMS against the reference (rpict-gpu's picture
 filtered down to its size with pfilt -1), and against the brute-force picture where the plan has one.
 Full results: OUT/results.json (rewritten after every run), OUT/pictures/*.hdr (a folder of their own: the
@@ -149,6 +152,16 @@ def main():
     def save():
         (out / "results.json").write_text(json.dumps(results, indent=1))
 
+    def ref_dims():
+        """The reference picture's width and height: the file's, else what vwrays makes of --ref-size."""
+        if args.ref_file:
+            h, w = read_picture(Path(args.ref_file).read_bytes()).pixels.shape[:2]
+            return w, h
+        fw, fh = map(int, args.ref_size.split("x"))
+        d = subprocess.run(["vwrays", "-d", "-vf", vf, "-x", str(fw), "-y", str(fh)], cwd=work, env=env,
+                           capture_output=True, text=True, check=True).stdout.split()
+        return int(d[d.index("-x") + 1]), int(d[d.index("-y") + 1])
+
     def small(picture_path, like):
         """picture_path filtered down to the reference's size, as floats."""
         h, w = like.shape[:2]
@@ -163,9 +176,13 @@ def main():
             extra += ["-au", "1"]
         if mode == "cold":
             shutil.rmtree(cache, ignore_errors=True)
+        size = ["-x", str(W), "-y", str(H)]
+        if mode == "atref":                 # the reference's rays: its size exactly (-pa 0), as vwrays made it
+            aw, ah = ref_dims()
+            size = ["-x", str(aw), "-y", str(ah), "-pa", "0"]
         p = work / f"{label}.hdr"
         t = time.perf_counter()
-        pr = subprocess.run([sys.executable, "-m", "rpict_gpu", "-vf", vf, "-x", str(W), "-y", str(H), *paper,
+        pr = subprocess.run([sys.executable, "-m", "rpict_gpu", "-vf", vf, *size, *paper,
                              *extra, "-t", "1000", "-o", str(p), f"{scene}.oct"], cwd=work, env=genv,
                             capture_output=True, text=True)
         dt = time.perf_counter() - t
@@ -237,9 +254,10 @@ def main():
             print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
             continue
         st = r["stages_s"]
+        at = (rw_ * rh_) / (W * H) if r["mode"] == "atref" else 1.0      # (atref: the reference's pixels)
         print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
-              f"{st.get('render', float('nan')):7.2f} {rpict_scaled / r['wall_s']:8.1f} "
-              f"{ref_scaled / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
+              f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} "
+              f"{ref_scaled * at / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
               f"{r.get('mean_ratio_bf', float('nan')):7.4f} {r.get('rel_rms_bf', float('nan')):6.4f} "
               f"{r['rays_per_s'] / 1e9:7.3f}")
     print(f"(ceiling, Warp's mesh_query_ray on a 276k-triangle room, H100: {CEILING['coherent'] / 1e9:.2f} G rays/s "
