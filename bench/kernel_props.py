@@ -6,8 +6,8 @@
 On the device machine (after source .device/bin/setup.sh).  For each value of --maxreg (0: Warp's default,
 no cap) a fresh process renders the scene twice with rpict-gpu's command line, in process: the first run
 compiles the kernels (each cap is a different module, so each variant compiles cold), the second is timed warm.
-Then it lists every compiled kernel's register count and local memory per thread (local memory: spills and
-stack arrays), from wp.get_cuda_kernel_properties.  A cap N decorates the render kernel and the hemisphere
+Then it lists every compiled kernel's register count and local memory per thread (its stack frame: spills,
+stack arrays, and copies of structures passed to out-of-line functions), from wp.get_cuda_kernel_properties.  A cap N decorates the render kernel and the hemisphere
 sample kernel with cuda_max_registers=N (CUDA's __maxnreg__), by wrapping wp.kernel before rpict_gpu builds
 them: nothing in rpict_gpu changes.  Stage times come from -t.  OUT/kernel_props.json has everything; a short
 table is printed last.
@@ -20,7 +20,6 @@ import contextlib
 import io
 import json
 import os
-import re
 import subprocess
 import sys
 import tempfile
@@ -36,6 +35,7 @@ CAPPED = ("render_kernel", "sample_kernel")         # the two kernels that trace
 def one_variant(scene_dir: Path, scene: str, size: str, args: list[str], maxreg: int) -> dict:
     """In this process: cap the path kernels' registers, render twice, report kernel properties."""
     import warp as wp
+    from sweep import stages
     if maxreg > 0:
         plain = wp.kernel
 
@@ -64,10 +64,9 @@ def one_variant(scene_dir: Path, scene: str, size: str, args: list[str], maxreg:
             rc = cli.run(argv)
         wall = time.perf_counter() - t
         text = err.getvalue()
-        stages = {k: float(v) for k, v in re.findall(r"(read|scene|kernels|render|write) ([0-9.]+) s", text)}
-        m = re.search(r"; (\d+) rays in", text)
-        runs.append({"run": label, "rc": rc, "wall_s": wall, "stages_s": stages,
-                     "rays": int(m.group(1)) if m else 0, "stderr": text[-3000:]})
+        st = stages(text)
+        runs.append({"run": label, "rc": rc, "wall_s": wall, "stages_s": st["stages_s"], "rays": st["rays"],
+                     "stderr": text[-3000:]})
     props = {}
     seen = set()
     for group in (*render._kernels.values(), *hemisphere._kernels.values()):
@@ -98,13 +97,10 @@ def main():
         return
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix="kprops_"))
-    subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(work)], check=True,
-                   stdout=subprocess.DEVNULL)
     from bench_direct import radiance_env
+    from sweep import build
     env = radiance_env()
-    (work / f"{a.scene}.oct").write_bytes(subprocess.run(["oconv", f"{a.scene}.rad"], cwd=work, env=env,
-                                                         check=True, capture_output=True).stdout)
+    work = build(a.scene, Path(tempfile.mkdtemp(prefix="kprops_")), ROOT, env).parent    # (needs no shared files)
     commit = os.environ.get("BENCH_COMMIT", "")
     results = {"commit": commit, "scene": a.scene, "size": a.size, "args": a.args, "variants": []}
     for n in map(int, a.maxreg.split(",")):

@@ -72,8 +72,7 @@ class CacheStats:
         for lv in range(self.levels):
             out.append(f"  level {lv}: {self.seeds[lv]} candidates, {self.locations[lv]} locations "
                        f"({self.kmeans_iterations[lv]} k-means iterations), {self.records[lv]} records")
-        stops = self.refine_stops + [""] * (len(self.uncovered) - len(self.refine_stops))
-        for lv, fr, why in zip(range(self.levels - 1, -1, -1), self.uncovered, stops):
+        for lv, fr, why in zip(range(self.levels - 1, -1, -1), self.uncovered, self.refine_stops):
             if fr:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
                            + f" ({len(fr) - 1} refinement passes" + (f"; {why}" if why else "") + ")")
@@ -520,6 +519,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         if stats.loaded_uncovered <= float(ropts.au) or len(pts) == 0:
             stats.records, stats.seeds, stats.locations, stats.kmeans_iterations = ([0] * levels for _ in range(4))
             stats.uncovered = [[] for _ in range(levels - 1)] + [[stats.loaded_uncovered]]
+            stats.refine_stops = [""] * levels
             opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
             stats.seconds["total"] = time.perf_counter() - t0
             return store, stats
