@@ -354,6 +354,32 @@ def test_cached_instances_scene_matches_rpict(ab, tmp_path):
     _means_within(read_picture(out).pixels, theirs, 0.05)
 
 
+# four panes of glass between a floor and a ceiling: each ray that crosses them splits at every pane, so
+# the first bounce's hemisphere rays find several diffuse hits each (the seed queue must make room)
+GLASS_STACK = """
+void plastic grey 0 0 5 .5 .5 .5 0 0
+void glass pane 0 0 3 .9 .9 .9
+void light lamp 0 0 3 50 50 50
+grey polygon floor 0 0 12  -5 -5 0  5 -5 0  5 5 0  -5 5 0
+grey polygon ceiling 0 0 12  -5 -5 3  -5 5 3  5 5 3  5 -5 3
+pane polygon g1 0 0 12  -5 -5 .5  5 -5 .5  5 5 .5  -5 5 .5
+pane polygon g2 0 0 12  -5 -5 1  5 -5 1  5 5 1  -5 5 1
+pane polygon g3 0 0 12  -5 -5 1.5  5 -5 1.5  5 5 1.5  -5 5 1.5
+pane polygon g4 0 0 12  -5 -5 2  5 -5 2  5 5 2  -5 5 2
+lamp polygon panel 0 0 12  -.2 -.2 2.9  -.2 .2 2.9  .2 .2 2.9  .2 -.2 2.9
+"""
+
+
+def test_cached_stack_of_glass_panes_matches_rpict(tmp_path):
+    """-ab 2 through four panes (the level-1 seeds once overflowed their queue: a traceback)."""
+    (tmp_path / "s.rad").write_text(GLASS_STACK)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-ad", "128", "-as", "32", "-vp", "0", "0",
+            "2.4", "-vd", "0", "0", "-1", "-vu", "0", "1", "0", "-vh", "60", "-vv", "60"]
+    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "16"]), 0.05)
+
+
 def test_cache_statistics_with_t(tmp_path):
     (tmp_path / "s.rad").write_text(ROOM)
     (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))

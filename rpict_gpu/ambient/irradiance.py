@@ -172,14 +172,24 @@ def _hemisphere_seeds(compiled, opts, ropts, store, above: Points, lv, hemis, ke
     ``above``: the candidates for level lv's records (Points), and how many rays were cast."""
     div = max(int(round(math.sqrt(ropts.ad * AVGREFL ** lv))), 6)
     nrays = len(above) * div * div
-    if hemis is None or hemis.capacity < 2 * nrays + 64:
-        hemis = Hemispheres(kernels[1:], device, 2 * nrays + 64, 1 << 22)
-    _fill_queue(hemis.queues[0], above, div, 1.0, 0, device, pix=np.arange(len(above), dtype=np.int32))
+    cap = 2 * nrays + 64                # (a ray split by glass finds more than one hit: then more room)
     mode, ss = opts.ambmode, opts.ambssamp
     opts.ambmode, opts.ambssamp = AMB_SEEDS, 0
     dummy = wp.zeros(max(1, len(above)), dtype=wp.vec3, device=device)
-    hemis.run(compiled.gpu, opts, store.cache, dummy, counter, max_waves=0)
-    opts.ambmode, opts.ambssamp = mode, ss
+    rays_before = int(counter.numpy()[0])
+    try:
+        while True:
+            if hemis is None or hemis.capacity < cap:
+                hemis = Hemispheres(kernels[1:], device, cap, 1 << 22)
+            _fill_queue(hemis.queues[0], above, div, 1.0, 0, device, pix=np.arange(len(above), dtype=np.int32))
+            try:
+                hemis.run(compiled.gpu, opts, store.cache, dummy, counter, max_waves=0)
+                break
+            except Overflow:            # the hits did not fit: again, with room for all of them
+                cap = 2 * int(hemis.queues[1].count.numpy()[0]) + 64
+                counter.assign(np.array([rays_before], dtype=np.int64))
+    finally:
+        opts.ambmode, opts.ambssamp = mode, ss
     qs = hemis.queues[1]
     n = min(int(qs.count.numpy()[0]), qs.capacity)
     return hemis, Points.from_queue(qs, n), nrays
