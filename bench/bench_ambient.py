@@ -13,7 +13,8 @@ One call of the device machine (10 minutes at most) runs, in this order and in p
   - rpict-gpu's runs of --plan, in its order, each a command line as a user runs it, until --budget seconds have
     passed: entries AB:AC[:MODE] with MODE cold (refined, empty kernel cache), refined (the default, coverage
     refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level), bf (-aa 0, brute force: the
-    converged reference, whose 16 pixels per reference pixel average its noise down) or atref (refined, at the
+    converged reference, at the reference's rays as atref, with AC divisions at the first bounce, 16384 for AC 0,
+    and -lw 1e-7, so that every bounce is sampled) or atref (refined, at the
     reference's own size with -pa 0: the reference's rays, one per pixel, compared ray for ray; a reference
     traced one ray per pixel cannot be compared with a larger picture filtered down where the scene has thin
     bright things, as the hall has: docs/benchmarks.md).
@@ -45,6 +46,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 # the paper's rpict settings (Jones & Reinhart, section 4) and every pixel traced (-ps 1 -pj 0), as rtrace does
 PAPER = ["-ad", "3000", "-lw", "0.002", "-as", "128", "-ar", "64", "-dj", "0", "-ps", "1", "-pj", "0"]
 # rpict's defaults set explicitly (rtrace's differ), for the real Radiance reference and single-core rpict
+BF_AD, BF_LW = 16384, "1e-7"        # the brute-force (converged) run's first-bounce divisions and -lw
 RADOPTS = ["-dt", ".05", "-dc", ".5", "-dr", "1", "-ds", ".25", "-dj", "0", "-dp", "512", "-lr", "7", "-ss", "1",
            "-st", ".15", "-as", "128", "-ar", "64", "-av", "0", "0", "0", "-aw", "0", "-ab", "5", "-ad", "3000",
            "-aa", "0.05", "-lw", "0.002"]
@@ -162,6 +164,10 @@ def main():
                            capture_output=True, text=True, check=True).stdout.split()
         return int(d[d.index("-x") + 1]), int(d[d.index("-y") + 1])
 
+    def bf_divisions(ac):
+        """The brute-force run's -ad: the plan's AC, BF_AD where that is 0; at most 64 with --quick."""
+        return min(ac or BF_AD, 64) if args.quick else (ac or BF_AD)
+
     def small(picture_path, like):
         """picture_path filtered down to the reference's size, as floats."""
         h, w = like.shape[:2]
@@ -170,14 +176,20 @@ def main():
         return read_picture(data).pixels.astype(np.float64)
 
     def ours(ab, ac, mode):
-        label = f"ab{ab}_ac{ac}_{mode}" if mode != "bf" else f"ab{ab}_bruteforce"
-        extra = ["-ab", str(ab)] + (["-aa", "0"] if mode == "bf" else ["-aa", "0.1", "-ac", str(ac)])
+        label = f"ab{ab}_ac{ac}_{mode}" if mode != "bf" else f"ab{ab}_bruteforce_ad{bf_divisions(ac)}"
+        if mode == "bf":
+            # -aa 0 at the reference's rays, AC divisions at the first bounce (BF_AD if 0), and -lw low
+            # enough that no bounce's samples are refused: at -lw 0.002 Radiance's samp_hemi cuts the first
+            # bounce to ~200 divisions and the deeper ones to none (docs/benchmarks.md)
+            extra = ["-ab", str(ab), "-aa", "0", "-ad", str(bf_divisions(ac)), "-lw", BF_LW]
+        else:
+            extra = ["-ab", str(ab), "-aa", "0.1", "-ac", str(ac)]
         if mode == "paper":
             extra += ["-au", "1"]
         if mode == "cold":
             shutil.rmtree(cache, ignore_errors=True)
         size = ["-x", str(W), "-y", str(H)]
-        if mode == "atref":                 # the reference's rays: its size exactly (-pa 0), as vwrays made it
+        if mode in ("atref", "bf"):         # the reference's rays: its size exactly (-pa 0), as vwrays made it
             aw, ah = ref_dims()
             size = ["-x", str(aw), "-y", str(ah), "-pa", "0"]
         p = work / f"{label}.hdr"
@@ -254,7 +266,7 @@ def main():
             print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
             continue
         st = r["stages_s"]
-        at = (rw_ * rh_) / (W * H) if r["mode"] == "atref" else 1.0      # (atref: the reference's pixels)
+        at = (rw_ * rh_) / (W * H) if r["mode"] in ("atref", "bf") else 1.0   # (the reference's pixels)
         print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
               f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} "
               f"{ref_scaled * at / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
