@@ -11,7 +11,7 @@ two wrappers and nothing in rpict_gpu changed:
   with the nearest sample hit of stored and of refused hemispheres;
 - _refine: each pass's uncovered placement points and records made, and whether the records made cover
   their own placement points.
-OUT/diag_refine.json has the counts; a table is printed last.
+OUT/diag_refine.json has the counts (the picture is not kept); a table is printed last.
 """
 
 from __future__ import annotations
@@ -32,6 +32,39 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 
+MINANGLE = 10.0 * np.pi / 180.0
+
+
+def furthest_test(recs: dict, p, n, rweight: float, level: int, aa: float, minarad: float) -> str:
+    """The last of cache.sumambient's tests that some record passes at point p (normal n), in numpy."""
+    ok = (recs["lvl"] < level) | ((recs["lvl"] == level) & (recs["weight"] >= 0.9 * rweight))
+    if not ok.any():
+        return "0 no record of the level"
+    maxangle = MINANGLE + aa
+    if rweight < 0.6:
+        maxangle = (maxangle - np.pi / 2) * rweight ** 0.13 + np.pi / 2
+    w = recs["ndir"]
+    d = w @ n
+    ok &= (d > 0) & (np.maximum(2 - 2 * d, 0) < maxangle ** 2)
+    if not ok.any():
+        return "1 level, not direction"
+    ck0 = p - recs["pos"]
+    dz = np.einsum("ij,ij->i", ck0, w)
+    ok &= dz >= -minarad * aa
+    if not ok.any():
+        return "2 direction, not behind"
+    r0, r1 = recs["rad"][:, 0], recs["rad"][:, 1]
+    u = recs["udir"]
+    v = np.cross(w, u)
+    t2 = (dz / r0) ** 2 + (np.einsum("ij,ij->i", ck0, u) / r0) ** 2 + (np.einsum("ij,ij->i", ck0, v) / r1) ** 2
+    near = ok & ((dz / r0) ** 2 < aa * aa)
+    ok &= t2 < aa * aa
+    if not ok.any():
+        best = np.sqrt(t2[near].min()) / aa if near.any() else float("inf")
+        return f"3 behind, not ellipse (nearest at {min(best, 99):.0f}x reach)" if best < 10 else "3 behind, not ellipse (none within 10x reach)"
+    return "4 ellipse, not extrapolation (or all: a float32 difference)"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", type=Path)
@@ -42,9 +75,11 @@ def main() -> int:
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     import os
+    import tempfile
     from sweep import build
     from bench_ambient import PAPER
-    octree = build(a.scene, a.out / "work", a.shared, dict(os.environ))
+    work = Path(tempfile.mkdtemp(prefix="diag_refine_"))      # (not under OUT: the device brings back 8 files)
+    octree = build(a.scene, work, a.shared, dict(os.environ))
     from rpict_gpu import cli
     from rpict_gpu.ambient import irradiance as irr
     from rpict_gpu.ambient.hemisphere import MINADIV
@@ -107,16 +142,27 @@ def main() -> int:
                            "minarad": minarad, "maxarad": maxarad})
         irr._add_records = add
         try:
-            return plain_refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad,
-                                maxarad, kernels, counter, device, share)
+            out = plain_refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad,
+                               maxarad, kernels, counter, device, share)
         finally:
             irr._add_records = plain_add
+        measured = query[0]
+        rweight = 1.0 if lv == 0 else wt
+        cov = irr._covered(store, measured.pos, measured.nrm, rweight, lv, device) if len(measured) else []
+        miss = np.flatnonzero(np.asarray(cov) == 0)
+        stages = collections.Counter(furthest_test(store.numpy(), measured.pos[i], measured.nrm[i], rweight, lv,
+                                                   float(ropts.aa), store.cache.minarad) for i in miss[:500])
+        # (of 500 of them at most: the furthest of sumambient's tests that any record passed)
+        uncovered_why.append({"level": lv, "measured": len(measured), "uncovered": len(miss),
+                              "furthest_test": dict(stages)})
+        return out
 
+    uncovered_why = []                          # per level, after refinement: why measured points are uncovered
     irr.RecordMaker.launch = launch
     irr._refine = refine
     w, h = a.size.split("x")
     argv = ["-vf", str(octree.parent / f"{a.scene}.vf"), "-x", w, "-y", h, *PAPER, *a.args.split(), "-t", "1000",
-            "-o", str(a.out / "diag.hdr"), str(octree)]
+            "-o", str(work / "diag.hdr"), str(octree)]
     err = io.StringIO()
     t = time.perf_counter()
     with contextlib.redirect_stderr(err):
@@ -127,7 +173,7 @@ def main() -> int:
            "nearest_hit": {f"{lv} {'stored' if st else 'refused'}": {
                "n": len(v), "min": min(v), "p1": float(np.percentile(v, 1)), "median": float(np.median(v))}
                for (lv, st), v in sorted(nearest.items())},
-           "passes": passes}
+           "passes": passes, "uncovered_why": uncovered_why}
     (a.out / "diag_refine.json").write_text(json.dumps(res, indent=1))
     print(err.getvalue()[-3000:])
     print(f"rc {rc}, {wall:.1f} s")
@@ -137,6 +183,9 @@ def main() -> int:
     print("| level | outcome | hemispheres |\n|---|---|---|")
     for o in res["outcomes"]:
         print(f"| {o['level']} | {o['why']} | {o['hemispheres']} |")
+    for u in uncovered_why:
+        print(f"level {u['level']}: {u['uncovered']} of {u['measured']} measured points uncovered; furthest test "
+              f"passed: {u['furthest_test']}")
     for key, s in res["nearest_hit"].items():
         print(f"nearest hit, level {key}: {s}")
     return 0
