@@ -419,6 +419,30 @@ def test_az_seeds_from_a_sphere_of_directions(tmp_path):
     assert b"level 0: 2048 candidates" in p.stderr or b"level 0: 20" in p.stderr, p.stderr.decode()[-800:]
 
 
+def test_record_store_grows_and_keeps_its_records():
+    """RecordStore.reserve (refinement makes more records than the first room): the records and what they
+    cover are the same after the store grew."""
+    from rpict_gpu.ambient.irradiance import _covered
+    store = RecordStore(3, 0.1, 0.01, CPU)
+    recs = {"pos": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "ndir": [[0, 0, 1]] * 3, "udir": [[1, 0, 0]] * 3,
+            "val": [[1, 2, 3]] * 3, "lvl": [0, 0, 1], "weight": [1.0, 1.0, 0.5], "rad": [[2.0, 3.0]] * 3,
+            "gpos": [[0.0, 0.0]] * 3, "gdir": [[0.0, 0.0]] * 3}
+    for name, arr in recs.items():
+        dst = getattr(store.cache, name)
+        dst.assign(np.asarray(arr, dtype=dst.numpy().dtype))
+    store.rebuild(3)
+    pts = np.array([[0.1, 0, 0], [1.15, 0.1, 0], [0, 1.1, 0], [5, 5, 0]], np.float32)
+    nrm = np.tile(np.float32([0, 0, 1]), (4, 1))
+    before = [_covered(store, pts, nrm, wt, lv, CPU) for lv, wt in ((0, 1.0), (1, 0.5))]
+    assert before[0].tolist() == [1, 1, 0, 0] and before[1].tolist() == [1, 1, 1, 0]
+    store.reserve(10)
+    assert store.capacity >= 10 and store.count == 3
+    for name, arr in store.numpy().items():
+        np.testing.assert_array_equal(arr, np.asarray(recs[name], dtype=arr.dtype))
+    assert [_covered(store, pts, nrm, wt, lv, CPU).tolist() for lv, wt in ((0, 1.0), (1, 0.5))] == \
+        [b.tolist() for b in before]
+
+
 def test_refinement_covers_an_integrating_sphere(tmp_path):
     """Records of maximum radius inside a closed sphere: 512 per level cover about a fifth of the deeper
     bounces' lookups.  The paper's method (-au 1) left those at -av (0) and lost light; a lookup that misses
@@ -449,7 +473,7 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
     assert abs(plain - expected) <= 0.03 * expected, (plain, expected)
     assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
     assert re.search(rb"level 3 uncovered: [0-9.]+% -> .*refinement passes; (at most -au uncovered|pass budget "
-                     rb"spent|every placement point covered|no record could be made)", p.stderr), \
+                     rb"spent|every placement point covered|no record could be made|stalled)", p.stderr), \
         p.stderr.decode()[-1500:]
 
 

@@ -204,6 +204,23 @@ class RecordStore:
         self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
         self.uppers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
 
+    def reserve(self, capacity: int):
+        """Room for at least ``capacity`` records (twice the room, copied over, where there is too little); to
+        be called between record passes, when ``count`` records are in the store."""
+        if capacity <= self.capacity:
+            return
+        new = max(capacity, 2 * self.capacity)
+        c = self.cache
+        for name in ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir"):
+            old = getattr(c, name)
+            grown = wp.zeros(new, dtype=old.dtype, device=self.device)
+            wp.copy(grown, old, count=self.capacity)
+            setattr(c, name, grown)
+        self.lowers = wp.zeros(new, dtype=wp.vec3, device=self.device)
+        self.uppers = wp.zeros(new, dtype=wp.vec3, device=self.device)
+        self.capacity = new
+        self.rebuild(self.count)            # (the Bvhs over the new arrays)
+
     def rebuild(self, count: int):
         """Make records [0, count) the cache (their Bvh built)."""
         self.count = count

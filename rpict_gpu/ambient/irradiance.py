@@ -35,7 +35,8 @@ from .records import make_records
 
 MAX_CANDIDATES_PER_CLUSTER = 64
 REFINE_PASSES = 8           # -au refinement passes per level at the most
-REFINE_MIN_PASS = 4096      # records a refinement pass may add: 8 x -ac, and at least this many
+REFINE_MIN_PASS = 4096      # records a first refinement pass may add: 8 x -ac, at least this many (doubling)
+STALLED = 0.97              # a pass that leaves more than this of the uncovered points uncovered ends -au's passes
 COVERAGE_SAMPLE = 65536     # twice the most lookup points per level on which -au measures coverage
 PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records
 KMEANS_POINTS = 65536       # points a refinement pass clusters at the most (k-means is points x clusters)
@@ -369,6 +370,9 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if uncovered[-1] <= float(ropts.au):
             stop = "at most -au uncovered"
             break
+        if refine > 0 and uncovered[-1] > STALLED * uncovered[-2]:
+            stop = "stalled: the last pass's records covered few of the uncovered points"
+            break
         if refine == REFINE_PASSES:
             stop = "pass budget spent"
             break
@@ -381,9 +385,9 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             break
         # enough new records to cover the uncovered points at the last pass's rate (records made where
         # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
-        # refine_per_pass(-ac) and one per uncovered placement point
+        # refine_per_pass(-ac, pass) and one per uncovered placement point
         want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
-        kn = int(min(len(up), refine_per_pass(k), max(64, math.ceil(want))))
+        kn = int(min(len(up), refine_per_pass(k, refine), max(64, math.ceil(want))))
         if 4 * kn >= len(up):
             # nearly a record per point: a random choice of them does as well as clustering
             up = _subset(up, kn, 300 + 31 * lv + refine)
@@ -396,6 +400,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if hemis is None or hemis.capacity < len(up):
             hemis = Hemispheres(kernels[1:], device, max(len(up), 64), 1 << 22)
         n0 = store.count
+        store.reserve(n0 + len(up))
         _add_records(compiled, opts, store, hemis, up, ns, wt, lv, minarad, maxarad, counter, device, share)
         made = store.count - n0
         if made == 0:
@@ -404,10 +409,10 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     return hemis, uncovered, stop
 
 
-def refine_per_pass(k: int) -> int:
-    """The records one -au pass may add to a level: 8 x -ac, at least REFINE_MIN_PASS (a small -ac must not
-    bound the coverage: that is what -au is for)."""
-    return max(8 * k, REFINE_MIN_PASS)
+def refine_per_pass(k: int, refine: int = 0) -> int:
+    """The records -au's pass ``refine`` (from 0) may add to a level: 8 x -ac, at least REFINE_MIN_PASS, and
+    twice as many at each pass after the first (-ac must not bound the coverage: that is what -au is for)."""
+    return max(8 * k, REFINE_MIN_PASS) << refine
 
 
 def max_levels(ab: int, lr: int, lw: float) -> int:
@@ -482,7 +487,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
     levels = max_levels(int(ropts.ab), int(ropts.lr), float(ropts.lw))
     stats.levels = levels
     k = int(ropts.ac)
-    store = RecordStore(max(1, levels * (2 * k + REFINE_PASSES * refine_per_pass(k)))
+    # (room for the first passes; refinement makes more where it needs it)
+    store = RecordStore(max(1, levels * (2 * k + 4 * refine_per_pass(k)))
                         + (0 if preload is None else len(preload["val"])),
                         aa, minarad, device)
     if levels == 0:
@@ -590,6 +596,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
+        store.reserve(before + len(lpts))
         for _ in range(passes if len(lpts) else 0):     # (none where the file covers every location)
             store.rebuild(before)
             _add_records(compiled, opts, store, hemis, lpts, ns, wt, lv, minarad, maxarad, counter, device, share)
