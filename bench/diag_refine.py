@@ -150,7 +150,8 @@ def main() -> int:
         rweight = 1.0 if lv == 0 else wt
         cov = irr._covered(store, measured.pos, measured.nrm, rweight, lv, device) if len(measured) else []
         miss = np.flatnonzero(np.asarray(cov) == 0)
-        stages = collections.Counter(furthest_test(store.numpy(), measured.pos[i], measured.nrm[i], rweight, lv,
+        recs = store.numpy()
+        stages = collections.Counter(furthest_test(recs, measured.pos[i], measured.nrm[i], rweight, lv,
                                                    float(ropts.aa), store.cache.minarad) for i in miss[:500])
         # (of 500 of them at most: the furthest of sumambient's tests that any record passed)
         uncovered_why.append({"level": lv, "measured": len(measured), "uncovered": len(miss),
