@@ -77,7 +77,8 @@ def main() -> int:
     import os
     import tempfile
     from sweep import build
-    from bench_ambient import PAPER, radiance_env
+    from bench_ambient import PAPER
+    from bench_direct import radiance_env
     work = Path(tempfile.mkdtemp(prefix="diag_refine_"))      # (not under OUT: the device brings back 8 files)
     os.environ.update(radiance_env())                          # (real oconv and gensky on PATH, RAYPATH)
     octree = build(a.scene, work, a.shared, dict(os.environ))
