@@ -45,8 +45,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 # the paper's rpict settings (Jones & Reinhart, section 4) and every pixel traced (-ps 1 -pj 0), as rtrace does
 PAPER = ["-ad", "3000", "-lw", "0.002", "-as", "128", "-ar", "64", "-dj", "0", "-ps", "1", "-pj", "0"]
-# rpict's defaults set explicitly (rtrace's differ), for the real Radiance reference and single-core rpict
 BF_AD, BF_LW = 16384, "1e-7"        # the brute-force (converged) run's first-bounce divisions and -lw
+# rpict's defaults set explicitly (rtrace's differ), for the real Radiance reference and single-core rpict
 RADOPTS = ["-dt", ".05", "-dc", ".5", "-dr", "1", "-ds", ".25", "-dj", "0", "-dp", "512", "-lr", "7", "-ss", "1",
            "-st", ".15", "-as", "128", "-ar", "64", "-av", "0", "0", "0", "-aw", "0", "-ab", "5", "-ad", "3000",
            "-aa", "0.05", "-lw", "0.002"]

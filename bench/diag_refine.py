@@ -10,7 +10,9 @@ two wrappers and nothing in rpict_gpu changed:
   a non-finite position or normal, or none of these (then the gradients or radii were non-finite);
   with the nearest sample hit of stored and of refused hemispheres;
 - _refine: each pass's uncovered placement points and records made, and whether the records made cover
-  their own placement points.
+  their own placement points; after each level, for up to 500 of its uncovered measured points, the furthest
+  of sumambient's tests that any record passes (level, direction, behind, ellipse: with how many records'
+  reaches away the nearest one is).
 OUT/diag_refine.json has the counts (the picture is not kept); a table is printed last.
 """
 
@@ -60,8 +62,10 @@ def furthest_test(recs: dict, p, n, rweight: float, level: int, aa: float, minar
     near = ok & ((dz / r0) ** 2 < aa * aa)
     ok &= t2 < aa * aa
     if not ok.any():
-        best = np.sqrt(t2[near].min()) / aa if near.any() else float("inf")
-        return f"3 behind, not ellipse (nearest at {min(best, 99):.0f}x reach)" if best < 10 else "3 behind, not ellipse (none within 10x reach)"
+        best = np.sqrt(t2[near].min()) / aa if near.any() else float("inf")     # in reaches (aa x radius)
+        if best < 10:
+            return f"3 behind, not ellipse (nearest at {best:.0f}x reach)"
+        return "3 behind, not ellipse (none within 10x reach)"
     return "4 ellipse, not extrapolation (or all: a float32 difference)"
 
 
@@ -109,7 +113,8 @@ def main() -> int:
             stored = pos[i].tobytes() in made
             if stored:
                 why = "stored"
-            elif not (np.isfinite(pos[i]).all() and np.isfinite(nrm[i]).all() and abs(np.linalg.norm(nrm[i]) - 1) < 1e-3):
+            elif not (np.isfinite(pos[i]).all() and np.isfinite(nrm[i]).all()
+                      and abs(np.linalg.norm(nrm[i]) - 1) < 1e-3):
                 why = "position or normal not finite or not unit"
             elif ns[i] < MINADIV:
                 why = "n < MINADIV"
