@@ -203,14 +203,14 @@ def test_lookup_follows_sumambient():
 
 @wp.kernel
 def _dirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
-             hitp: wp.array(dtype=wp.vec3), nn: int, pos: wp.vec3, onrm: wp.vec3, ux: wp.vec3, uy: wp.vec3,
+             hitv: wp.array(dtype=wp.vec3), nn: int, onrm: wp.vec3, ux: wp.vec3, uy: wp.vec3,
              out: wp.array(dtype=wp.vec2)):
-    out[0] = ambdirgrad(val, xval, xok, hitp, 0, nn, pos, onrm, ux, uy, 1.0, 0.0)
+    out[0] = ambdirgrad(val, xval, xok, hitv, 0, nn, onrm, ux, uy, 1.0, 0.0)
 
 
 def test_rotation_gradient_is_finite_at_the_horizon():
     """ambcomp.c ambdirgrad sums each stratum's value times tan(theta): in doubles no sample reaches the
-    horizon, but in float32 a last-row direction (or hitp - pos) can lie in the tangent plane.  With such a
+    horizon, but in float32 a last-row direction can lie in the tangent plane.  With such a
     sample among ordinary ones the gradient stays finite (before, it was infinite, and -af failed to write
     the record), and with none it is Radiance's sum."""
     rng = np.random.default_rng(3)
@@ -229,12 +229,55 @@ def test_rotation_gradient_is_finite_at_the_horizon():
             h[5] = pos + 2.0 * np.array([0.6, 0.8, 0.0])            # in the tangent plane
         out = wp.zeros(1, dtype=wp.vec2, device=CPU)
         wp.launch(_dirgrad, 1, inputs=[wp.array(val, dtype=wp.vec3, device=CPU), wp.zeros(nn, dtype=wp.vec3, device=CPU),
-                                       wp.zeros(nn, dtype=int, device=CPU), wp.array(h, dtype=wp.vec3, device=CPU),
-                                       nn, wp.vec3(*pos), wp.vec3(*onrm), wp.vec3(*ux), wp.vec3(*uy), out], device=CPU)
+                                       wp.zeros(nn, dtype=int, device=CPU), wp.array(h - pos, dtype=wp.vec3, device=CPU),
+                                       nn, wp.vec3(*onrm), wp.vec3(*ux), wp.vec3(*uy), out], device=CPU)
         got = out.numpy()[0]
         assert np.isfinite(got).all()
         if not horizon:
             np.testing.assert_allclose(got, want, rtol=2e-4)
+
+
+def _record_from_hits(centre, hitv, val, dinv, n):
+    """make_records on one hand-built hemisphere of n x n strata at ``centre`` (normal +z): how many records
+    it stored (0 or 1), and their radii and position gradients."""
+    from rpict_gpu.ambient.hemisphere import new_queue
+    from rpict_gpu.ambient.irradiance import Points, RecordMaker, _fill_queue
+    q = new_queue(1, CPU)
+    _fill_queue(q, Points(np.float32([centre]), np.float32([[0, 0, 1]]), np.zeros((1, 3), np.float32),
+                          np.ones(1, np.int32)), n, 1.0, 0, CPU)
+    h = SimpleNamespace(val=wp.array(val, dtype=wp.vec3, device=CPU),
+                        okf=wp.array(np.ones(n * n, np.int32), dtype=int, device=CPU),
+                        xval=wp.zeros(n * n, dtype=wp.vec3, device=CPU), xok=wp.zeros(n * n, dtype=int, device=CPU),
+                        hitv=wp.array(hitv, dtype=wp.vec3, device=CPU),
+                        dinv=wp.array(dinv.astype(np.float32), dtype=float, device=CPU))
+    store = RecordStore(4, 0.1, 1e-3, CPU)
+    maker = RecordMaker(store, 0, 1e-3, 10.0, CPU)
+    maker.launch(q, 0, 1, wp.array(np.int32([0, n * n]), dtype=int, device=CPU), 1, h)
+    k = maker.stored()
+    return k, store.numpy(k)
+
+
+def test_record_beside_a_near_wall_far_from_the_origin_is_made():
+    """A record 300 m from the origin whose samples toward a wall 1e-5 m away hit it (the rest 1 m away):
+    the hits are kept relative to the record's position (ambcomp.c's AMBSAMP.p - rop, in doubles there), so
+    the Hessian's triangles keep their shape and the record is made, finite.  As float32 points the same hits
+    round onto a few (the wall's neighbourhood is a few ulps across at 300 m) and the record was refused: a
+    likely cause of the 37 records the hall's creases lost on the card (docs/benchmarks.md)."""
+    n = 7
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    r = np.sqrt((i.ravel() + 0.5) / n)
+    phi = 2 * np.pi * (j.ravel() + 0.5) / n
+    dirs = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(1 - r * r)], 1)
+    toward = dirs[:, 0] > 0.05
+    t = np.where(toward, 1e-5 / np.maximum(dirs[:, 0], 1e-9), 1.0)
+    hitv = (dirs * t[:, None]).astype(np.float32)
+    val = np.where(toward[:, None], 0.2, 1.0) * np.ones((1, 3))
+    centre = np.float32([300, 300, 0])
+    made, rec = _record_from_hits(centre, hitv, val, 1 / t, n)
+    assert made == 1
+    assert all(np.isfinite(rec[k]).all() for k in ("val", "rad", "gpos", "gdir"))
+    rounded = (centre + hitv).astype(np.float32) - centre           # what float32 hit points would leave
+    assert _record_from_hits(centre, rounded, val, 1 / t, n)[0] == 0  # (so the case is a real one)
 
 
 def test_kmeans_clusters_by_position_and_normal():

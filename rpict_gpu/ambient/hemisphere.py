@@ -178,18 +178,18 @@ def stratum_value(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), x
 
 @wp.func
 def ambdirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
-               hitp: wp.array(dtype=wp.vec3), b: int, nn: int, pos: wp.vec3, onrm: wp.vec3, ux: wp.vec3,
+               hitv: wp.array(dtype=wp.vec3), b: int, nn: int, onrm: wp.vec3, ux: wp.vec3,
                uy: wp.vec3, dn: float, kk: float) -> wp.vec2:
     """ambcomp.c ambdirgrad: the rotation gradient along (ux, uy) from the
-    strata's values normalised as v' = mean(v) dn + kk."""
+    strata's values normalised as v' = mean(v) dn + kk (hitv: each stratum's hit relative to the centre)."""
     dg0 = float(0.0)
     dg1 = float(0.0)
     for k in range(nn):
         v = stratum_value(val, xval, xok, b + k)
         vn = (v[0] + v[1] + v[2]) / 3.0 * dn + kk
-        vd = hitp[b + k] - pos
+        vd = hitv[b + k]
         # brightness over cosine, the cosine kept above 1e-4: Radiance's doubles never reach the horizon, but
-        # in float32 a last-row stratum's direction (square2disk radius rounding to 1) or hitp - pos can lie
+        # in float32 a last-row stratum's direction (square2disk radius rounding to 1) can lie
         # in the tangent plane, and the gradient (and the -af record) would be infinite
         g = vn / wp.max(wp.dot(onrm, vd), 1.0e-4 * wp.length(vd))
         dg0 = dg0 - wp.dot(uy, vd) * g
@@ -247,7 +247,7 @@ def make_hemisphere_kernels(key, trace_path, module):
     @wp.kernel(enable_backward=False, module=module)
     def sample_kernel(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, qn: AmbQueue, r0: int, nreq: int,
                       offs: wp.array(dtype=int), nslots: int, xoffs: wp.array(dtype=int), frame_seed: int,
-                      val: wp.array(dtype=wp.vec3), dinv: wp.array(dtype=float), hitp: wp.array(dtype=wp.vec3),
+                      val: wp.array(dtype=wp.vec3), dinv: wp.array(dtype=float), hitv: wp.array(dtype=wp.vec3),
                       okf: wp.array(dtype=int), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
                       nrays: wp.array(dtype=wp.int64), extra: int):
         """One stratum sample per thread: the strata themselves (extra 0), or ambsupersamp's super-samples
@@ -285,7 +285,9 @@ def make_hemisphere_kernels(key, trace_path, module):
         dinv[k] = 0.0
         if h.ok != 0:
             dinv[k] = 1.0 / zd
-            hitp[k] = q.pos[r] + h.dir * wp.min(zd, 10.0 * opts.cusize + 1000.0)
+            # the hit relative to the hemisphere's centre (AMBSAMP.p - rop): a near hit keeps float32's digits,
+            # which the absolute point loses (two strata's hits 6e-5 m away could round to one point)
+            hitv[k] = h.dir * wp.min(zd, 10.0 * opts.cusize + 1000.0)
             wp.atomic_add(nrays, 0, wp.int64(traced))
 
     @wp.kernel(enable_backward=False, module=module)
@@ -369,7 +371,7 @@ def make_hemisphere_kernels(key, trace_path, module):
     @wp.kernel(enable_backward=False, module=module)
     def finish_kernel(opts: OptsGPU, q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: int,
                       val: wp.array(dtype=wp.vec3), okf: wp.array(dtype=int), xval: wp.array(dtype=wp.vec3),
-                      xok: wp.array(dtype=int), hitp: wp.array(dtype=wp.vec3), accum: wp.array(dtype=wp.vec3)):
+                      xok: wp.array(dtype=int), hitv: wp.array(dtype=wp.vec3), accum: wp.array(dtype=wp.vec3)):
         """doambient's sum of the strata and multambient's result, times the
         path's coefficient, added to the pixel."""
         lr = wp.tid()
@@ -393,7 +395,7 @@ def make_hemisphere_kernels(key, trace_path, module):
             # a perturbed normal: the rotation gradient (ambdirgrad) extrapolates to it
             ux = frame_of(q, r, frame_seed)
             uy = wp.cross(onrm, ux)
-            dg = ambdirgrad(val, xval, xok, hitp, b, nn, q.pos[r], onrm, ux, uy, 0.99 * float(nn) / mean, 0.01)
+            dg = ambdirgrad(val, xval, xok, hitv, b, nn, onrm, ux, uy, 0.99 * float(nn) / mean, 0.01)
             f = 1.0 + wp.dot(wp.cross(onrm, nrm), ux * dg[0] + uy * dg[1])
             if f >= 0.05:
                 acol = acol * f
@@ -433,7 +435,7 @@ class Hemispheres:
             s = self._slots
             self.val = wp.empty(s, dtype=wp.vec3, device=dev)
             self.dinv = wp.empty(s, dtype=float, device=dev)
-            self.hitp = wp.empty(s, dtype=wp.vec3, device=dev)
+            self.hitv = wp.empty(s, dtype=wp.vec3, device=dev)
             self.okf = wp.empty(s, dtype=int, device=dev)
             self.xval = wp.empty(s, dtype=wp.vec3, device=dev)
             self.xok = wp.empty(s, dtype=int, device=dev)
@@ -481,7 +483,7 @@ class Hemispheres:
         frame_seed = base_seed * 7919 + 17 * self.launches + 3
         opts.seed = base_seed + 1000003 * self.launches
         wp.launch(self.sample, dim=total, inputs=[scene, opts, cache, q, qn, a, nreq, offs, 0, offs, frame_seed,
-                                                  self.val, self.dinv, self.hitp, self.okf, self.xval, self.xok,
+                                                  self.val, self.dinv, self.hitv, self.okf, self.xval, self.xok,
                                                   nrays, 0], device=dev)
         self.xval.zero_()
         self.xok.zero_()
@@ -496,7 +498,7 @@ class Hemispheres:
             self.launches += 1
             opts.seed = base_seed + 1000003 * self.launches
             wp.launch(self.super, dim=nextra, inputs=[scene, opts, cache, q, qn, a, nreq, offs, total, xoffs,
-                                                      frame_seed, self.val, self.dinv, self.hitp, self.okf, self.xval,
+                                                      frame_seed, self.val, self.dinv, self.hitv, self.okf, self.xval,
                                                       self.xok, nrays, 1], device=dev)
         nested1 = min(int(qn.count.numpy()[0]), qn.capacity)
         if nextra and nested1 > nested0:
@@ -505,4 +507,4 @@ class Hemispheres:
             records.launch(q, a, nreq, offs, frame_seed, self)
         else:
             wp.launch(self.finish, dim=nreq, inputs=[opts, q, a, offs, frame_seed, self.val, self.okf, self.xval,
-                                                     self.xok, self.hitp, accum], device=dev)
+                                                     self.xok, self.hitv, accum], device=dev)

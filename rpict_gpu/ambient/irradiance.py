@@ -97,7 +97,7 @@ class RecordMaker:
         self.device = device
 
     def launch(self, q, a, nreq, offs, frame_seed, h):
-        wp.launch(make_records, dim=nreq, inputs=[q, a, offs, frame_seed, h.val, h.okf, h.xval, h.xok, h.hitp, h.dinv,
+        wp.launch(make_records, dim=nreq, inputs=[q, a, offs, frame_seed, h.val, h.okf, h.xval, h.xok, h.hitv, h.dinv,
                                                   self.minarad, self.maxarad, self.level, self.store.cache,
                                                   self.count, self.store.capacity], device=self.device)
 

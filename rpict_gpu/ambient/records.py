@@ -111,7 +111,7 @@ def v3f(v: wp.vec3d) -> wp.vec3:
 @wp.kernel(enable_backward=False)
 def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: int, val: wp.array(dtype=wp.vec3),
                  okf: wp.array(dtype=int), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
-                 hitp: wp.array(dtype=wp.vec3), dinv: wp.array(dtype=float), minarad: float, maxarad: float,
+                 hitv: wp.array(dtype=wp.vec3), dinv: wp.array(dtype=float), minarad: float, maxarad: float,
                  level: int, store: AmbCache, count: wp.array(dtype=int), capacity: int):
     """doambient's Hessian, radii and gradients for hemisphere r0 + tid, and
     makeambient's record, appended to ``store`` (none where a sample failed
@@ -141,7 +141,7 @@ def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: in
     onrm = q.onrm[r]
     ux = hemi_ux(onrm, wp.randf(wp.rand_init(frame_seed, r)))     # the frame the samples used
     uy = wp.cross(onrm, ux)
-    x = v3d(q.pos[r])
+    x = wp.vec3d(0.0)                                   # (hitv is relative to the record's position)
     nd = v3d(onrm)
     hess = wp.mat33d()
     grad = wp.vec3d()
@@ -155,10 +155,10 @@ def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: in
             vb = wp.dot(stratum_value(val, xval, xok, kb), wp.vec3(1.0 / 3.0)) * dn + kk
             vc = wp.dot(stratum_value(val, xval, xok, kc), wp.vec3(1.0 / 3.0)) * dn + kk
             vd = wp.dot(stratum_value(val, xval, xok, kd), wp.vec3(1.0 / 3.0)) * dn + kk
-            pa = v3d(hitp[ka])
-            pb = v3d(hitp[kb])
-            pc = v3d(hitp[kc])
-            pd = v3d(hitp[kd])
+            pa = v3d(hitv[ka])
+            pb = v3d(hitv[kb])
+            pc = v3d(hitv[kc])
+            pd = v3d(hitv[kd])
             t = tri_terms(pa, pb, pc, x, nd)            # (A, B, C)
             g = wp.float64(farthest(va, dinv[ka], vb, dinv[kb], vc, dinv[kc]))
             hess = hess + t.hess * g
@@ -208,7 +208,7 @@ def make_records(q: AmbQueue, r0: int, offs: wp.array(dtype=int), frame_seed: in
     if use_grad != 0:
         pg0 = float(wp.dot(grad, v3d(uvx)))             # tangential position gradient
         pg1 = float(wp.dot(grad, v3d(uvy)))
-        dg = ambdirgrad(val, xval, xok, hitp, b, nn, q.pos[r], onrm, uvx, uvy, dn, kk)
+        dg = ambdirgrad(val, xval, xok, hitv, b, nn, onrm, uvx, uvy, dn, kk)
         dg0 = dg[0]
         dg1 = dg[1]
         # scale and clamp the radii
