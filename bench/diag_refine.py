@@ -34,11 +34,10 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 
-MINANGLE = 10.0 * np.pi / 180.0
-
 
 def furthest_test(recs: dict, p, n, rweight: float, level: int, aa: float, minarad: float) -> str:
     """The last of cache.sumambient's tests that some record passes at point p (normal n), in numpy."""
+    from rpict_gpu.ambient.cache import MINANGLE
     ok = (recs["lvl"] < level) | ((recs["lvl"] == level) & (recs["weight"] >= 0.9 * rweight))
     if not ok.any():
         return "0 no record of the level"

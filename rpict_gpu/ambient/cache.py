@@ -180,6 +180,11 @@ def nearest_record(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight
     return wp.vec4(v[0], v[1], v[2], 1.0)
 
 
+# a record's fields in AmbCache, with their types
+RECORD_FIELDS = (("pos", wp.vec3), ("ndir", wp.vec3), ("udir", wp.vec3), ("val", wp.vec3), ("lvl", int),
+                 ("weight", float), ("rad", wp.vec2), ("gpos", wp.vec2), ("gdir", wp.vec2))
+
+
 class RecordStore:
     """The records of every level built so far, on the device, with the
     Bvhs of their disc boxes (sumambient) and of their centres
@@ -190,8 +195,7 @@ class RecordStore:
         self.capacity = max(capacity, 1)
         self.count = 0
         c = AmbCache()
-        for name, dt in (("pos", wp.vec3), ("ndir", wp.vec3), ("udir", wp.vec3), ("val", wp.vec3),
-                         ("lvl", int), ("weight", float), ("rad", wp.vec2), ("gpos", wp.vec2), ("gdir", wp.vec2)):
+        for name, dt in RECORD_FIELDS:
             setattr(c, name, wp.zeros(self.capacity, dtype=dt, device=device))
         c.ambacc = float(ambacc)
         c.minarad = float(minarad)
@@ -206,20 +210,19 @@ class RecordStore:
 
     def reserve(self, capacity: int):
         """Room for at least ``capacity`` records (twice the room, copied over, where there is too little); to
-        be called between record passes, when ``count`` records are in the store."""
+        be called between record passes, when ``count`` records are in the store.  The Bvhs are not rebuilt:
+        they hold their own bounds, and the records keep their indices."""
         if capacity <= self.capacity:
             return
         new = max(capacity, 2 * self.capacity)
         c = self.cache
-        for name in ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir"):
-            old = getattr(c, name)
-            grown = wp.zeros(new, dtype=old.dtype, device=self.device)
-            wp.copy(grown, old, count=self.capacity)
+        for name, dt in RECORD_FIELDS:
+            grown = wp.zeros(new, dtype=dt, device=self.device)
+            wp.copy(grown, getattr(c, name), count=self.capacity)
             setattr(c, name, grown)
         self.lowers = wp.zeros(new, dtype=wp.vec3, device=self.device)
         self.uppers = wp.zeros(new, dtype=wp.vec3, device=self.device)
         self.capacity = new
-        self.rebuild(self.count)            # (the Bvhs over the new arrays)
 
     def rebuild(self, count: int):
         """Make records [0, count) the cache (their Bvh built)."""
@@ -240,8 +243,7 @@ class RecordStore:
         """Records [0, count) (the cache's, by default) as host arrays."""
         c = self.cache
         n = self.count if count is None else count
-        return {name: getattr(c, name).numpy()[:n] for name in
-                ("pos", "ndir", "udir", "val", "lvl", "weight", "rad", "gpos", "gdir")}
+        return {name: getattr(c, name).numpy()[:n] for name, _ in RECORD_FIELDS}
 
 
 def copy_store(store: RecordStore, device, capacity: int = 0) -> RecordStore:

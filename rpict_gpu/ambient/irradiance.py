@@ -291,7 +291,8 @@ def _make_into(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, m
 def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad, maxarad, counter, device,
                  share=None):
     """makeambient's records of level lv at points ``pts``, appended to ``store``, whose Bvh is rebuilt;
-    split among ``share``'s devices or processes as well where there is one."""
+    split among ``share``'s devices or processes as well where there is one (the store grows to hold them)."""
+    store.reserve(store.count + len(pts))
     nparts = 1 if share is None else share.parts()
     if nparts == 1 or len(pts) < 2 * nparts:
         made = _make_into(compiled, opts, store, hemis, pts, ns, wt, lv, minarad, maxarad, counter, device)
@@ -400,7 +401,6 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if hemis is None or hemis.capacity < len(up):
             hemis = Hemispheres(kernels[1:], device, max(len(up), 64), 1 << 22)
         n0 = store.count
-        store.reserve(n0 + len(up))
         _add_records(compiled, opts, store, hemis, up, ns, wt, lv, minarad, maxarad, counter, device, share)
         made = store.count - n0
         if made == 0:
@@ -596,7 +596,6 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
         passes = 2 if (int(ropts.aw) > 0 and lv == levels - 1) else 1
-        store.reserve(before + len(lpts))
         for _ in range(passes if len(lpts) else 0):     # (none where the file covers every location)
             store.rebuild(before)
             _add_records(compiled, opts, store, hemis, lpts, ns, wt, lv, minarad, maxarad, counter, device, share)
