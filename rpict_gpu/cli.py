@@ -596,10 +596,24 @@ def _memory_peaks(device) -> str:
 
 
 def main() -> None:
+    """The command: run(), with what escapes it reported in one line as Radiance's error() does (rterror.h's
+    ERRACT_INIT: "system - " exits 2, "internal - " 3), no traceback (RPICT_GPU_TRACEBACK=1 shows it). The
+    picture is written only once it is whole, so nothing half-written is left on stdout or in the -o file."""
     try:
         code = run(sys.argv[1:])
     except KeyboardInterrupt:
         code = _fatal("interrupted")
     except BrokenPipeError:
         code = 1
+    except Exception as e:                      # a bug of ours, or the machine's: one line, not a traceback
+        if os.environ.get("RPICT_GPU_TRACEBACK", "").strip() not in ("", "0"):
+            raise
+        if isinstance(e, MemoryError):
+            sys.stderr.write(f"{PROGNAME}: system - out of memory\n")
+            code = 2
+        else:
+            text = " ".join(str(e).split()) or "no message"
+            sys.stderr.write(f"{PROGNAME}: internal - {type(e).__name__}: {text} "
+                             f"(RPICT_GPU_TRACEBACK=1 shows where)\n")
+            code = 3
     sys.exit(code)

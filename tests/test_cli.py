@@ -124,6 +124,32 @@ def test_never_clobbers(tmp_path):
         assert p.stderr.decode().count("\n") == 1 and "fatal" in p.stderr.decode()
 
 
+def test_internal_error_is_one_line(tmp_path, monkeypatch, capsys):
+    """A failure inside the renderer (here render() raising, as the Overflow of a glass-split queue once did)
+    is reported as Radiance's error(INTERNAL) is: one line, exit 3, no traceback, no output file."""
+    import rpict_gpu.cli as cli
+    import rpict_gpu.render as render
+
+    def broken(*args, **kwargs):
+        raise RuntimeError("queue of 12 entries\noverflowed")
+
+    monkeypatch.setattr(render, "render", broken)
+    monkeypatch.chdir(EXAMPLES)
+    monkeypatch.delenv("RPICT_GPU_TRACEBACK", raising=False)
+    out = tmp_path / "out.hdr"
+    monkeypatch.setattr(sys, "argv", ["rpict-gpu", "-x", "8", "-y", "8", "-vf", "room.vf", "-o", str(out), "room.oct"])
+    with pytest.raises(SystemExit) as stop:
+        cli.main()
+    err = capsys.readouterr()
+    assert stop.value.code == 3 and not out.exists() and err.out == ""
+    assert err.err.endswith("rpict-gpu: internal - RuntimeError: queue of 12 entries overflowed "
+                            "(RPICT_GPU_TRACEBACK=1 shows where)\n")
+    assert "Traceback" not in err.err and err.err.count("\n") == 1
+    monkeypatch.setenv("RPICT_GPU_TRACEBACK", "1")       # for whoever debugs it: the exception itself
+    with pytest.raises(RuntimeError):
+        cli.main()
+
+
 BAD = [
     (["nosuch.oct"], "nosuch.oct"),
     (["-vf", "nosuch.vf", "room.oct"], 'cannot open view file "nosuch.vf"'),
