@@ -525,6 +525,31 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
         p.stderr.decode()[-1500:]
 
 
+def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
+    """Where every point of a placement pool is covered, gaps narrower than its spacing stay uncovered:
+    refinement then places records among the next pool's points (the hall's deeper levels have millions of
+    candidates, a pool a million).  Pools of 300 points here, one against three: the level-1 lookups
+    measured (the same held-out points both times) end less uncovered with three."""
+    import rpict_gpu.ambient.irradiance as irr
+    from rpict_gpu import cli
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    monkeypatch.setattr(irr, "PLACEMENT_POOL", 300)
+    last = {}
+    for pools in (1, 3):
+        monkeypatch.setattr(irr, "PLACEMENT_POOLS", pools)
+        assert cli.run(["-t", "100", "-x", "32", "-y", "32", "-ab", "2", "-ad", "256", "-ac", "64", *VIEW,
+                        "-o", str(tmp_path / f"p{pools}.hdr"), str(oct_path)]) == 0
+        err = capsys.readouterr().err
+        line = re.search(r"level 1 uncovered: (.*)", err)
+        assert line, err[-1500:]
+        last[pools] = float(re.findall(r"([0-9.]+)%", line.group(1))[-1])
+        if pools == 3:
+            assert "placement pools)" in line.group(1), line.group(0)
+    assert last[3] < 0.8 * last[1], last
+
+
 def test_ambient_file_round_trips_with_radiance(tmp_path):
     """-af: the records rpict-gpu makes are appended to a Radiance ambient file that real lookamb lists
     with the same values; a file real rpict wrote is read (our reader equals lookamb) and used, and the

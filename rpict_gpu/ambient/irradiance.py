@@ -38,7 +38,8 @@ REFINE_PASSES = 8           # -au refinement passes per level at the most
 REFINE_MIN_PASS = 4096      # records a first refinement pass may add: 8 x -ac, at least this many (doubling)
 STALLED = 0.97              # a pass that leaves more than this of the uncovered points uncovered ends -au's passes
 COVERAGE_SAMPLE = 65536     # twice the most lookup points per level on which -au measures coverage
-PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records
+PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places records, a pool at a time
+PLACEMENT_POOLS = 3         # pools per level at the most: the next is drawn where one is used up
 KMEANS_POINTS = 65536       # points a refinement pass clusters at the most (k-means is points x clusters)
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
 
@@ -346,14 +347,17 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
 
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
             counter, device, share=None):
-    """-au: test the level's lookup points ``query`` (measured, placement: _lookup_points) against the
-    records, cluster the uncovered placement points into new locations and make records there, until at
-    most -au of the measured points is uncovered (or REFINE_PASSES).
+    """-au: test the level's lookup points ``query`` (measured, placement pools: _lookup_points) against the
+    records, cluster the uncovered points of the placement pool into new locations and make records there,
+    until at most -au of the measured points is uncovered (or REFINE_PASSES); where a pool is used up (all
+    covered, or its records no longer cover measured points) the next pool takes its place.
     Returns the hemisphere sampler, the uncovered fraction before each pass and why refinement stopped
     (the measured points are other lookups than the placement points: where a record covers little more than
     its own placement point, at low resolution, measured points can stay uncovered when no placement point is)."""
-    measured, placing = query
+    measured, pools = query
     qpos, qnrm = measured.pos, measured.nrm
+    pool = 0
+    placing = pools[0] if pools else measured.take(np.zeros(0, np.int64))
     rweight = 1.0 if lv == 0 else wt
     uncovered = []
     per_record = None                   # measured points each new record covered in the last pass
@@ -372,15 +376,21 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
             stop = "at most -au uncovered"
             break
         if refine > 0 and uncovered[-1] > STALLED * uncovered[-2]:
-            stop = "stalled: the last pass's records covered few of the uncovered points"
-            break
+            if pool + 1 == len(pools):
+                stop = "stalled: the last pass's records covered few of the uncovered points"
+                break
+            pool += 1                   # the gaps are narrower than this pool's spacing: a pool of other points
+            placing = pools[pool]
         if refine == REFINE_PASSES:
             stop = "pass budget spent"
             break
         if per_record is None:          # the first pass: as many as the level's records cover each
             per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
-        pcov = _covered(store, placing.pos, placing.nrm, rweight, lv, device)
-        up = placing.take(pcov == 0)
+        up = placing.take(_covered(store, placing.pos, placing.nrm, rweight, lv, device) == 0)
+        while len(up) == 0 and pool + 1 < len(pools):   # this pool covered: the next
+            pool += 1
+            placing = pools[pool]
+            up = placing.take(_covered(store, placing.pos, placing.nrm, rweight, lv, device) == 0)
         if len(up) == 0:
             stop = "every placement point covered"
             break
@@ -406,6 +416,8 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if made == 0:
             stop = "no record could be made where points are uncovered"
             break
+    if pool > 0:
+        stop += f" ({pool + 1} placement pools)"
     return hemis, uncovered, stop
 
 
@@ -428,9 +440,11 @@ def max_levels(ab: int, lr: int, lw: float) -> int:
 
 
 def _lookup_points(pts: Points, seed: int):
-    """A level's lookup points for -au, split in two disjoint random sets: up to COVERAGE_SAMPLE / 2 on
-    which coverage is measured (half of a few thousand points, a quarter of more), and up to PLACEMENT_POOL
-    of the rest among which new records are placed.
+    """A level's lookup points for -au, split into disjoint random sets: up to COVERAGE_SAMPLE / 2 on
+    which coverage is measured (half of a few thousand points, a quarter of more), and of the rest up to
+    PLACEMENT_POOLS pools of PLACEMENT_POOL among which new records are placed, a pool at a time.  (Where
+    every point of a pool is covered, the gaps left are narrower than its points' spacing, and the next
+    pool's points lie in some of them: the deeper levels have millions of candidates.)
     Measured where they were placed, records would cover the sample and little else (a small -aa, or
     records of minarad at edges and small objects), and the measured coverage would say nothing of the
     pixels'; placed among a small half, the refinement would run out of places while the sample stays
@@ -440,8 +454,9 @@ def _lookup_points(pts: Points, seed: int):
     # half of a few points, a quarter of more (at least 4096: an estimate of 0.5% within 0.1%), 32768 at most
     nm = min(COVERAGE_SAMPLE // 2, max((n + 3) // 4, min((n + 1) // 2, 4096)))
     meas = np.sort(order[:nm])
-    place = np.sort(order[nm:nm + PLACEMENT_POOL])
-    return pts.take(meas), pts.take(place)
+    pools = [pts.take(np.sort(order[a:a + PLACEMENT_POOL]))
+             for a in range(nm, min(n, nm + PLACEMENT_POOLS * PLACEMENT_POOL), PLACEMENT_POOL)]
+    return pts.take(meas), pools
 
 
 def _subset(pts: Points, n: int, seed: int) -> Points:
