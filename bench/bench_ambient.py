@@ -12,9 +12,9 @@ One call of the device machine (10 minutes at most) runs, in this order and in p
     --rpict-timeout;
   - rpict-gpu's runs of --plan, in its order, each a command line as a user runs it, until --budget seconds have
     passed: entries AB:AC[:MODE] with MODE cold (refined, empty kernel cache), refined (the default, coverage
-    refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level), bf (-aa 0, brute force: the
-    converged reference, at the reference's rays as atref, with AC divisions at the first bounce, 16384 for AC 0,
-    and -lw 1e-7, so that every bounce is sampled) or atref (refined, at the
+    refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level; paper+atref at the reference's rays),
+    bf (-aa 0, brute force: the converged reference, at the reference's rays as atref, with AC divisions at the
+    first bounce, 16384 for AC 0, and -lw 1e-7, so that every bounce is sampled) or atref (refined, at the
     reference's own size with -pa 0: the reference's rays, one per pixel, compared ray for ray; a reference
     traced one ray per pixel cannot be compared with a larger picture filtered down where the scene has thin
     bright things, as the hall has: docs/benchmarks.md).
@@ -176,7 +176,9 @@ def main():
         return read_picture(data).pixels.astype(np.float64)
 
     def ours(ab, ac, mode):
-        label = f"ab{ab}_ac{ac}_{mode}" if mode != "bf" else f"ab{ab}_bruteforce_ad{bf_divisions(ac)}"
+        label = (f"ab{ab}_ac{ac}_{mode.replace('+', '_')}" if mode != "bf"
+                 else f"ab{ab}_bruteforce_ad{bf_divisions(ac)}")
+        modes = set(mode.split("+"))
         if mode == "bf":
             # -aa 0 at the reference's rays, AC divisions at the first bounce (BF_AD if 0), and -lw low
             # enough that no bounce's samples are refused: at -lw 0.002 Radiance's samp_hemi cuts the first
@@ -184,12 +186,12 @@ def main():
             extra = ["-ab", str(ab), "-aa", "0", "-ad", str(bf_divisions(ac)), "-lw", BF_LW]
         else:
             extra = ["-ab", str(ab), "-aa", "0.1", "-ac", str(ac)]
-        if mode == "paper":
+        if "paper" in modes:
             extra += ["-au", "1"]
         if mode == "cold":
             shutil.rmtree(cache, ignore_errors=True)
         size = ["-x", str(W), "-y", str(H)]
-        if mode in ("atref", "bf"):         # the reference's rays: its size exactly (-pa 0), as vwrays made it
+        if modes & {"atref", "bf"}:         # the reference's rays: its size exactly (-pa 0), as vwrays made it
             aw, ah = ref_dims()
             size = ["-x", str(aw), "-y", str(ah), "-pa", "0"]
         p = work / f"{label}.hdr"
@@ -266,7 +268,7 @@ def main():
             print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
             continue
         st = r["stages_s"]
-        at = (rw_ * rh_) / (W * H) if r["mode"] in ("atref", "bf") else 1.0   # (the reference's pixels)
+        at = (rw_ * rh_) / (W * H) if set(r["mode"].split("+")) & {"atref", "bf"} else 1.0   # (the reference's pixels)
         print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
               f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} "
               f"{ref_scaled * at / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
