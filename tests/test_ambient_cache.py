@@ -172,9 +172,7 @@ def test_lookup_follows_sumambient():
         getattr(c, name).assign(np.array([r[name] for r in recs], np.float32))
     for name in ("rad", "gpos", "gdir"):
         getattr(c, name).assign(np.array([r[name] for r in recs], np.float32))
-    c.lvl.assign(np.array([r["lvl"] for r in recs], np.int32))
     c.weight.assign(np.array([r["weight"] for r in recs], np.float32))
-    store.rebuild(n)
     m = 400
     rop = np.c_[rng.uniform(0, 2, m), rng.uniform(0, 2, m), rng.uniform(-0.01, 0.02, m)]
     ron = np.tile([0, 0, 1.0], (m, 1)) + rng.normal(0, 0.1, (m, 3))
@@ -182,19 +180,32 @@ def test_lookup_follows_sumambient():
     rn = ron + rng.normal(0, 0.05, (m, 3))
     rn /= np.linalg.norm(rn, axis=1)[:, None]
     rw = 0.5 ** rng.integers(0, 3, m) * rng.uniform(0.5, 1.0, m)
-    al = rng.integers(0, 3, m)
-    out = wp.zeros(m, dtype=wp.vec4, device=CPU)
-    wp.launch(_lookups, m, inputs=[c, wp.array(rop, dtype=wp.vec3, device=CPU), wp.array(ron, dtype=wp.vec3, device=CPU),
-                                   wp.array(rn, dtype=wp.vec3, device=CPU), wp.array(rw, dtype=float, device=CPU),
-                                   wp.array(al.astype(np.int32), dtype=int, device=CPU), out], device=CPU)
-    got = out.numpy()
-    covered = 0
-    for i in range(m):
-        acol, wsum = _py_sumambient(recs, rop[i], ron[i], rn[i], rw[i], al[i], aa, minarad)
-        assert got[i, 3] == pytest.approx(wsum, rel=1e-3, abs=1e-5)
-        np.testing.assert_allclose(got[i, :3], acol, rtol=1e-3, atol=1e-5)
-        covered += wsum > 0
-    assert 0.2 * m < covered < m                        # both covered and uncovered points were tried
+    al = rng.integers(0, 4, m)
+    levels = np.array([r["lvl"] for r in recs])
+    # the levels as drawn (0-2), then without level 1 and without level 0: the Bvh's group of a level with
+    # no records must not stand for the whole tree
+    for remap in ([0, 1, 2], [0, 2, 2], [1, 1, 3]):
+        for r, lv in zip(recs, levels):
+            r["lvl"] = remap[lv]
+        c.lvl.assign(np.array([r["lvl"] for r in recs], np.int32))
+        store.rebuild(n)
+        out = wp.zeros(m, dtype=wp.vec4, device=CPU)
+        wp.launch(_lookups, m, inputs=[c, wp.array(rop, dtype=wp.vec3, device=CPU),
+                                       wp.array(ron, dtype=wp.vec3, device=CPU), wp.array(rn, dtype=wp.vec3, device=CPU),
+                                       wp.array(rw, dtype=float, device=CPU),
+                                       wp.array(al.astype(np.int32), dtype=int, device=CPU), out], device=CPU)
+        got = out.numpy()
+        covered = 0
+        for i in range(m):
+            acol, wsum = _py_sumambient(recs, rop[i], ron[i], rn[i], rw[i], al[i], aa, minarad)
+            assert got[i, 3] == pytest.approx(wsum, rel=1e-3, abs=1e-5), (remap, i)
+            np.testing.assert_allclose(got[i, :3], acol, rtol=1e-3, atol=1e-5)
+            covered += wsum > 0
+        assert 0.2 * m < covered < m                    # both covered and uncovered points were tried
+    for r, lv in zip(recs, levels):
+        r["lvl"] = int(lv)
+    c.lvl.assign(levels.astype(np.int32))
+    store.rebuild(n)
     # at a record's own point and normal (where float32 rounds n.n to just above 1) it covers with weight 1
     own = np.array([r["pos"] for r in recs])
     ownn = np.array([r["ndir"] for r in recs])

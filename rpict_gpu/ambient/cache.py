@@ -1,6 +1,10 @@
 """The irradiance cache's records on the device and their lookup: Radiance's
 ambient.c ``sumambient`` and ``extambient``, with the records in a wp.Bvh of
-the boxes around their elliptical discs instead of Radiance's octree.
+the boxes around their elliptical discs instead of Radiance's octree, one
+group of the Bvh per level: a lookup at level al walks the groups of levels
+0..al only, the records sumambient's level test can accept (during the build
+the deeper levels' records are most of the store, and at the final gather
+nine in ten of the boxes around a point are of levels it cannot use).
 
 A record (ambient.h AMBVAL) holds its position, the unperturbed normal of
 the side it was sampled on, its u axis (the Hessian's first eigenvector),
@@ -27,7 +31,9 @@ MINANGLE = 10.0 * PI / 180.0
 
 @wp.struct
 class AmbCache:
-    bvh: wp.uint64                      # the records' disc boxes (sumambient)
+    bvh: wp.uint64                      # the records' disc boxes (sumambient), grouped by level
+    roots: wp.array(dtype=int)          # the Bvh node of each level's group (-1: no records of that level)
+    nlevels: int                        # levels 0 .. nlevels-1 have a group
     centres: wp.uint64                  # the records' positions, as points (nearest_record)
     n: int                              # records
     pos: wp.array(dtype=wp.vec3)
@@ -91,41 +97,44 @@ def sumambient(c: AmbCache, rop: wp.vec3, ron: wp.vec3, rn: wp.vec3, rweight: fl
     maxangle = MINANGLE + aa
     if rweight < 0.6:                   # Radiance widens it where its node holds usable records
         maxangle = (maxangle - PI / 2.0) * wp.pow(rweight, 0.13) + PI / 2.0
-    query = wp.bvh_query_aabb(c.bvh, rop, rop)
-    i = int(0)
-    while wp.bvh_query_next(query, i):
-        lv = c.lvl[i]
-        if lv > al or (lv == al and c.weight[i] < 0.9 * rweight):
-            continue                                        # ambient level test
-        w = c.ndir[i]
-        d = sgn * wp.dot(w, ron)                            # direction test, unperturbed normal
-        if d <= 0.0:
-            continue
-        delta_r2 = wp.max(2.0 - 2.0 * d, 0.0)              # (float32: d may round above 1)
-        if delta_r2 >= maxangle * maxangle:
-            continue
-        ck0 = rop - c.pos[i]                                # modified ray behind test
-        d = wp.dot(ck0, w)
-        if d < -c.minarad * aa:
-            continue
-        rad = c.rad[i]
-        d = d / rad[0]
-        delta_t2 = d * d
-        if delta_t2 >= aa * aa:
-            continue
-        u = c.udir[i]                                       # elliptical radii test (Hessian)
-        v = wp.cross(w, u)
-        du = wp.dot(ck0, u) / rad[0]
-        dv = wp.dot(ck0, v) / rad[1]
-        delta_t2 = delta_t2 + du * du + dv * dv
-        if delta_t2 >= aa * aa:
-            continue
-        f = extambient(c, i, rop, rn)
-        if f <= 0.0:
-            continue
-        wt = (1.0 - wp.sqrt(delta_r2) / maxangle) * (1.0 - wp.sqrt(delta_t2) / aa)
-        acol = acol + c.val[i] * (f * wt)
-        wsum = wsum + wt
+    for g in range(wp.min(al, c.nlevels - 1) + 1):        # ambient level test: levels 0..al
+        root = c.roots[g]
+        if root < 0:
+            continue                                        # (-1 would be the whole Bvh's root)
+        query = wp.bvh_query_aabb(c.bvh, rop, rop, root)
+        i = int(0)
+        while wp.bvh_query_next(query, i):
+            if c.lvl[i] == al and c.weight[i] < 0.9 * rweight:
+                continue                                    # ambient level test: the weight at level al
+            w = c.ndir[i]
+            d = sgn * wp.dot(w, ron)                        # direction test, unperturbed normal
+            if d <= 0.0:
+                continue
+            delta_r2 = wp.max(2.0 - 2.0 * d, 0.0)          # (float32: d may round above 1)
+            if delta_r2 >= maxangle * maxangle:
+                continue
+            ck0 = rop - c.pos[i]                            # modified ray behind test
+            d = wp.dot(ck0, w)
+            if d < -c.minarad * aa:
+                continue
+            rad = c.rad[i]
+            d = d / rad[0]
+            delta_t2 = d * d
+            if delta_t2 >= aa * aa:
+                continue
+            u = c.udir[i]                                   # elliptical radii test (Hessian)
+            v = wp.cross(w, u)
+            du = wp.dot(ck0, u) / rad[0]
+            dv = wp.dot(ck0, v) / rad[1]
+            delta_t2 = delta_t2 + du * du + dv * dv
+            if delta_t2 >= aa * aa:
+                continue
+            f = extambient(c, i, rop, rn)
+            if f <= 0.0:
+                continue
+            wt = (1.0 - wp.sqrt(delta_r2) / maxangle) * (1.0 - wp.sqrt(delta_t2) / aa)
+            acol = acol + c.val[i] * (f * wt)
+            wsum = wsum + wt
     return wp.vec4(acol[0], acol[1], acol[2], wsum)
 
 
@@ -203,6 +212,8 @@ class RecordStore:
         c.n = 0
         c.bvh = wp.uint64(0)
         c.centres = wp.uint64(0)
+        c.roots = wp.full(1, -1, dtype=int, device=device)
+        c.nlevels = 0
         self.cache = c
         self._bvh = self._centres = None
         self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
@@ -232,10 +243,16 @@ class RecordStore:
         if count == 0:
             self._bvh = self._centres = None
             c.bvh = c.centres = wp.uint64(0)
+            c.nlevels = 0
             return
         wp.launch(_record_bounds, dim=count, inputs=[c, self.lowers, self.uppers], device=self.device)
-        self._bvh = wp.Bvh(self.lowers[:count], self.uppers[:count])
+        self._bvh = wp.Bvh(self.lowers[:count], self.uppers[:count], groups=c.lvl[:count])
         c.bvh = self._bvh.id
+        top = wp.zeros(1, dtype=int, device=self.device)
+        wp.launch(_top_level, dim=count, inputs=[c.lvl, top], device=self.device)
+        c.nlevels = int(top.numpy()[0]) + 1
+        c.roots = wp.empty(c.nlevels, dtype=int, device=self.device)
+        wp.launch(_group_roots, dim=c.nlevels, inputs=[c.bvh, c.roots], device=self.device)
         self._centres = wp.Bvh(c.pos[:count], c.pos[:count])
         c.centres = self._centres.id
 
@@ -257,6 +274,18 @@ def copy_store(store: RecordStore, device, capacity: int = 0) -> RecordStore:
                     count=len(arr))
     new.rebuild(store.count)
     return new
+
+
+@wp.kernel(enable_backward=False)
+def _top_level(lvl: wp.array(dtype=int), top: wp.array(dtype=int)):
+    wp.atomic_max(top, 0, lvl[wp.tid()])
+
+
+@wp.kernel(enable_backward=False)
+def _group_roots(bvh: wp.uint64, roots: wp.array(dtype=int)):
+    """The Bvh node under which level g's records are (-1 where there are none)."""
+    g = wp.tid()
+    roots[g] = wp.bvh_get_group_root(bvh, g)
 
 
 @wp.kernel(enable_backward=False)
