@@ -146,7 +146,8 @@ def main():
     genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
     results = {"card": card, "commit": commit, "scene": scene, "size": [W, H], "quick": args.quick,
                "ref": str(args.ref_file or ref_cmd), "ref_s": ref_s if args.ref_file else None,
-               "ref_cores": ref_cores, "rpict_small": [rw, rh], "runs": []}
+               "ref_cores": ref_cores, "rpict_small": [rw, rh], "runs": [],
+               "module_options": os.environ.get("RPICT_GPU_MODULE_OPTIONS", "")}
     rows = results["runs"]
     pics = out / "pictures"
     pics.mkdir(parents=True, exist_ok=True)
@@ -253,8 +254,9 @@ def main():
         r["rays_per_s"] = r["rays"] / render if render > 0 else float("nan")
     save()
 
-    print(f"\ncard: {card}   commit: {commit}   scene: {scene}   size: {W}x{H}" + ("   QUICK (-ad 32)" if args.quick
-                                                                                  else ""))
+    print(f"\ncard: {card}   commit: {commit}   scene: {scene}   size: {W}x{H}"
+          + ("   QUICK (-ad 32)" if args.quick else "")
+          + (f"   RPICT_GPU_MODULE_OPTIONS={results['module_options']}" if results["module_options"] else ""))
     print(f"reference: {'the file ' + str(args.ref_file) if args.ref_file else 'computed in this run'}, "
           f"{rw_}x{rh_}, real Radiance on {ref_cores} cores in {results['ref_s']:.0f} s "
           f"(scaled per pixel to {W}x{H}: {ref_scaled:.0f} s)")
