@@ -180,6 +180,9 @@ def main():
         label = (f"ab{ab}_ac{ac}_{mode.replace('+', '_')}" if mode != "bf"
                  else f"ab{ab}_bruteforce_ad{bf_divisions(ac)}")
         modes = set(mode.split("+"))
+        done = sum(r["label"] == label or r["label"].startswith(label + "_run") for r in rows)
+        if done:                            # the same entry again (a repeat, for the noise): a picture of its own
+            label += f"_run{done + 1}"
         if mode == "bf":
             # -aa 0 at the reference's rays, AC divisions at the first bounce (BF_AD if 0), and -lw low
             # enough that no bounce's samples are refused: at -lw 0.002 Radiance's samp_hemi cuts the first
