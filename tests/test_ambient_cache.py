@@ -217,6 +217,31 @@ def test_lookup_follows_sumambient():
     assert np.all(np.isfinite(out.numpy())) and np.all(out.numpy()[:, 3] >= 0.99)
 
 
+def test_lookups_beyond_every_records_reach_are_counted():
+    """-t's "beyond every record's reach": of a deeper level's lookups, those no record covers and none
+    within reach (64 minarad) stands in for (cache.nearest_record), which get -av.  A covered point, one
+    out of the records' ellipses but near them, one far away and one facing the other way."""
+    from rpict_gpu.ambient.irradiance import Points, _beyond_reach
+    aa, minarad, n = 0.2, 0.01, 3
+    store = RecordStore(n, aa, minarad, CPU)
+    c = store.cache
+    c.pos.assign(np.array([[0, 0, 0], [0.05, 0, 0], [0, 0.05, 0]], np.float32))
+    c.ndir.assign(np.tile(np.float32([0, 0, 1]), (n, 1)))
+    c.udir.assign(np.tile(np.float32([1, 0, 0]), (n, 1)))
+    c.val.assign(np.ones((n, 3), np.float32))
+    c.rad.assign(np.full((n, 2), 0.2, np.float32))
+    c.lvl.assign(np.ones(n, np.int32))
+    c.weight.assign(np.full(n, 0.5, np.float32))
+    store.rebuild(n)
+    pos = np.float32([[0.01, 0, 0], [0.5, 0, 0], [5, 0, 0], [0.01, 0, 0]])
+    nrm = np.float32([[0, 0, 1], [0, 0, 1], [0, 0, 1], [0, 0, -1]])
+    for k, far in enumerate((0, 0, 1, 1)):
+        pts = Points(pos[k:k + 1], nrm[k:k + 1], np.zeros((1, 3), np.float32), np.ones(1, np.int32))
+        assert _beyond_reach(store, pts, 0.5, 1, CPU) == far, k
+    assert _beyond_reach(store, Points(pos, nrm, np.zeros((4, 3), np.float32), np.ones(4, np.int32)), 0.5, 1,
+                         CPU) == pytest.approx(0.5)
+
+
 @wp.kernel
 def _dirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: wp.array(dtype=int),
              hitv: wp.array(dtype=wp.vec3), nn: int, onrm: wp.vec3, ux: wp.vec3, uy: wp.vec3,
@@ -448,6 +473,7 @@ def test_cache_statistics_with_t(tmp_path):
     assert p.returncode == 0
     assert "irradiance cache: 2 levels" in err and "level 0:" in err and "level 1:" in err
     assert "k-means iterations" in err and "final gather:" in err and "records 0" in err
+    assert re.search(r"level 1 uncovered: .*; [0-9.]+% beyond every record's reach \(-av\)", err), err[-1500:]
 
 
 def test_aw_averages_av_with_the_records(tmp_path):

@@ -322,3 +322,17 @@ def covered_kernel(c: AmbCache, pos: wp.array(dtype=wp.vec3), nrm: wp.array(dtyp
     i = wp.tid()
     s4 = sumambient(c, pos[i], nrm[i], nrm[i], rweight, level)
     out[i] = int(s4[3] > FTINY)
+
+
+@wp.kernel(enable_backward=False)
+def beyond_reach_kernel(c: AmbCache, pos: wp.array(dtype=wp.vec3), nrm: wp.array(dtype=wp.vec3), rweight: float,
+                        level: int, out: wp.array(dtype=int)):
+    """1 where a lookup at ``level`` (inside a record's hemisphere) finds no record covering point i and none
+    within reach to stand in (nearest_record): the point gets -av."""
+    i = wp.tid()
+    s4 = sumambient(c, pos[i], nrm[i], nrm[i], rweight, level)
+    out[i] = 0
+    if s4[3] <= FTINY:
+        n4 = nearest_record(c, pos[i], nrm[i], nrm[i], rweight, level)
+        if n4[3] <= 0.0:
+            out[i] = 1

@@ -28,7 +28,7 @@ import numpy as np
 import warp as wp
 
 from ..raytree import AMB_LOOKUP, AMB_SEEDS
-from .cache import RecordStore, ambient_radii, covered_kernel
+from .cache import RecordStore, ambient_radii, beyond_reach_kernel, covered_kernel
 from .hemisphere import AVGREFL, MINADIV, RAMBIENT, Hemispheres, Overflow, new_queue
 from .kmeans import kmeans
 from .records import make_records
@@ -59,6 +59,7 @@ class CacheStats:
     loaded_from: str = "the ambient file"               # (or, with -S, the frames before)
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     refine_stops: list = field(default_factory=list)   # per level (deepest first): why its refinement stopped
+    beyond_reach: list = field(default_factory=list)   # per level (deepest first): measured points left to -av
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     made_by_processes: bool = False                     # (-n N on the CPU: by each process)
     seconds: dict = field(default_factory=dict)
@@ -74,10 +75,12 @@ class CacheStats:
         for lv in range(self.levels):
             out.append(f"  level {lv}: {self.seeds[lv]} candidates, {self.locations[lv]} locations "
                        f"({self.kmeans_iterations[lv]} k-means iterations), {self.records[lv]} records")
-        for lv, fr, why in zip(range(self.levels - 1, -1, -1), self.uncovered, self.refine_stops):
+        reach = self.beyond_reach or [None] * len(self.uncovered)
+        for lv, fr, why, far in zip(range(self.levels - 1, -1, -1), self.uncovered, self.refine_stops, reach):
             if fr:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
-                           + f" ({len(fr) - 1} refinement passes" + (f"; {why}" if why else "") + ")")
+                           + f" ({len(fr) - 1} refinement passes" + (f"; {why}" if why else "") + ")"
+                           + (f"; {100 * far:.2f}% beyond every record's reach (-av)" if far is not None else ""))
         if len(self.device_records) > 1:
             where = "by {} processes" if self.made_by_processes else "on {} devices"
             out.append(f"  records made {where.format(len(self.device_records))}: "
@@ -477,6 +480,20 @@ def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -
     return out.numpy()
 
 
+def _beyond_reach(store: RecordStore, pts: Points, rweight: float, level: int, device) -> float | None:
+    """The fraction of ``pts`` where a lookup at ``level`` inside a record's hemisphere finds no record that
+    covers it and none within reach to stand in, so that it takes -av (None without points): of a deeper
+    level's uncovered lookups, the ones that lose light."""
+    if len(pts) == 0 or store.count == 0:
+        return None
+    out = wp.zeros(len(pts), dtype=int, device=device)
+    wp.launch(beyond_reach_kernel, dim=len(pts),
+              inputs=[store.cache, wp.array(np.ascontiguousarray(pts.pos), dtype=wp.vec3, device=device),
+                      wp.array(np.ascontiguousarray(pts.nrm), dtype=wp.vec3, device=device), rweight, level, out],
+              device=device)
+    return float(out.numpy().mean())
+
+
 def _fraction_in_view(view, pts, sample: int = 2000) -> float:
     """The fraction of points ``pts`` inside the view's frame (occlusion
     not considered), from a sample of them (image.c viewloc)."""
@@ -621,6 +638,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                                          alpha, minarad, maxarad, kernels, counter, device, share)
         stats.uncovered.append(uncovered)
         stats.refine_stops.append(stop)
+        stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device) if lv > 0 else None)
         stats.records[lv] = store.count - before
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
