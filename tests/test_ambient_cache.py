@@ -190,9 +190,8 @@ def test_lookup_follows_sumambient():
         c.lvl.assign(np.array([r["lvl"] for r in recs], np.int32))
         store.rebuild(n)
         out = wp.zeros(m, dtype=wp.vec4, device=CPU)
-        wp.launch(_lookups, m, inputs=[c, wp.array(rop, dtype=wp.vec3, device=CPU),
-                                       wp.array(ron, dtype=wp.vec3, device=CPU), wp.array(rn, dtype=wp.vec3, device=CPU),
-                                       wp.array(rw, dtype=float, device=CPU),
+        arrays = [wp.array(a, dtype=wp.vec3, device=CPU) for a in (rop, ron, rn)]
+        wp.launch(_lookups, m, inputs=[c, *arrays, wp.array(rw, dtype=float, device=CPU),
                                        wp.array(al.astype(np.int32), dtype=int, device=CPU), out], device=CPU)
         got = out.numpy()
         covered = 0
