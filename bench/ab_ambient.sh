@@ -12,7 +12,7 @@ set -u
 out=$1 base=$2 scene=$3 plan=$4
 shift 4
 cd "$(dirname "$0")/.."
-head=${BENCH_COMMIT:-$(git rev-parse --short HEAD)}
+head=${BENCH_COMMIT:?set BENCH_COMMIT to the commit sent (the device copy of .git is stale)}
 for tree in base head; do
   if [[ $tree == base ]]; then script=bench/_base/bench/bench_ambient.py c=$base; else script=bench/bench_ambient.py c=$head; fi
   BENCH_COMMIT=$c python3 "$script" "$out/$scene-$c" --scene "$scene" --plan "$plan" "$@" > "$out/$scene-$c.log" 2>&1

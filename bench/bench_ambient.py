@@ -80,7 +80,7 @@ def errors(picture, ref):
 
 
 def main():
-    from bench_direct import radiance_env, start_timed, timed
+    from bench_direct import radiance_env, start_timed, timed, tree_commit
     from rpict_gpu.picture import read_picture
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -131,9 +131,7 @@ def main():
     rpict_job = start_timed(["rpict", "-vf", vf, "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1", "-pj", "0",
                              f"{scene}.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
 
-    # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
-    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    commit = tree_commit()
     card = "cpu"
     try:
         import warp as wp

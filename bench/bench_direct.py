@@ -33,6 +33,19 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
 
+def tree_commit() -> str:
+    """The commit these results are of: BENCH_COMMIT, else git's HEAD, with "+changes" where the tracked
+    files differ from it.  (The device machine's copy of the tree carries a stale .git, so there HEAD names an
+    older commit: set BENCH_COMMIT to the one sent, from this machine, never from git there.)"""
+    if os.environ.get("BENCH_COMMIT"):
+        return os.environ["BENCH_COMMIT"]
+    git = ["git", "-C", str(ROOT)]
+    head = subprocess.run([*git, "rev-parse", "--short", "HEAD"], capture_output=True, text=True).stdout.strip()
+    changed = subprocess.run([*git, "status", "--porcelain", "--untracked-files=no"], capture_output=True,
+                             text=True).stdout.strip()
+    return (head or "unknown") + ("+changes" if changed else "")
+
+
 def radiance_env():
     import pyradiance
     pkg = Path(pyradiance.__file__).resolve().parent
@@ -104,10 +117,7 @@ def main():
     wp.init()
     device = wp.get_cuda_device() if wp.is_cuda_available() else wp.get_device("cpu")
     card = device.name if device.is_cuda else "cpu"
-    # the device machine's copy of the tree may carry a stale .git: BENCH_COMMIT names the commit sent
-    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT,
-                                                              capture_output=True,
-                            text=True).stdout.strip() or "unknown"
+    commit = tree_commit()
     results = {"card": card, "commit": commit, "size": [W, H], "scenes": {}, "make_scenes_s": make_s}
     from bench_ceiling import measure_ceiling
 

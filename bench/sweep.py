@@ -53,7 +53,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_ambient import CEILING, errors  # noqa: E402
-from bench_direct import radiance_env, start_timed  # noqa: E402
+from bench_direct import radiance_env, start_timed, tree_commit  # noqa: E402
 from regress import ROOM_OBJECTS, ROOM_SKY, octree_of  # noqa: E402
 
 # the reference's options: the paper's rpict settings, rpict's defaults set explicitly (rtrace's differ)
@@ -237,8 +237,7 @@ def main():
     names = args.scenes.split(",")
     plan = parse_plan(args.plan)
     ncpu = os.cpu_count() or 1
-    commit = os.environ.get("BENCH_COMMIT") or subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True, text=True).stdout.strip()
+    commit = tree_commit()
     import warp as wp
     wp.config.quiet = True
     wp.init()
