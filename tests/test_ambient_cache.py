@@ -580,7 +580,7 @@ def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
         err = capsys.readouterr().err
         line = re.search(r"level 1 uncovered: (.*)", err)
         assert line, err[-1500:]
-        last[pools] = float(re.findall(r"([0-9.]+)%", line.group(1))[-1])
+        last[pools] = float(re.findall(r"([0-9.]+)%", line.group(1).split(" (")[0])[-1])   # (the last pass's)
         if pools == 3:
             assert "placement pools)" in line.group(1), line.group(0)
     assert last[3] < 0.8 * last[1], last
