@@ -475,6 +475,28 @@ def test_cache_statistics_with_t(tmp_path):
     assert re.search(r"level 1 uncovered: .*; [0-9.]+% beyond every record's reach \(-av\)", err), err[-1500:]
 
 
+def test_t_counts_the_deeper_levels_lookups(tmp_path):
+    """-t's "level 1 lookups" line counts the lookups that level 0's records' hemispheres make at level 1:
+    in the closed room with -as 0 every record traces its 8 x 8 strata and all of them but those that hit the
+    light panel look up level 1.  Fewer, coarser records (-ac 8, no refinement) leave more of them uncovered."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    uncovered = []
+    for extra in (["-au", "1", "-ac", "8"], ["-ac", "64"]):
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", "-x", "16", "-y", "16", "-ab", "2",
+                            "-ad", "64", "-as", "0", *extra, *VIEW, "s.oct"], cwd=tmp_path, capture_output=True)
+        err = p.stderr.decode()
+        assert p.returncode == 0, err[-800:]
+        records0 = int(re.search(r"level 0: .* (\d+) records", err).group(1))
+        m = re.search(r"level 1 lookups by level 0's records: (\d+), ([0-9.]+)% uncovered .*, ([0-9.]+)% beyond", err)
+        assert m, err[-1500:]
+        made, unc, lost = int(m.group(1)), float(m.group(2)), float(m.group(3))
+        assert 0.9 * 64 * records0 <= made <= 64 * records0, (made, records0)
+        assert 0.0 <= lost <= unc <= 100.0
+        uncovered.append(unc)
+    assert uncovered[0] > 2 * uncovered[1] > 0.0, uncovered
+
+
 def test_aw_averages_av_with_the_records(tmp_path):
     """-aw 20 -av .3: the constant past the last bounce is pulled toward the records' (log) mean, as in
     rpict; the two differ from the plain -av picture by more than they differ from each other.  rpict's

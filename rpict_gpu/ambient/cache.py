@@ -22,11 +22,14 @@ finer nodes already give a weight of 0.05), and the light-leak test
 
 from __future__ import annotations
 
+import numpy as np
 import warp as wp
 
 FTINY = 1.0e-6
 PI = 3.14159265358979323846
 MINANGLE = 10.0 * PI / 180.0
+TALLY_LEVELS = wp.constant(64)          # levels whose lookups AmbCache.tally counts (deeper ones count as the last)
+TALLY_COPIES = wp.constant(32)          # copies of the counts, so that a GPU's threads seldom add to one address
 
 
 @wp.struct
@@ -48,6 +51,8 @@ class AmbCache:
     ambacc: float
     minarad: float
     reach: float                        # how far nearest_record looks (64 minarad, setambres's maxarad ratio)
+    tally: wp.array(dtype=wp.int64)     # lookups inside records' hemispheres, by level al (TALLY_LEVELS), in
+    #                                     TALLY_COPIES copies: [3 al] made, [3 al + 1] uncovered, [3 al + 2] -av
 
 
 def ambient_radii(cusize: float, ar: int) -> tuple[float, float]:
@@ -214,6 +219,7 @@ class RecordStore:
         c.centres = wp.uint64(0)
         c.roots = wp.full(1, -1, dtype=int, device=device)
         c.nlevels = 0
+        c.tally = wp.zeros(TALLY_COPIES * 3 * TALLY_LEVELS, dtype=wp.int64, device=device)
         self.cache = c
         self._bvh = self._centres = None
         self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
@@ -255,6 +261,10 @@ class RecordStore:
         wp.launch(_group_roots, dim=c.nlevels, inputs=[c.bvh, c.roots], device=self.device)
         self._centres = wp.Bvh(c.pos[:count], c.pos[:count])
         c.centres = self._centres.id
+
+    def lookups(self) -> np.ndarray:
+        """AmbCache.tally on the host: rows (made, uncovered, given -av) of the lookups at each level so far."""
+        return self.cache.tally.numpy().reshape(TALLY_COPIES, TALLY_LEVELS, 3).sum(axis=0)
 
     def numpy(self, count: int | None = None) -> dict:
         """Records [0, count) (the cache's, by default) as host arrays."""
@@ -313,6 +323,14 @@ def empty_cache(device) -> AmbCache:
     return RecordStore(1, 0.1, 1e-5, device).cache
 
 
+
+
+@wp.func
+def tally_lookup(c: AmbCache, al: int, what: int, who: int):
+    """Counts a lookup at level al in AmbCache.tally (what: 0 made, 1 uncovered, 2 given -av), in the copy
+    of thread ``who``."""
+    k = (who & (TALLY_COPIES - 1)) * 3 * TALLY_LEVELS + 3 * wp.min(al, TALLY_LEVELS - 1) + what
+    wp.atomic_add(c.tally, k, wp.int64(1))
 
 
 @wp.kernel(enable_backward=False)

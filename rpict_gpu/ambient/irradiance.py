@@ -60,6 +60,7 @@ class CacheStats:
     uncovered: list = field(default_factory=list)      # per level (deepest first): fraction per refinement pass
     refine_stops: list = field(default_factory=list)   # per level (deepest first): why its refinement stopped
     beyond_reach: list = field(default_factory=list)   # per level (deepest first): measured points left to -av
+    lookups: dict = field(default_factory=dict)         # level: (made, uncovered, given -av) by its records' use
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     made_by_processes: bool = False                     # (-n N on the CPU: by each process)
     seconds: dict = field(default_factory=dict)
@@ -81,6 +82,11 @@ class CacheStats:
                 out.append(f"  level {lv} uncovered: " + " -> ".join(f"{100 * f:.2f}%" for f in fr)
                            + f" ({len(fr) - 1} refinement passes" + (f"; {why}" if why else "") + ")"
                            + (f"; {100 * far:.2f}% beyond every record's reach (-av)" if far is not None else ""))
+        for lv in sorted(self.lookups):
+            made, unc, lost = self.lookups[lv]
+            if made:
+                out.append(f"  level {lv} lookups by level {lv - 1}'s records: {made}, {100 * unc / made:.2f}% "
+                           f"uncovered (the nearest record's value), {100 * lost / made:.2f}% beyond reach (-av)")
         if len(self.device_records) > 1:
             where = "by {} processes" if self.made_by_processes else "on {} devices"
             out.append(f"  records made {where.format(len(self.device_records))}: "
@@ -624,6 +630,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         if len(lpts) and (hemis is None or hemis.capacity < max(len(lpts), k)):
             hemis = Hemispheres(kernels[1:], device, max(len(lpts), k, 64), 1 << 22)
         before = store.count
+        tally0 = store.lookups()[lv + 1] if lv + 1 < levels else None
         # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
@@ -640,6 +647,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         stats.refine_stops.append(stop)
         stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device) if lv > 0 else None)
         stats.records[lv] = store.count - before
+        if tally0 is not None and share is None:    # (other devices' and processes' lookups are theirs)
+            stats.lookups[lv + 1] = tuple(int(n) for n in store.lookups()[lv + 1] - tally0)
         stats.seconds[f"records {lv}"] = time.perf_counter() - t1
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
     if share is not None:

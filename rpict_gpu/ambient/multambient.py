@@ -10,7 +10,7 @@ from __future__ import annotations
 import warp as wp
 
 from ..raytree import AMB_SEEDS, OptsGPU
-from .cache import AmbCache, nearest_record, sumambient
+from .cache import AmbCache, nearest_record, sumambient, tally_lookup
 from .hemisphere import AmbQueue, hemi_divisions, request_hemisphere
 
 FTINY = 1.0e-6
@@ -30,12 +30,16 @@ def cached_ambient(cache: AmbCache, q: AmbQueue, opts: OptsGPU, p_hit: wp.vec3, 
             request_hemisphere(q, p_hit, onrm, rn, ac, coef, rweight, 1.0, 0, rlvl, 0, side, pix, slot, cext, scat)
         return wp.vec4(0.0, 0.0, 0.0, 2.0)
     s4 = sumambient(cache, p_hit, ron, rn, rweight, adepth)
+    if adepth > 0:                              # (-t: how many of the deeper lookups the records cover)
+        tally_lookup(cache, adepth, 0, pix + slot)
     if s4[3] > FTINY:
         return wp.vec4(s4[0] / s4[3], s4[1] / s4[3], s4[2] / s4[3], 1.0)
     if adepth > 0:                              # inside a record's hemisphere: the nearest record
+        tally_lookup(cache, adepth, 1, pix + slot)
         n4 = nearest_record(cache, p_hit, ron, rn, rweight, adepth)
         if n4[3] > 0.0:
             return wp.vec4(n4[0], n4[1], n4[2], 1.0)
+        tally_lookup(cache, adepth, 2, pix + slot)
     if adepth == 0 and opts.ambdiv_final > 0:   # the final gather's infill (makeambient, not stored)
         wt = float(1.0)
         if rweight < 0.1:

@@ -1,0 +1,60 @@
+"""One core's speed at real rpict, for comparing single-core times taken on different hosts.
+
+    python bench/host_speed.py [--shared ../shared/scenes] [--against RESULTS.json]
+
+Runs, one after another on one core, the real rpict commands that bench/sweep.py times beside its pv points
+(the PV row at 16 x 12, -ab 1, 2, 3 and 5, -ad 1024 -aa 0.1 and sweep.py's fixed options), and prints each
+one's time.  With --against, a sweep's results.json (docs/results/sweep-pv-*.json), it also prints the ratio of
+this host's times to that run's, which is how a single-core rpict time measured here is carried over to the
+GPU host (say so where it is used).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "bench"))
+
+from bench_direct import radiance_env  # noqa: E402
+from sweep import FIXED, SCENES, build  # noqa: E402
+
+ABS = (1, 2, 3, 5)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--shared", default=str(ROOT.parent / "shared" / "scenes"))
+    ap.add_argument("--against", help="a sweep's results.json with pv's real rpict times")
+    args = ap.parse_args()
+    env = radiance_env()
+    theirs = {}
+    if args.against:
+        theirs = json.loads(Path(args.against).read_text())["scenes"]["pv"].get("rpict", {})
+    with tempfile.TemporaryDirectory() as tmp:
+        oct_path = build("pv", Path(tmp), Path(args.shared), env)
+        print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}")
+        ratios = []
+        for ab in ABS:
+            cmd = ["rpict", *SCENES["pv"][4]["main"], "-x", "16", "-y", "12", "-ab", str(ab), "-ad", "1024",
+                   "-aa", "0.1", *FIXED, oct_path.name]
+            t0 = time.perf_counter()
+            subprocess.run(cmd, cwd=oct_path.parent, env=env, check=True, stdout=subprocess.DEVNULL)
+            secs = time.perf_counter() - t0
+            there = theirs.get(str(ab), {}).get("s")
+            if there:
+                ratios.append(secs / there)
+            print(f"-ab {ab:<4} {secs:8.2f} {there or float('nan'):8.2f} "
+                  f"{(secs / there) if there else float('nan'):10.2f}")
+        if ratios:
+            print(f"mean ratio (this host / that one): {sum(ratios) / len(ratios):.2f}")
+
+
+if __name__ == "__main__":
+    main()
