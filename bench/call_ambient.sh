@@ -1,11 +1,19 @@
 #!/bin/bash
-# One device call of the ambient benchmarks, as run on 2026-12-24 (docs/benchmarks.md): the register cap's
-# A/B on the office (bench/ab_regs.sh, cold kernel cache each), then the hall's error against run time with
-# the converged reference (bench_ambient.py: bf, and refined and the paper's method at the reference's rays).
-# Each step under its own timeout, so that one step's overrun still leaves the other's results.
+# One device call of the ambient benchmarks (docs/benchmarks.md), each step under its own timeout, so that one
+# step's overrun still leaves the others' results:
+#   1. bench/host_speed.py: real rpict's pv commands on one core of this host (for carrying single-core rpict
+#      times measured on another host over to this one);
+#   2. INLINE_VALUES (default 1): trace_path inlined against out of line (bench/ab_env.sh
+#      RPICT_GPU_INLINE_PATH), the office at -ab 5 -ac 256, cold kernel cache each: compile and render time;
+#   3. the hall's error against run time (bench_ambient.py, HALL_PLAN, against its real Radiance reference
+#      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
+#   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256;
+#   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh).
+# A step whose plan is set empty is skipped.
 #
 #     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh, with
-#                                         ../shared/refs/office-256-ab5.hdr copied into bench/)
+#                                         ../shared/refs/office-256-ab5.hdr copied into bench/ and
+#                                         `python bench/sweep.py --pack bench/_shared` run here first)
 #
 # OUT/*.json: each run's results.json under a name of its own (the device tool brings back 8 files, a
 # folder's own first); the tables are printed last.
@@ -13,16 +21,41 @@ set -u
 out=$1
 cd "$(dirname "$0")/.."
 mkdir -p "$out"
-timeout "${REGS_TIMEOUT:-240}" bash bench/ab_regs.sh "$out/regs" office 5:256:cold "${REGS_CAPS:-128 168}" \
-  --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/regs.log" 2>&1
-echo "rc $? (register caps)" >> "$out/summary.txt"
-timeout "${HALL_TIMEOUT:-320}" python3 bench/bench_ambient.py "$out/hall" --scene hall \
-  --ref-file docs/results/hall-ref-64x36-ab5.hdr --plan "${HALL_PLAN:-5:0:bf,5:256:atref,5:256:paper+atref,5:256}" \
-  --budget "${HALL_BUDGET:-220}" --rpict-timeout 20 > "$out/hall.log" 2>&1
-echo "rc $? (hall)" >> "$out/summary.txt"
-for d in "$out"/regs/*/ "$out/hall/"; do
-  [[ -f $d/results.json ]] && cp "$d/results.json" "$out/$(basename "$d").json"
+timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py --shared bench/_shared --against docs/results/host-speed-dev.json > "$out/host.log" 2>&1
+echo "rc $? (host speed)" >> "$out/summary.txt"
+inline_values=${INLINE_VALUES-1}
+if [[ -n $inline_values ]]; then
+  timeout "${INLINE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/inline" office 5:256:cold RPICT_GPU_INLINE_PATH \
+    "$inline_values" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/inline.log" 2>&1
+  echo "rc $? (inline)" >> "$out/summary.txt"
+fi
+hall_plan=${HALL_PLAN-1:256,2:256,3:256,4:256,5:1024,5:16384}
+if [[ -n $hall_plan ]]; then
+  timeout "${HALL_TIMEOUT:-270}" python3 bench/bench_ambient.py "$out/hall" --scene hall \
+    --ref-file docs/results/hall-ref-64x36-ab5.hdr --plan "$hall_plan" \
+    --budget "${HALL_BUDGET:-210}" --rpict-timeout 20 > "$out/hall.log" 2>&1
+  echo "rc $? (hall)" >> "$out/summary.txt"
+fi
+office_plan=${OFFICE_PLAN-1:256,2:256,3:256,4:256}
+if [[ -n $office_plan ]]; then
+  timeout "${OFFICE_TIMEOUT:-110}" python3 bench/bench_ambient.py "$out/office" --scene office \
+    --ref-file bench/office-256-ab5.hdr --plan "$office_plan" \
+    --budget "${OFFICE_BUDGET:-70}" --rpict-timeout 20 > "$out/office.log" 2>&1
+  echo "rc $? (office)" >> "$out/summary.txt"
+fi
+if [[ -n ${REGS_CAPS:-} ]]; then
+  timeout "${REGS_TIMEOUT:-240}" bash bench/ab_regs.sh "$out/regs" office 5:256:cold "$REGS_CAPS" \
+    --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/regs.log" 2>&1
+  echo "rc $? (register caps)" >> "$out/summary.txt"
+fi
+for d in "$out"/regs/*/ "$out"/inline/*/ "$out/hall/" "$out/office/"; do
+  rel=${d#"$out"/}
+  [[ -f $d/results.json ]] && cp "$d/results.json" "$out/$(echo "${rel%/}" | tr / -).json"
 done
-tail -n 30 "$out/regs.log"
-sed -n '/^card: /,$p' "$out/hall.log"
+cat "$out/host.log"
+[[ -f $out/inline.log ]] && tail -n 30 "$out/inline.log"
+[[ -f $out/regs.log ]] && tail -n 30 "$out/regs.log"
+for s in hall office; do
+  [[ -f $out/$s.log ]] && sed -n '/^card: /,$p' "$out/$s.log"
+done
 cat "$out/summary.txt"

@@ -2,6 +2,9 @@
 
     python bench/host_speed.py [--shared ../shared/scenes] [--against RESULTS.json]
 
+(on the device machine: --shared bench/_shared, made by `python bench/sweep.py --pack bench/_shared`;
+docs/results/host-speed-dev.json: the development machine's times, for --against)
+
 Runs, one after another on one core, the real rpict commands that bench/sweep.py times beside its pv points
 (the PV row at 16 x 12, -ab 1, 2, 3 and 5, -ad 1024 -aa 0.1 and sweep.py's fixed options), and prints each
 one's time.  With --against, a sweep's results.json (docs/results/sweep-pv-*.json), it also prints the ratio of
@@ -31,7 +34,8 @@ ABS = (1, 2, 3, 5)
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--shared", default=str(ROOT.parent / "shared" / "scenes"))
-    ap.add_argument("--against", help="a sweep's results.json with pv's real rpict times")
+    ap.add_argument("--against", help="a sweep's results.json with pv's real rpict times (or --out's file)")
+    ap.add_argument("--out", help="write this host's times here, in the same form")
     args = ap.parse_args()
     env = radiance_env()
     theirs = {}
@@ -40,13 +44,14 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         oct_path = build("pv", Path(tmp), Path(args.shared), env)
         print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}")
-        ratios = []
+        ratios, mine = [], {}
         for ab in ABS:
             cmd = ["rpict", *SCENES["pv"][4]["main"], "-x", "16", "-y", "12", "-ab", str(ab), "-ad", "1024",
                    "-aa", "0.1", *FIXED, oct_path.name]
             t0 = time.perf_counter()
             subprocess.run(cmd, cwd=oct_path.parent, env=env, check=True, stdout=subprocess.DEVNULL)
             secs = time.perf_counter() - t0
+            mine[str(ab)] = {"s": secs, "cmd": " ".join(cmd)}
             there = theirs.get(str(ab), {}).get("s")
             if there:
                 ratios.append(secs / there)
@@ -54,6 +59,10 @@ def main():
                   f"{(secs / there) if there else float('nan'):10.2f}")
         if ratios:
             print(f"mean ratio (this host / that one): {sum(ratios) / len(ratios):.2f}")
+    if args.out:
+        import os
+        Path(args.out).write_text(json.dumps({"host": os.uname().nodename, "cores": os.cpu_count(),
+                                              "scenes": {"pv": {"rpict": mine}}}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

@@ -17,7 +17,9 @@ For each scene, in one run:
     option set explicitly: rtrace's defaults differ), -ab 5 -ad 3000 -aa 0.05 -as 128 -lw 0.002, at
     --ref-size (rendered --ref-oversample times larger each way and filtered down with pfilt, as the points'
     pictures are: one ray per pixel at 48 x 48 missed 6% of the women's light in small bright reflections),
-    started first and stopped at --ref-timeout;
+    started first and stopped at --ref-timeout; or, with --ref-dir DIR, DIR/<scene>-<view>.hdr where it is
+    there (docs/results/sweep-refs/: made on the development machine by this script with --store-refs, the
+    same command, its time in the picture's TIMING= line), so that the device call spends no time on it;
   - real rpict on one core at --rpict-size for each -ab of the plan, with the point's -ad and -aa 0.1, its time
     scaled per pixel to --size (said so: at a tiny size rpict shares each record among fewer pixels);
   - Warp's ray-casting ceiling on the scene's own mesh (bench_ceiling.py), in this process;
@@ -92,6 +94,19 @@ SCENES = {
            {}, ["materials/ground.rad", f"skies/sky2_35.05_-106.54_{PV_HOUR}.rad", PV_ROW],
            {"main": ["-vf", "views/side.vp"]}),
 }
+
+
+class StoredRef:
+    """A reference picture made before (--ref-dir), standing where a reference job's future would: its
+    result() is the time in its TIMING= line, and ``cores`` the cores it names."""
+
+    def __init__(self, path: Path):
+        head = path.read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
+        m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(\d+)\s+cores", head)
+        self.secs, self.cores = (float(m.group(1)), int(m.group(2))) if m else (0.0, 0)
+
+    def result(self) -> float:
+        return self.secs
 
 
 def parse_plan(text):
@@ -212,6 +227,9 @@ def main():
     ap.add_argument("--ref-oversample", type=int, default=2,
                     help="render the reference this many times larger each way, then filter it to --ref-size")
     ap.add_argument("--ref-timeout", type=float, default=400.0)
+    ap.add_argument("--ref-dir", help="stored references, <scene>-<view>.hdr, used where they are there")
+    ap.add_argument("--store-refs", action="store_true",
+                    help="write the references this run makes into --ref-dir (with their time)")
     ap.add_argument("--rpict-size", default="16x12")
     ap.add_argument("--rpict-timeout", type=float, default=300.0)
     ap.add_argument("--quick", action="store_true", help="-ad 32 -as 8 for the reference and real rpict: "
@@ -258,6 +276,11 @@ def main():
         octs[name] = build(name, work, shared, env)
         d = octs[name].parent
         for label, vargs in SCENES[name][4].items():
+            stored = Path(args.ref_dir) / f"{name}-{label}.hdr" if args.ref_dir else None
+            if stored is not None and stored.is_file() and not args.store_refs:
+                shutil.copy(stored, d / f"ref_{label}.hdr")
+                jobs[name, "ref", label] = (StoredRef(stored), f"stored: {stored}")
+                continue
             vw = " ".join(vargs)
             k = max(1, args.ref_oversample)
             # -af: rtrace -n's processes share their records through the file; without it each builds its own
@@ -326,7 +349,14 @@ def main():
                 continue
             secs = job.result()
             if kind == "ref":
-                sc.setdefault("ref", {})[key] = {"s": secs, "cores": ref_cores, "cmd": cmd}
+                cores = job.cores if isinstance(job, StoredRef) else ref_cores
+                sc.setdefault("ref", {})[key] = {"s": secs, "cores": cores, "cmd": cmd}
+                if np.isfinite(secs) and args.store_refs and args.ref_dir:
+                    Path(args.ref_dir).mkdir(parents=True, exist_ok=True)
+                    timing = f"TIMING= wall {secs:.0f} s on {ref_cores} cores ({os.uname().nodename}), {cmd}"
+                    (Path(args.ref_dir) / f"{name}-{key}.hdr").write_bytes(subprocess.run(
+                        ["getinfo", "-a", timing], input=(d / f"ref_{key}.hdr").read_bytes(), env=env,
+                        capture_output=True, check=True).stdout)
                 if np.isfinite(secs):
                     shutil.copy(d / f"ref_{key}.hdr", out / name / f"ref_{key}.hdr")
                     refs[key] = read_picture((d / f"ref_{key}.hdr").read_bytes()).pixels.astype(np.float64)

@@ -249,8 +249,10 @@ def make_kernel(features: frozenset) -> list:
 
     # out of line (CUDA __noinline__): the pixel kernel (a pixel's path, or an -az seed's) and the hemisphere
     # kernel call one compiled copy, not three inlined ones (NVRTC's time grows faster than the code it is
-    # given: the office's ambient module 19 s -> 6 s; one call per path: docs/benchmarks.md)
-    @wp.func(inline=False)
+    # given: the office's ambient module 19 s -> 6 s; one call per path: docs/benchmarks.md).  Each call
+    # copies the structures it is given (8 KB for the office) to the callee's parameters;
+    # RPICT_GPU_INLINE_PATH=1 inlines it instead, for an A/B of the two on a card (bench/ab_inline.sh)
+    @wp.func(inline=os.environ.get("RPICT_GPU_INLINE_PATH") == "1")
     def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
                    pix: int, slot: int, cext0: wp.vec3, mstate0: int) -> PathResult:
@@ -1083,6 +1085,10 @@ def make_kernel(features: frozenset) -> list:
         az/2 x az of equal solid angle around the eye (one kernel, so trace_path is compiled once)."""
         tid = wp.tid()
         one = wp.vec3(1.0)
+        org = view.vp
+        d = wp.vec3(0.0)
+        rmax = float(0.0)
+        path = tid                           # the path's random-number stream
         if az > 0:
             i = tid // az
             j = tid % az
@@ -1090,40 +1096,43 @@ def make_kernel(features: frozenset) -> list:
             sint = wp.sqrt(wp.max(0.0, 1.0 - cost * cost))
             phi = 2.0 * PI * (float(j) + 0.5) / float(az)
             d = wp.vec3(sint * wp.cos(phi), sint * wp.sin(phi), cost)
-            res_ = trace_path(scene, opts, cache, q, view.vp, d, 0.0, tid, one, 1.0, 0, 0, 0, one, tid, -1, opts.me,
-                              int(has_medium))
-            wp.atomic_add(nrays, 0, wp.int64(res_.nrays))
-            return
-        px = tid % width
-        row = tid // width + y0              # 0 = top scanline
-        rng = wp.rand_init(opts.seed, tid + y0 * width)
-        jx = 0.5 + opts.pj * (0.5 - wp.randf(rng))
-        jy = 0.5 + opts.pj * (0.5 - wp.randf(rng))
-        x = (float(px) + jx) / float(width)
-        y = (float(height - 1 - row) + jy) / float(height)
-        r = viewray(view, x, y)
-        if r.rmax < 0.0:
-            out[tid] = wp.vec4(0.0)
-            return
-        if opts.pm > FTINY:                  # motion blur (rpict's pixvalue): toward the previous view's ray
-            lr = viewray(lastview, x, y)
-            if lr.rmax >= -FTINY:
-                dd = opts.pm * (0.5 - wp.randf(rng))
-                r.rmax = (1.0 - dd) * r.rmax + dd * lr.rmax
-                r.org = (1.0 - dd) * r.org + dd * lr.org
-                dv = (1.0 - dd) * r.dir + dd * lr.dir
-                if wp.length(dv) == 0.0:
-                    out[tid] = wp.vec4(0.0)
-                    return
-                r.dir = wp.normalize(dv)
-        if opts.pd > FTINY:                  # depth of field
-            r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
+        else:
+            px = tid % width
+            row = tid // width + y0              # 0 = top scanline
+            rng = wp.rand_init(opts.seed, tid + y0 * width)
+            jx = 0.5 + opts.pj * (0.5 - wp.randf(rng))
+            jy = 0.5 + opts.pj * (0.5 - wp.randf(rng))
+            x = (float(px) + jx) / float(width)
+            y = (float(height - 1 - row) + jy) / float(height)
+            r = viewray(view, x, y)
             if r.rmax < 0.0:
                 out[tid] = wp.vec4(0.0)
                 return
-        res = trace_path(scene, opts, cache, q, r.org, r.dir, r.rmax, tid + y0 * width, one, 1.0, 0, 0, 0, one, tid, -1,
-                         opts.me, int(has_medium))
-        out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
+            if opts.pm > FTINY:                  # motion blur (rpict's pixvalue): toward the previous view's ray
+                lr = viewray(lastview, x, y)
+                if lr.rmax >= -FTINY:
+                    dd = opts.pm * (0.5 - wp.randf(rng))
+                    r.rmax = (1.0 - dd) * r.rmax + dd * lr.rmax
+                    r.org = (1.0 - dd) * r.org + dd * lr.org
+                    dv = (1.0 - dd) * r.dir + dd * lr.dir
+                    if wp.length(dv) == 0.0:
+                        out[tid] = wp.vec4(0.0)
+                        return
+                    r.dir = wp.normalize(dv)
+            if opts.pd > FTINY:                  # depth of field
+                r = jitteraperture(view, r, opts.pd, wp.randf(rng), wp.randf(rng), wp.randf(rng))
+                if r.rmax < 0.0:
+                    out[tid] = wp.vec4(0.0)
+                    return
+            org = r.org
+            d = r.dir
+            rmax = r.rmax
+            path = tid + y0 * width
+        # one call site: where trace_path is inlined (RPICT_GPU_INLINE_PATH), one copy in this kernel
+        res = trace_path(scene, opts, cache, q, org, d, rmax, path, one, 1.0, 0, 0, 0, one, tid, -1, opts.me,
+                         int(has_medium))
+        if az == 0:
+            out[tid] = wp.vec4(res.color[0], res.color[1], res.color[2], res.depth)
         wp.atomic_add(nrays, 0, wp.int64(res.nrays))
 
     kernels = [render_kernel]
