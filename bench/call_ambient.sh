@@ -21,7 +21,8 @@ set -u
 out=$1
 cd "$(dirname "$0")/.."
 mkdir -p "$out"
-timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py --shared bench/_shared --against docs/results/host-speed-dev.json > "$out/host.log" 2>&1
+timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py --shared bench/_shared \
+  --against docs/results/host-speed-dev.json > "$out/host.log" 2>&1
 echo "rc $? (host speed)" >> "$out/summary.txt"
 inline_values=${INLINE_VALUES-1}
 if [[ -n $inline_values ]]; then

@@ -15,8 +15,8 @@ at 10:30 on its open ground.
 For each scene, in one run:
   - the converged reference: real Radiance on all but two of the host's cores (vwrays | rtrace -n, every rpict
     option set explicitly: rtrace's defaults differ), -ab 5 -ad 3000 -aa 0.05 -as 128 -lw 0.002, at
-    --ref-size (rendered --ref-oversample times larger each way and filtered down with pfilt, as the points'
-    pictures are: one ray per pixel at 48 x 48 missed 6% of the women's light in small bright reflections),
+    --ref-size (rendered --ref-oversample times larger each way and filtered down by as much with pfilt, as the
+    points' pictures are: one ray per pixel at 48 x 48 missed 6% of the women's light in small bright reflections),
     started first and stopped at --ref-timeout; or, with --ref-dir DIR, DIR/<scene>-<view>.hdr where it is
     there (docs/results/sweep-refs/: made on the development machine by this script with --store-refs, the
     same command, its time in the picture's TIMING= line), so that the device call spends no time on it;
@@ -286,7 +286,7 @@ def main():
             # -af: rtrace -n's processes share their records through the file; without it each builds its own
             cmd = (f"vwrays -ff {vw} -x {fw * k} -y {fh * k} | rtrace -n {ref_cores} -ffc "
                    f"$(vwrays -d {vw} -x {fw * k} -y {fh * k}) {' '.join(refopts)} -af ref_{label}.amb {name}.oct"
-                   + (f" | pfilt -1 -x {fw} -y {fh}" if k > 1 else ""))
+                   + (f" | pfilt -1 -x /{k} -y /{k}" if k > 1 else ""))
             jobs[name, "ref", label] = (start_timed(["sh", "-c", cmd], env, d, d / f"ref_{label}.hdr",
                                                     timeout=args.ref_timeout), cmd)
         for ab in sorted({p["ab"] for p in plan}):
