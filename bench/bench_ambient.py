@@ -9,7 +9,10 @@ One call of the device machine (10 minutes at most) runs, in this order and in p
     all but two of the host's cores now (vwrays | rtrace -n, every rpict option set explicitly, since rtrace's
     defaults differ) at --ref-size with the paper's rpict settings (-ab 5 -ad 3000 -aa 0.05 -lw 0.002);
   - real rpict, single core, at --rpict-size (its time scaled per pixel to --size, said so), stopped at
-    --rpict-timeout;
+    --rpict-timeout; or, with --rpict-file, real rpict's picture made on one core of another host, whose
+    TIMING= line gives its time, carried over by --host-ratio (this host's single-core time over that one's:
+    bench/host_speed.py).  Besides the time scaled per pixel, rpict's time at its own size is kept as a
+    floor: a larger picture never takes it less;
   - rpict-gpu's runs of --plan, in its order, each a command line as a user runs it, until --budget seconds have
     passed: entries AB:AC[:MODE] with MODE cold (refined, empty kernel cache), refined (the default, coverage
     refined to -au 0.5%), paper (-au 1: the paper's fixed -ac per level; paper+atref at the reference's rays),
@@ -93,6 +96,10 @@ def main():
     ap.add_argument("--ref-size", default="96x64")
     ap.add_argument("--rpict-size", default="16x11")
     ap.add_argument("--rpict-timeout", type=float, default=300.0)
+    ap.add_argument("--rpict-file", help="real rpict's picture from one core of another host, with TIMING= in its "
+                                         "header (docs/results/rpict-office-*.hdr), instead of running rpict")
+    ap.add_argument("--host-ratio", type=float, default=1.0,
+                    help="with --rpict-file: this host's single-core time over the file's host's (host_speed.py)")
     ap.add_argument("--ref-timeout", type=float, default=520.0, help="stop computing the reference after this")
     ap.add_argument("--quick", action="store_true", help="-ad 32 -as 8 everywhere: a check of this script on a CPU")
     args = ap.parse_args()
@@ -128,8 +135,13 @@ def main():
         ref_path = work / "ref.hdr"
         ref_job = start_timed(["sh", "-c", ref_cmd], env, work, ref_path, timeout=args.ref_timeout)
     rw, rh = map(int, args.rpict_size.split("x"))
-    rpict_job = start_timed(["rpict", "-vf", vf, "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1", "-pj", "0",
-                             f"{scene}.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
+    if args.rpict_file:
+        rpict_job = None
+        from rpict_gpu.picture import read_picture as _read
+        rh, rw = _read(Path(args.rpict_file).read_bytes()).pixels.shape[:2]
+    else:
+        rpict_job = start_timed(["rpict", "-vf", vf, "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1", "-pj", "0",
+                                 f"{scene}.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)
 
     commit = tree_commit()
     card = "cpu"
@@ -237,11 +249,15 @@ def main():
         fw, fh = map(int, args.ref_size.split("x"))
         ref = np.zeros((fh, fw, 3)) if bf is None else small(pics / f"{bf['label']}.hdr", np.zeros((fh, fw, 3)))
     rh_, rw_ = ref.shape[:2]
-    rpict_s = rpict_job.result()
+    if rpict_job is None:                   # another host's single-core run, carried over
+        rpict_s = header_timing(args.rpict_file)[0] * args.host_ratio
+    else:
+        rpict_s = rpict_job.result()
     rpict_done = bool(np.isfinite(rpict_s))
     rpict_scaled = rpict_s / (rw * rh) * W * H if rpict_done else float("nan")
     ref_scaled = results["ref_s"] / (rw_ * rh_) * W * H      # the reference's time scaled to --size
     results.update(rpict_small_s=rpict_s, rpict_finished=rpict_done, rpict_scaled_s=rpict_scaled,
+                   rpict_file=args.rpict_file, host_ratio=args.host_ratio if args.rpict_file else None,
                    ref_size=[rw_, rh_], ref_scaled_s=ref_scaled, elapsed_s=time.perf_counter() - t0)
     bf_small = small(pics / f"{bf['label']}.hdr", ref) if bf else None
     for r in rows:
@@ -261,19 +277,24 @@ def main():
     print(f"reference: {'the file ' + str(args.ref_file) if args.ref_file else 'computed in this run'}, "
           f"{rw_}x{rh_}, real Radiance on {ref_cores} cores in {results['ref_s']:.0f} s "
           f"(scaled per pixel to {W}x{H}: {ref_scaled:.0f} s)")
-    print(f"real rpict, single core, this run: " + (f"{rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: "
-                                                     f"{rpict_scaled:.0f} s" if rpict_done else
-                                                     f"did not finish {rw}x{rh} in {args.rpict_timeout:.0f} s"))
-    print(f"{'run':22} {'wall s':>7} {'kern s':>6} {'rend s':>7} {'x rpict':>8} {'x ref':>6} {'mean/ref':>8} "
-          f"{'rms/ref':>7} {'mean/bf':>7} {'rms/bf':>6} {'Grays/s':>7}")
+    where = (f"{args.rpict_file}, its time x {args.host_ratio:.2f} for this host" if args.rpict_file
+             else "this run")
+    print(f"real rpict, single core, {where}: " + (f"{rpict_s:.1f} s at {rw}x{rh}, scaled per pixel to {W}x{H}: "
+                                                   f"{rpict_scaled:.0f} s (x floor: its time at {rw}x{rh})"
+                                                   if rpict_done else
+                                                   f"did not finish {rw}x{rh} in {args.rpict_timeout:.0f} s"))
+    print(f"{'run':22} {'wall s':>7} {'kern s':>6} {'rend s':>7} {'x rpict':>8} {'x floor':>7} {'x ref':>6} "
+          f"{'mean/ref':>8} {'rms/ref':>7} {'mean/bf':>7} {'rms/bf':>6} {'Grays/s':>7}")
     for r in rows:
         if r["rc"] != 0:
             print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
             continue
         st = r["stages_s"]
         at = (rw_ * rh_) / (W * H) if set(r["mode"].split("+")) & {"atref", "bf"} else 1.0   # (the reference's pixels)
+        # the floor: rpict's own time at its smaller size, which a picture of this run's size cannot take less
+        floor = rpict_s / r["wall_s"] if at * W * H >= rw * rh else float("nan")
         print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
-              f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} "
+              f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} {floor:7.1f} "
               f"{ref_scaled * at / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
               f"{r.get('mean_ratio_bf', float('nan')):7.4f} {r.get('rel_rms_bf', float('nan')):6.4f} "
               f"{r['rays_per_s'] / 1e9:7.3f}")

@@ -7,7 +7,8 @@
 #      RPICT_GPU_INLINE_PATH), the office at -ab 5 -ac 256, cold kernel cache each: compile and render time;
 #   3. the hall's error against run time (bench_ambient.py, HALL_PLAN, against its real Radiance reference
 #      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
-#   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256;
+#   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256; real rpict's
+#      single-core time from docs/results/rpict-office-*-dev.hdr, carried over by step 1's ratio;
 #   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh).
 # A step whose plan is set empty is skipped.
 #
@@ -24,10 +25,17 @@ mkdir -p "$out"
 timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py --shared bench/_shared \
   --against docs/results/host-speed-dev.json > "$out/host.log" 2>&1
 echo "rc $? (host speed)" >> "$out/summary.txt"
+# real rpict on one core of the development machine, carried over by the host speed just measured
+ratio=$(sed -n 's/^mean ratio (this host \/ that one): //p' "$out/host.log")
+office_rpict=()
+for f in docs/results/rpict-office-*-dev.hdr; do
+  [[ -f $f ]] && office_rpict=(--rpict-file "$f" --host-ratio "${ratio:-1}")
+done
 inline_values=${INLINE_VALUES-1}
 if [[ -n $inline_values ]]; then
   timeout "${INLINE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/inline" office 5:256:cold RPICT_GPU_INLINE_PATH \
-    "$inline_values" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/inline.log" 2>&1
+    "$inline_values" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 ${office_rpict[@]+"${office_rpict[@]}"} \
+    > "$out/inline.log" 2>&1
   echo "rc $? (inline)" >> "$out/summary.txt"
 fi
 hall_plan=${HALL_PLAN-1:256,2:256,3:256,4:256,5:1024,5:16384}
@@ -40,7 +48,7 @@ fi
 office_plan=${OFFICE_PLAN-1:256,2:256,3:256,4:256}
 if [[ -n $office_plan ]]; then
   timeout "${OFFICE_TIMEOUT:-110}" python3 bench/bench_ambient.py "$out/office" --scene office \
-    --ref-file bench/office-256-ab5.hdr --plan "$office_plan" \
+    --ref-file bench/office-256-ab5.hdr --plan "$office_plan" ${office_rpict[@]+"${office_rpict[@]}"} \
     --budget "${OFFICE_BUDGET:-70}" --rpict-timeout 20 > "$out/office.log" 2>&1
   echo "rc $? (office)" >> "$out/summary.txt"
 fi
