@@ -3,7 +3,7 @@
 # step's overrun still leaves the others' results:
 #   1. bench/host_speed.py: real rpict's pv commands on one core of this host (for carrying single-core rpict
 #      times measured on another host over to this one);
-#   2. INLINE_VALUES (default 1): trace_path inlined against out of line (bench/ab_env.sh
+#   2. with INLINE_VALUES=1: trace_path inlined against out of line (bench/ab_env.sh
 #      RPICT_GPU_INLINE_PATH), the office at -ab 5 -ac 256, cold kernel cache each: compile and render time;
 #   3. the hall's error against run time (bench_ambient.py, HALL_PLAN, against its real Radiance reference
 #      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
@@ -31,7 +31,7 @@ office_rpict=()
 for f in docs/results/rpict-office-*-dev.hdr; do
   [[ -f $f ]] && office_rpict=(--rpict-file "$f" --host-ratio "${ratio:-1}")
 done
-inline_values=${INLINE_VALUES-1}
+inline_values=${INLINE_VALUES-}
 if [[ -n $inline_values ]]; then
   timeout "${INLINE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/inline" office 5:256:cold RPICT_GPU_INLINE_PATH \
     "$inline_values" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 ${office_rpict[@]+"${office_rpict[@]}"} \

@@ -249,9 +249,9 @@ def make_kernel(features: frozenset) -> list:
 
     # out of line (CUDA __noinline__): the pixel kernel (a pixel's path, or an -az seed's) and the hemisphere
     # kernel call one compiled copy, not three inlined ones (NVRTC's time grows faster than the code it is
-    # given: the office's ambient module 19 s -> 6 s; one call per path: docs/benchmarks.md).  Each call
-    # copies the structures it is given (8 KB for the office) to the callee's parameters;
-    # RPICT_GPU_INLINE_PATH=1 inlines it instead, for an A/B of the two on a card (bench/ab_env.sh)
+    # given: the office's ambient module 19 s -> 6 s; one call per path: docs/benchmarks.md).  (ptxas makes a
+    # copy for each kernel, which reads the structure arguments from the kernel's parameters: no copy per
+    # call.)  RPICT_GPU_INLINE_PATH=1 inlines it instead, for an A/B of the two on a card (bench/ab_env.sh)
     @wp.func(inline=os.environ.get("RPICT_GPU_INLINE_PATH") == "1")
     def trace_path(scene: SceneGPU, opts: OptsGPU, cache: AmbCache, q: AmbQueue, org0: wp.vec3, dir0: wp.vec3, rmax: float,
                    tid: int, coef0: wp.vec3, w0: float, lvl0: int, black0: int, adepth0: int, base: wp.vec3,
