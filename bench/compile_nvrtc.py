@@ -8,7 +8,10 @@ Warp needs only NVRTC for this (its wheel carries it), not a driver or a card.  
 toolkit's ptxas, e.g. /usr/local/bin/ptxas) also assembles the PTX with -v and prints each kernel's registers,
 stack frame (local memory per thread) and spills: what wp.get_cuda_kernel_properties reports on the card
 (the same numbers, checked on the H200 for the office).  A ptxas older than NVRTC is given the PTX with its
-.version lowered to the one it reads, which holds as long as the code uses nothing newer.
+.version lowered to the one it reads, which holds as long as the code uses nothing newer.  --nvdisasm PATH
+(with --ptxas; nvdisasm comes in PyPI's nvidia-cuda-nvdisasm wheel) also disassembles the cubin and counts,
+per kernel, its SASS instructions, local-memory loads and stores, global loads, constant-bank reads and calls:
+what the card runs, not what NVVM emitted.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ def main():
     ap.add_argument("--arch", type=int, default=90)
     ap.add_argument("--out", default=None)
     ap.add_argument("--ptxas", help="a ptxas to assemble the PTX with -v: each kernel's registers, stack, spills")
+    ap.add_argument("--nvdisasm", help="with --ptxas: disassemble the cubin and count each kernel's SASS")
     args = ap.parse_args()
     wp.config.quiet = True
     wp.init()
@@ -53,18 +57,20 @@ def main():
           f"{sum(os.path.getsize(f) for f in files) / 1e3:.0f} kB, NVRTC sm_{args.arch} compile {dt:.1f} s")
     if args.ptxas:
         for f in files:
-            kernel_resources(args.ptxas, Path(f), args.arch)
+            kernel_resources(args.ptxas, Path(f), args.arch, args.nvdisasm)
 
 
-def kernel_resources(ptxas: str, ptx: Path, arch: int) -> None:
-    """Prints ptxas -v's registers, stack frame and spills of each kernel (entry function) in ptx."""
+def kernel_resources(ptxas: str, ptx: Path, arch: int, nvdisasm: str | None = None) -> None:
+    """Prints ptxas -v's registers, stack frame and spills of each kernel (entry function) in ptx; with
+    nvdisasm, the counts of its SASS (sass_counts)."""
     text = ptx.read_bytes().rstrip(b"\0").decode()
     have = re.search(r"current version is '([0-9.]+)'",
                      subprocess.run([ptxas, "-arch", f"sm_{arch}", "-o", os.devnull, "-"], input=".version 99.9\n",
                                     capture_output=True, text=True).stderr)
     if have:                                # an older ptxas: the version it reads
         text = re.sub(r"(?m)^\.version [0-9.]+", f".version {have.group(1)}", text, count=1)
-    p = subprocess.run([ptxas, "-arch", f"sm_{arch}", "-v", "-o", os.devnull, "-"], input=text,
+    cubin = Path(tempfile.mkdtemp(prefix="sass_")) / "module.cubin"
+    p = subprocess.run([ptxas, "-arch", f"sm_{arch}", "-v", "-o", str(cubin), "-"], input=text,
                        capture_output=True, text=True)
     log = p.stdout + p.stderr
     if p.returncode != 0:
@@ -76,6 +82,31 @@ def kernel_resources(ptxas: str, ptx: Path, arch: int) -> None:
     for name, stack, st, ld, regs in re.findall(pat, log):
         name = re.sub(r"_[0-9a-f]{8}$", "", name).split("__locals__")[-1]
         print(f"{name:<48} {regs:>9} {stack:>8} {st:>8} {ld:>8}")
+    if nvdisasm:
+        sass_counts(nvdisasm, cubin)
+
+
+SASS_KINDS = (("local ld", "LDL"), ("local st", "STL"), ("global ld", "LDG"), ("const", "c[0x"), ("calls", "CALL"))
+
+
+def sass_counts(nvdisasm: str, cubin: Path) -> None:
+    """Per kernel (a .text section, with the copies ptxas makes of the functions it calls): SASS
+    instructions, and of them local-memory loads and stores, global loads, constant-bank reads and calls."""
+    sass = subprocess.run([nvdisasm, "-c", str(cubin)], capture_output=True, text=True, check=True).stdout
+    counts, name = {}, None
+    for line in sass.splitlines():
+        m = re.match(r"\s*\.text\.(\S+?)_cuda_kernel_forward:", line)
+        if m:
+            name = re.sub(r"_[0-9a-f]{8}$", "", m.group(1)).split("__locals__")[-1]
+            counts[name] = dict.fromkeys(["instructions", *(k for k, _ in SASS_KINDS)], 0)
+        elif name and re.match(r"\s*/\*[0-9a-f]{4,}\*/", line):
+            c = counts[name]
+            c["instructions"] += 1
+            for key, token in SASS_KINDS:
+                c[key] += token in line
+    print(f"{'kernel (SASS)':<48} {'instr':>7} " + " ".join(f"{k:>9}" for k, _ in SASS_KINDS))
+    for name, c in counts.items():
+        print(f"{name:<48} {c['instructions']:>7} " + " ".join(f"{c[k]:>9}" for k, _ in SASS_KINDS))
 
 
 if __name__ == "__main__":
