@@ -7,7 +7,8 @@ docs/results/host-speed-dev.json: the development machine's times, for --against
 
 Runs, one after another on one core, the real rpict commands that bench/sweep.py times beside its pv points
 (the PV row at 16 x 12, -ab 1, 2, 3 and 5, -ad 1024 -aa 0.1 and sweep.py's fixed options), and prints each
-one's time.  With --against, a sweep's results.json (docs/results/sweep-pv-*.json), it also prints the ratio of
+one's CPU time (user and system: what other processes on the host do not inflate, as they do its wall time;
+compared with the other run's CPU time where it has one, its wall time else).  With --against, a sweep's results.json (docs/results/sweep-pv-*.json), it also prints the ratio of
 this host's times to that run's, which is how a single-core rpict time measured here is carried over to the
 GPU host (say so where it is used).
 """
@@ -16,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import resource
 import subprocess
 import sys
 import tempfile
@@ -43,16 +45,18 @@ def main():
         theirs = json.loads(Path(args.against).read_text())["scenes"]["pv"].get("rpict", {})
     with tempfile.TemporaryDirectory() as tmp:
         oct_path = build("pv", Path(tmp), Path(args.shared), env)
-        print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}")
+        print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}   (CPU seconds)")
         ratios, mine = [], {}
         for ab in ABS:
             cmd = ["rpict", *SCENES["pv"][4]["main"], "-x", "16", "-y", "12", "-ab", str(ab), "-ad", "1024",
                    "-aa", "0.1", *FIXED, oct_path.name]
-            t0 = time.perf_counter()
+            t0, r0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
             subprocess.run(cmd, cwd=oct_path.parent, env=env, check=True, stdout=subprocess.DEVNULL)
-            secs = time.perf_counter() - t0
-            mine[str(ab)] = {"s": secs, "cmd": " ".join(cmd)}
-            there = theirs.get(str(ab), {}).get("s")
+            wall, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+            secs = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)    # CPU time: others' load aside
+            mine[str(ab)] = {"s": wall, "cpu_s": secs, "cmd": " ".join(cmd)}
+            there = theirs.get(str(ab), {})
+            there = there.get("cpu_s", there.get("s"))
             if there:
                 ratios.append(secs / there)
             print(f"-ab {ab:<4} {secs:8.2f} {there or float('nan'):8.2f} "
