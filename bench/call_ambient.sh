@@ -8,7 +8,7 @@
 #   3. the hall's error against run time (bench_ambient.py, HALL_PLAN, against its real Radiance reference
 #      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
 #   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256; real rpict's
-#      single-core time from docs/results/rpict-office-*-dev.hdr, carried over by step 1's ratio;
+#      single-core time from docs/results/rpict-office-64x43-dev.hdr, carried over by step 1's ratio;
 #   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh).
 # A step whose plan is set empty is skipped.
 #
@@ -28,9 +28,8 @@ echo "rc $? (host speed)" >> "$out/summary.txt"
 # real rpict on one core of the development machine, carried over by the host speed just measured
 ratio=$(sed -n 's/^mean ratio (this host \/ that one): //p' "$out/host.log")
 office_rpict=()
-for f in docs/results/rpict-office-*-dev.hdr; do
-  [[ -f $f ]] && office_rpict=(--rpict-file "$f" --host-ratio "${ratio:-1}")
-done
+f=docs/results/rpict-office-64x43-dev.hdr
+[[ -f $f ]] && office_rpict=(--rpict-file "$f" --host-ratio "${ratio:-1}")
 inline_values=${INLINE_VALUES-}
 if [[ -n $inline_values ]]; then
   timeout "${INLINE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/inline" office 5:256:cold RPICT_GPU_INLINE_PATH \
