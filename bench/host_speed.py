@@ -7,16 +7,17 @@ docs/results/host-speed-dev.json: the development machine's times, for --against
 
 Runs, one after another on one core, the real rpict commands that bench/sweep.py times beside its pv points
 (the PV row at 16 x 12, -ab 1, 2, 3 and 5, -ad 1024 -aa 0.1 and sweep.py's fixed options), and prints each
-one's CPU time (user and system: what other processes on the host do not inflate, as they do its wall time;
-compared with the other run's CPU time where it has one, its wall time else).  With --against, a sweep's results.json (docs/results/sweep-pv-*.json), it also prints the ratio of
-this host's times to that run's, which is how a single-core rpict time measured here is carried over to the
-GPU host (say so where it is used).
+one's CPU time (user and system: what other processes on the host do not inflate, as they do its wall time).
+With --against, a sweep's results.json (docs/results/sweep-pv-*.json) or another run's --out file, it also
+prints the ratio of this host's times to that run's (its CPU times where it has them, else its wall times):
+how a single-core rpict time measured on one host is carried over to another (say so where it is used).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -64,7 +65,6 @@ def main():
         if ratios:
             print(f"mean ratio (this host / that one): {sum(ratios) / len(ratios):.2f}")
     if args.out:
-        import os
         Path(args.out).write_text(json.dumps({"host": os.uname().nodename, "cores": os.cpu_count(),
                                               "scenes": {"pv": {"rpict": mine}}}, indent=1) + "\n")
 

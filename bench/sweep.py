@@ -54,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_ambient import CEILING, errors  # noqa: E402
+from bench_ambient import CEILING, errors, header_timing  # noqa: E402
 from bench_direct import radiance_env, start_timed, tree_commit  # noqa: E402
 from regress import ROOM_OBJECTS, ROOM_SKY, octree_of  # noqa: E402
 
@@ -101,9 +101,7 @@ class StoredRef:
     result() is the time in its TIMING= line, and ``cores`` the cores it names."""
 
     def __init__(self, path: Path):
-        head = path.read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
-        m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(\d+)\s+cores", head)
-        self.secs, self.cores = (float(m.group(1)), int(m.group(2))) if m else (0.0, 0)
+        self.secs, self.cores = header_timing(path)
 
     def result(self) -> float:
         return self.secs
