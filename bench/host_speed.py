@@ -59,11 +59,11 @@ def main():
             there = theirs.get(str(ab), {})
             there = there.get("cpu_s", there.get("s"))
             if there:
-                ratios.append(secs / there)
+                ratios.append((secs, there))
             print(f"-ab {ab:<4} {secs:8.2f} {there or float('nan'):8.2f} "
                   f"{(secs / there) if there else float('nan'):10.2f}")
-        if ratios:
-            print(f"mean ratio (this host / that one): {sum(ratios) / len(ratios):.2f}")
+        if ratios:                      # of the sums: the short runs' noise weighs less
+            print(f"mean ratio (this host / that one): {sum(a for a, _ in ratios) / sum(b for _, b in ratios):.2f}")
     if args.out:
         Path(args.out).write_text(json.dumps({"host": os.uname().nodename, "cores": os.cpu_count(),
                                               "scenes": {"pv": {"rpict": mine}}}, indent=1) + "\n")
