@@ -9,7 +9,9 @@
 #      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
 #   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256; real rpict's
 #      single-core time from docs/results/rpict-office-64x43-dev.hdr, carried over by step 1's ratio;
-#   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh).
+#   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh);
+#   6. with DEEP_AU_VALUES set ("0.05 1"): -au for the levels below the first bounce against -au itself
+#      (bench/ab_env.sh RPICT_GPU_DEEP_AU), the hall at -ab 5 -ac 256, at the reference's rays and 1024 x 768.
 # A step whose plan is set empty is skipped.
 #
 #     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh, with
@@ -56,13 +58,19 @@ if [[ -n ${REGS_CAPS:-} ]]; then
     --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/regs.log" 2>&1
   echo "rc $? (register caps)" >> "$out/summary.txt"
 fi
-for d in "$out"/regs/*/ "$out"/inline/*/ "$out/hall/" "$out/office/"; do
+if [[ -n ${DEEP_AU_VALUES:-} ]]; then
+  timeout "${DEEP_AU_TIMEOUT:-400}" bash bench/ab_env.sh "$out/deepau" hall 5:256:atref,5:256 RPICT_GPU_DEEP_AU \
+    "$DEEP_AU_VALUES" --ref-file docs/results/hall-ref-64x36-ab5.hdr --rpict-timeout 5 > "$out/deepau.log" 2>&1
+  echo "rc $? (deeper levels' -au)" >> "$out/summary.txt"
+fi
+for d in "$out"/regs/*/ "$out"/inline/*/ "$out"/deepau/*/ "$out/hall/" "$out/office/"; do
   rel=${d#"$out"/}
   [[ -f $d/results.json ]] && cp "$d/results.json" "$out/$(echo "${rel%/}" | tr / -).json"
 done
 cat "$out/host.log"
 [[ -f $out/inline.log ]] && tail -n 30 "$out/inline.log"
 [[ -f $out/regs.log ]] && tail -n 30 "$out/regs.log"
+[[ -f $out/deepau.log ]] && tail -n 30 "$out/deepau.log"
 for s in hall office; do
   [[ -f $out/$s.log ]] && sed -n '/^card: /,$p' "$out/$s.log"
 done

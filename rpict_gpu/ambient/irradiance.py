@@ -21,6 +21,7 @@ parallel irradiance cache (Accelerad's createAmbientRecords):
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass, field
 
@@ -42,6 +43,9 @@ PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places rec
 PLACEMENT_POOLS = 3         # pools per level at the most: the next is drawn where one is used up
 KMEANS_POINTS = 65536       # points a refinement pass clusters at the most (k-means is points x clusters)
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
+# -au for the levels below the first bounce, for an A/B on a card (bench/ab_env.sh RPICT_GPU_DEEP_AU): their
+# refinement costs time and, on the CPU evidence, buys no accuracy (docs/benchmarks.md); unset: -au itself
+DEEP_AU = float(os.environ["RPICT_GPU_DEEP_AU"]) if os.environ.get("RPICT_GPU_DEEP_AU") else None
 
 
 @dataclass
@@ -355,7 +359,7 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
 
 
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
-            counter, device, share=None):
+            counter, device, share=None, au=None):
     """-au: test the level's lookup points ``query`` (measured, placement pools: _lookup_points) against the
     records, cluster the uncovered points of the placement pool into new locations and make records there,
     until at most -au of the measured points is uncovered (or REFINE_PASSES); where a pool is used up (all
@@ -365,6 +369,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     its own placement point, at low resolution, measured points can stay uncovered when no placement point is)."""
     measured, pools = query
     qpos, qnrm = measured.pos, measured.nrm
+    au, au_name = (float(ropts.au), "-au") if au is None else (au, "RPICT_GPU_DEEP_AU")
     pool = 0
     placing = pools[0] if pools else measured.take(np.zeros(0, np.int64))
     rweight = 1.0 if lv == 0 else wt
@@ -378,11 +383,11 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         uncovered.append(float(1.0 - cov.mean()))
         if refine > 0:
             per_record = max(0.0, uncovered[-2] - uncovered[-1]) * len(qpos) / max(1, made)
-        if float(ropts.au) >= 1.0:
-            stop = "-au 1: no refinement"
+        if au >= 1.0:
+            stop = f"{au_name} 1: no refinement"
             break
-        if uncovered[-1] <= float(ropts.au):
-            stop = "at most -au uncovered"
+        if uncovered[-1] <= au:
+            stop = f"at most {au_name} uncovered"
             break
         if refine > 0 and uncovered[-1] > STALLED * uncovered[-2]:
             if pool + 1 == len(pools):
@@ -642,7 +647,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                 opts.av = wp.vec3(*averaged_ambient(ropts.av, int(ropts.aw), store.numpy()["val"]))
         # -au: records where the level's lookups would find none, until few are left uncovered
         hemis, uncovered, stop = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k,
-                                         alpha, minarad, maxarad, kernels, counter, device, share)
+                                         alpha, minarad, maxarad, kernels, counter, device, share,
+                                         DEEP_AU if lv > 0 else None)
         stats.uncovered.append(uncovered)
         stats.refine_stops.append(stop)
         stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device) if lv > 0 else None)
