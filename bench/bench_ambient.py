@@ -137,8 +137,7 @@ def main():
     rw, rh = map(int, args.rpict_size.split("x"))
     if args.rpict_file:
         rpict_job = None
-        from rpict_gpu.picture import read_picture as _read
-        rh, rw = _read(Path(args.rpict_file).read_bytes()).pixels.shape[:2]
+        rh, rw = read_picture(Path(args.rpict_file).read_bytes()).pixels.shape[:2]
     else:
         rpict_job = start_timed(["rpict", "-vf", vf, "-x", str(rw), "-y", str(rh), *radopts, "-ps", "1", "-pj", "0",
                                  f"{scene}.oct"], env, work, work / "rpict_small.hdr", timeout=args.rpict_timeout)

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_direct import radiance_env  # noqa: E402
-from sweep import FIXED, SCENES, build  # noqa: E402
+from sweep import build, rpict_command  # noqa: E402
 
 ABS = (1, 2, 3, 5)
 
@@ -49,8 +49,7 @@ def main():
         print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}   (CPU seconds)")
         ratios, mine = [], {}
         for ab in ABS:
-            cmd = ["rpict", *SCENES["pv"][4]["main"], "-x", "16", "-y", "12", "-ab", str(ab), "-ad", "1024",
-                   "-aa", "0.1", *FIXED, oct_path.name]
+            cmd = rpict_command("pv", 16, 12, ab, 1024)
             t0, r0 = time.perf_counter(), resource.getrusage(resource.RUSAGE_CHILDREN)
             subprocess.run(cmd, cwd=oct_path.parent, env=env, check=True, stdout=subprocess.DEVNULL)
             wall, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)

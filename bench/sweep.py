@@ -107,6 +107,15 @@ class StoredRef:
         return self.secs
 
 
+def rpict_command(name: str, w: int, h: int, ab: int, ad: int, quick: bool = False) -> list:
+    """Real rpict's command line beside a scene's points: its main view, the point's -ab and -ad, -aa 0.1 and
+    the fixed options (with --quick, -ad 32 -as 8); bench/host_speed.py times the pv ones."""
+    ropts = ["-ab", str(ab), "-ad", str(32 if quick else ad), "-aa", "0.1", *FIXED]
+    if quick:
+        ropts[ropts.index("-as") + 1] = "8"
+    return ["rpict", *SCENES[name][4]["main"], "-x", str(w), "-y", str(h), *ropts, f"{name}.oct"]
+
+
 def parse_plan(text):
     points = []
     for entry in filter(None, text.split(",")):
@@ -289,10 +298,7 @@ def main():
                                                     timeout=args.ref_timeout), cmd)
         for ab in sorted({p["ab"] for p in plan}):
             ad = next(p["ad"] for p in plan if p["ab"] == ab)
-            ropts = ["-ab", str(ab), "-ad", str(32 if args.quick else ad), "-aa", "0.1", *FIXED]
-            if args.quick:
-                ropts[ropts.index("-as") + 1] = "8"
-            cmd = ["rpict", *SCENES[name][4]["main"], "-x", str(rw), "-y", str(rh), *ropts, f"{name}.oct"]
+            cmd = rpict_command(name, rw, rh, ab, ad, args.quick)
             jobs[name, "rpict", ab] = (start_timed(cmd, env, d, d / f"rpict_ab{ab}.hdr",
                                                    timeout=args.rpict_timeout), " ".join(cmd))
 
