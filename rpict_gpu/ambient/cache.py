@@ -53,6 +53,7 @@ class AmbCache:
     reach: float                        # how far nearest_record looks (64 minarad, setambres's maxarad ratio)
     tally: wp.array(dtype=wp.int64)     # lookups inside records' hemispheres, by level al (TALLY_LEVELS), in
     #                                     TALLY_COPIES copies: [3 al] made, [3 al + 1] uncovered, [3 al + 2] -av
+    tallying: int                       # 1: count them (-t); 0: the lookups add nothing to a shared address
 
 
 def ambient_radii(cusize: float, ar: int) -> tuple[float, float]:
@@ -220,6 +221,7 @@ class RecordStore:
         c.roots = wp.full(1, -1, dtype=int, device=device)
         c.nlevels = 0
         c.tally = wp.zeros(TALLY_COPIES * 3 * TALLY_LEVELS, dtype=wp.int64, device=device)
+        c.tallying = 0
         self.cache = c
         self._bvh = self._centres = None
         self.lowers = wp.zeros(self.capacity, dtype=wp.vec3, device=device)
@@ -263,7 +265,8 @@ class RecordStore:
         c.centres = self._centres.id
 
     def lookups(self) -> np.ndarray:
-        """AmbCache.tally on the host: rows (made, uncovered, given -av) of the lookups at each level so far."""
+        """AmbCache.tally on the host: rows (made, uncovered, given -av) of the lookups at each level so far
+        (zeros unless ``cache.tallying``)."""
         return self.cache.tally.numpy().reshape(TALLY_COPIES, TALLY_LEVELS, 3).sum(axis=0)
 
     def numpy(self, count: int | None = None) -> dict:
@@ -328,9 +331,10 @@ def empty_cache(device) -> AmbCache:
 @wp.func
 def tally_lookup(c: AmbCache, al: int, what: int, who: int):
     """Counts a lookup at level al in AmbCache.tally (what: 0 made, 1 uncovered, 2 given -av), in the copy
-    of thread ``who``."""
-    k = (who & (TALLY_COPIES - 1)) * 3 * TALLY_LEVELS + 3 * wp.min(al, TALLY_LEVELS - 1) + what
-    wp.atomic_add(c.tally, k, wp.int64(1))
+    of thread ``who``, where the cache is tallying."""
+    if c.tallying != 0:
+        k = (who & (TALLY_COPIES - 1)) * 3 * TALLY_LEVELS + 3 * wp.min(al, TALLY_LEVELS - 1) + what
+        wp.atomic_add(c.tally, k, wp.int64(1))
 
 
 @wp.kernel(enable_backward=False)

@@ -536,6 +536,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                         aa, minarad, device)
     if levels == 0:
         return store, stats
+    store.cache.tallying = int(int(ropts.t) > 0)          # -t reports the deeper levels' lookups
     alpha = float(ropts.ax) / (aa * maxarad)                # Accelerad: the position's weight in k-means
     mode0, seed0, ss0 = opts.ambmode, opts.seed, opts.ambssamp
     # 1. seeds from the eye: the view's pixels (every -al), or -az's sphere of directions
@@ -635,7 +636,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         if len(lpts) and (hemis is None or hemis.capacity < max(len(lpts), k)):
             hemis = Hemispheres(kernels[1:], device, max(len(lpts), k, 64), 1 << 22)
         before = store.count
-        tally0 = store.lookups()[lv + 1] if lv + 1 < levels else None
+        tally0 = store.lookups()[lv + 1] if lv + 1 < levels and store.cache.tallying else None
         # -aw: the records so far average into -av.  Radiance averages the values made so far, in its
         # own order, so most of its records already see an averaged -av: the deepest level is made
         # twice here, the first time only to give the average
