@@ -497,6 +497,23 @@ def test_t_counts_the_deeper_levels_lookups(tmp_path):
     assert uncovered[0] > 2 * uncovered[1] > 0.0, uncovered
 
 
+def test_t_leaves_the_picture_unchanged(tmp_path):
+    """-t (progress reports, and the lookup counts) changes nothing in the picture, with the cache and without
+    it (-aa 0: every pixel's hemispheres): the scanline bands, in whose queues the hemispheres draw their random
+    numbers, are the same with and without the reports.  36 rows: -t's 20 reports would make bands of 2."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    for cached in (["-ac", "64"], ["-aa", "0"]):
+        pics = []
+        for t in ([], ["-t", "100"]):
+            p = subprocess.run([sys.executable, "-m", "rpict_gpu", *t, "-x", "24", "-y", "36", "-ab", "2",
+                                "-ad", "64", "-as", "8", *cached, *VIEW, "s.oct"], cwd=tmp_path, capture_output=True)
+            assert p.returncode == 0, p.stderr.decode()[-800:]
+            pics.append(read_picture(p.stdout).pixels)
+        assert pics[0].shape == pics[1].shape and pics[0].std() > 0
+        assert np.array_equal(pics[0], pics[1]), (cached, np.abs(pics[0] - pics[1]).max())
+
+
 def test_aw_averages_av_with_the_records(tmp_path):
     """-aw 20 -av .3: the constant past the last bounce is pulled toward the records' (log) mean, as in
     rpict; the two differ from the plain -av picture by more than they differ from each other.  rpict's
