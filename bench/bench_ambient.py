@@ -253,6 +253,7 @@ def main():
     else:
         rpict_s = rpict_job.result()
     rpict_done = bool(np.isfinite(rpict_s))
+    rpict_ab = int(radopts[radopts.index("-ab") + 1])      # real rpict's -ab: its times compare with that -ab only
     rpict_scaled = rpict_s / (rw * rh) * W * H if rpict_done else float("nan")
     ref_scaled = results["ref_s"] / (rw_ * rh_) * W * H      # the reference's time scaled to --size
     results.update(rpict_small_s=rpict_s, rpict_finished=rpict_done, rpict_scaled_s=rpict_scaled,
@@ -290,10 +291,13 @@ def main():
             continue
         st = r["stages_s"]
         at = (rw_ * rh_) / (W * H) if set(r["mode"].split("+")) & {"atref", "bf"} else 1.0   # (the reference's pixels)
-        # the floor: rpict's own time at its smaller size, which a picture of this run's size cannot take less
-        floor = rpict_s / r["wall_s"] if at * W * H >= rw * rh else float("nan")
+        # the floor: rpict's own time at its smaller size, which a picture of this run's size cannot take less;
+        # both only against real rpict at the run's own -ab (rpict runs at RADOPTS' -ab 5)
+        same_ab = r["ab"] == rpict_ab
+        floor = rpict_s / r["wall_s"] if same_ab and at * W * H >= rw * rh else float("nan")
+        speedup = rpict_scaled * at / r["wall_s"] if same_ab else float("nan")
         print(f"{r['label']:22} {r['wall_s']:7.2f} {st.get('kernels', float('nan')):6.2f} "
-              f"{st.get('render', float('nan')):7.2f} {rpict_scaled * at / r['wall_s']:8.1f} {floor:7.1f} "
+              f"{st.get('render', float('nan')):7.2f} {speedup:8.1f} {floor:7.1f} "
               f"{ref_scaled * at / r['wall_s']:6.1f} {r['mean_ratio']:8.4f} {r['rel_rms']:7.4f} "
               f"{r.get('mean_ratio_bf', float('nan')):7.4f} {r.get('rel_rms_bf', float('nan')):6.4f} "
               f"{r['rays_per_s'] / 1e9:7.3f}")

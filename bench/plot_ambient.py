@@ -1,10 +1,12 @@
 """Error against run time from bench_ambient.py's results, as an SVG (no plotting library needed).
 
-    python bench/plot_ambient.py OUT.svg RESULTS.json [RESULTS.json ...]
+    python bench/plot_ambient.py [--at-ref] OUT.svg RESULTS.json [RESULTS.json ...]
 
 One panel per metric (per-pixel relative RMS and |mean ratio - 1| against the real Radiance reference), wall time
 on a log axis; each scene's rpict-gpu runs as points labelled by -ab/-ac, real rpict (single core, scaled per
 pixel) and the real Radiance reference (its cores, scaled per pixel) as vertical lines at their times.
+--at-ref: only the runs at the reference's own rays (modes atref and bf: a point-sampled reference such as the
+hall's is not compared with a larger picture filtered down), with the reference's own time, unscaled.
 """
 
 from __future__ import annotations
@@ -49,9 +51,10 @@ def _panel(x0, title, runs, metric, lines, tmin, tmax, ymax):
         if metric == "mean_ratio":
             v = abs(v - 1)
         x, y, c = sx(r["wall_s"]), sy(v), COLOURS.get(scene, "#000")
-        if MARK.get(r["mode"]) == "square":
+        mark = MARK.get(r["mode"].split("+")[0])
+        if mark == "square":
             s.append(f'<rect x="{x - 3.5:.1f}" y="{y - 3.5:.1f}" width="7" height="7" fill="none" stroke="{c}"/>')
-        elif MARK.get(r["mode"]) == "diamond":
+        elif mark == "diamond":
             s.append(f'<path d="M{x:.1f},{y - 5:.1f} l5,5 l-5,5 l-5,-5 z" fill="none" stroke="{c}"/>')
         else:
             s.append(f'<circle cx="{x:.1f}" cy="{y:.1f}" r="3.5" fill="{c}"/>')
@@ -60,16 +63,25 @@ def _panel(x0, title, runs, metric, lines, tmin, tmax, ymax):
     return s
 
 
+def at_reference(r) -> bool:
+    """Whether run ``r`` traced the reference's own rays (bench_ambient's atref and bf modes)."""
+    return bool(set(r["mode"].split("+")) & {"atref", "bf"})
+
+
 def main():
-    out, files = sys.argv[1], sys.argv[2:]
+    args = sys.argv[1:]
+    at_ref = "--at-ref" in args
+    out, *files = [a for a in args if a != "--at-ref"]
     runs, lines = [], []
     for f in files:
         res = json.loads(Path(f).read_text())
         c = COLOURS.get(res["scene"], "#000")
-        runs += [(res["scene"], r) for r in res["runs"] if r.get("rc") == 0 and "wall_s" in r]
-        if res.get("rpict_finished"):
+        runs += [(res["scene"], r) for r in res["runs"] if r.get("rc") == 0 and "wall_s" in r
+                 and (at_reference(r) or not at_ref)]
+        if res.get("rpict_finished") and not at_ref:
             lines.append((res["rpict_scaled_s"], c, f"rpict 1 core ({res['scene']})"))
-        lines.append((res["ref_scaled_s"], c, f"rtrace -n {res['ref_cores']} ({res['scene']})"))
+        lines.append((res["ref_s"] if at_ref else res["ref_scaled_s"], c,
+                      f"rtrace -n {res['ref_cores']} ({res['scene']})"))
     times = [r["wall_s"] for _, r in runs] + [t for t, _, _ in lines]
     tmin, tmax = 10 ** math.floor(math.log10(min(times))), 10 ** math.ceil(math.log10(max(times)))
     ymax = max([r.get("rel_rms", 0) for _, r in runs if math.isfinite(r.get("rel_rms", math.nan))] + [0.1]) * 1.1
@@ -81,7 +93,7 @@ def main():
                        if math.isfinite(r.get("mean_ratio", math.nan))] + [0.02]) * 1.1)
     svg.append(f'<text x="10" y="{PH + 14}" font-size="10">filled: refined cache (-au 0.5%), square: -au 1 '
                f'(paper), diamond: -aa 0; labels -ab/-ac; colours: office blue, hall red; dashed: real Radiance '
-               f'times scaled per pixel</text>')
+               + ("(at the reference\'s rays)" if at_ref else "times scaled per pixel") + '</text>')
     svg.append("</svg>")
     Path(out).write_text("\n".join(svg) + "\n")
 

@@ -93,7 +93,8 @@ def plot_speedup(entries, path):
         ax.plot(*zip(*pts), marker="o", label=name)
     ax.set_yscale("log")
     ax.set_xlabel("-ab")
-    ax.set_ylabel("speedup over real rpict (one core)")
+    ax.set_ylabel("speedup over real rpict (one core)", fontsize=8)
+    ax.set_title("real rpict's small-picture time scaled per pixel: an upper bound", fontsize=8)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -143,16 +144,46 @@ def plot_pictures(d, name, sc, path):
     return True
 
 
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and math.isfinite(v)
+
+
+def _glare(g: dict) -> str:
+    """evalglare's DGP and vertical illuminance, as the table prints them."""
+    dgp, ev = g.get("dgp"), g.get("ev")
+    return (f"DGP {dgp:.3f}" if _finite(dgp) else f"DGP {dgp}") + (f", Ev {ev:.0f} lx" if _finite(ev) else f", Ev {ev}")
+
+
+def _picture_size(path: str):
+    """A stored reference's width and height, where the picture is still there (relative to the project)."""
+    from rpict_gpu.picture import read_picture
+    for p in (Path(path), ROOT / path, ROOT / "docs" / "results" / "sweep-refs" / Path(path).name):
+        if p.is_file():
+            h, w = read_picture(p.read_bytes()).pixels.shape[:2]
+            return [w, h]
+    return None
+
+
 def table(res, name, sc):
     f = lambda v, p=3: "" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{p}f}"  # noqa
     ceil = sc.get("ceiling", {})
     refs = sc.get("ref", {})
     k = res.get("ref_oversample", 1)
     size = f"{res['ref_size'][0]}x{res['ref_size'][1]}" + (f" (rendered {k}x larger, filtered down)" if k > 1 else "")
-    reference = (f"reference: real Radiance on {next(iter(refs.values())).get('cores', '?')} cores at "
-                 f"{size}, `{' '.join(res['refopts'])}`" if refs else
-                 f"reference: real Radiance at {size}, `{' '.join(res['refopts'])}`, "
-                 "not finished in this run, so no error columns")
+    main_ref = refs.get("main") or next(iter(refs.values()), {})
+    stored = main_ref.get("cmd", "").startswith("stored: ")
+    if stored:                  # sweep.py --ref-dir: made before, with its own size and time
+        path = main_ref["cmd"][len("stored: "):]
+        own = main_ref.get("size") or _picture_size(path)
+        reference = (f"reference: real Radiance, stored ({Path(path).name}"
+                     + (f", {own[0]}x{own[1]}" if own else "")
+                     + f", {f(main_ref.get('s'), 0)} s on {main_ref.get('cores', '?')} cores)")
+    elif refs:
+        reference = (f"reference: real Radiance on {main_ref.get('cores', '?')} cores at "
+                     f"{size}, `{' '.join(res['refopts'])}`")
+    else:
+        reference = (f"reference: real Radiance at {size}, `{' '.join(res['refopts'])}`, "
+                     "not finished in this run, so no error columns")
     lines = [f"**{name}** ({ceil.get('triangles', '?')} triangles): card {res['card']}, commit {res['commit']}, "
              f"`python bench/sweep.py OUT --scenes {name} --size {res['size'][0]}x{res['size'][1]}` "
              f"({reference}; Warp's ceiling on this "
@@ -175,12 +206,14 @@ def table(res, name, sc):
             f"{f(r.get('mean_ratio'))} | {f(r.get('rel_rms'))} | {f(r.get('lum_err'))} | "
             f"{f(rays_per_s / 1e6, 0)} | {f(100 * rays_per_s / inc, 1)} | "
             f"{r.get('device_mib') or ''} | {r.get('host_mib') or ''} |"
-            + (f" DGP {g.get('dgp')}, Ev {g.get('ev')}" if g else ""))
+            + (f" {_glare(g)}" if g else ""))
     for key, ref in sc.get("ref", {}).items():
         if ref.get("glare"):
-            lines.append(f"\nreference ({key} view): DGP {ref['glare'].get('dgp')}, Ev {ref['glare'].get('ev')} lx")
-    rp = ", ".join(f"-ab {ab}: {f(v['s'], 1)} s at {res['rpict_size'][0]}x{res['rpict_size'][1]} "
-                   f"({f(v['scaled_s'], 0)} s scaled)" for ab, v in sc.get("rpict", {}).items())
+            lines.append(f"\nreference ({key} view): {_glare(ref['glare'])}")
+    rw, rh = res["rpict_size"]
+    rp = ", ".join(f"-ab {ab}: {f(v['s'], 1)} s at {rw}x{rh} ({f(v['scaled_s'], 0)} s scaled)"
+                   if _finite(v.get("s")) else f"-ab {ab}: did not finish {rw}x{rh}"
+                   for ab, v in sc.get("rpict", {}).items())
     lines.append(f"\nreal rpict, one core, this run: {rp or 'did not finish'}")
     return "\n".join(lines)
 

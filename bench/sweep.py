@@ -364,6 +364,7 @@ def main():
                 if np.isfinite(secs):
                     shutil.copy(d / f"ref_{key}.hdr", out / name / f"ref_{key}.hdr")
                     refs[key] = read_picture((d / f"ref_{key}.hdr").read_bytes()).pixels.astype(np.float64)
+                    sc["ref"][key]["size"] = [refs[key].shape[1], refs[key].shape[0]]
                     if key != "main":
                         sc["ref"][key]["glare"] = evalglare(d / f"ref_{key}.hdr", env, SCENES[name][4][key])
             else:
