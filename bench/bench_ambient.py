@@ -69,8 +69,8 @@ def parse_plan(text):
 def header_timing(path):
     """Wall seconds and cores from a Radiance picture's TIMING= line (as ../shared/refs writes it)."""
     head = Path(path).read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
-    m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(\d+)\s+cores", head)
-    return (float(m.group(1)), int(m.group(2))) if m else (float("nan"), 0)
+    m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(?:(\d+)\s+cores)?", head)   # (a card: no cores)
+    return (float(m.group(1)), int(m.group(2) or 0)) if m else (float("nan"), 0)
 
 
 def errors(picture, ref):

@@ -172,15 +172,18 @@ def table(res, name, sc):
     size = f"{res['ref_size'][0]}x{res['ref_size'][1]}" + (f" (rendered {k}x larger, filtered down)" if k > 1 else "")
     main_ref = refs.get("main") or next(iter(refs.values()), {})
     stored = main_ref.get("cmd", "").startswith("stored: ")
+    who = ("rpict-gpu's brute force (-aa 0, sweep.py --bf-ref)" if "rpict-gpu" in main_ref.get("software", "")
+           else "real Radiance")
     if stored:                  # sweep.py --ref-dir: made before, with its own size and time
         path = main_ref["cmd"][len("stored: "):]
         own = main_ref.get("size") or _picture_size(path)
-        reference = (f"reference: real Radiance, stored ({Path(path).name}"
+        on = f"{main_ref.get('cores')} cores" if main_ref.get("cores") else "one device"
+        reference = (f"reference: {who}, stored ({Path(path).name}"
                      + (f", {own[0]}x{own[1]}" if own else "")
-                     + f", {f(main_ref.get('s'), 0)} s on {main_ref.get('cores', '?')} cores)")
+                     + f", {f(main_ref.get('s'), 0)} s on {on})")
     elif refs:
-        reference = (f"reference: real Radiance on {main_ref.get('cores', '?')} cores at "
-                     f"{size}, `{' '.join(res['refopts'])}`")
+        where = f"{main_ref['cores']} cores" if main_ref.get("cores") else "one device"
+        reference = f"reference: {who} on {where} at {size}, `{' '.join(res['refopts'])}`"
     else:
         reference = (f"reference: real Radiance at {size}, `{' '.join(res['refopts'])}`, "
                      "not finished in this run, so no error columns")

@@ -54,7 +54,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "bench"))
 
-from bench_ambient import CEILING, errors, header_timing  # noqa: E402
+from bench_ambient import BF_AD, BF_LW, CEILING, errors, header_timing  # noqa: E402
 from bench_direct import radiance_env, start_timed, tree_commit  # noqa: E402
 from regress import ROOM_OBJECTS, ROOM_SKY, octree_of  # noqa: E402
 
@@ -102,9 +102,26 @@ class StoredRef:
 
     def __init__(self, path: Path):
         self.secs, self.cores = header_timing(path)
+        head = path.read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
+        m = re.search(r"SOFTWARE=\s*(.*)", head)
+        self.software = m.group(1).strip() if m else ""
 
     def result(self) -> float:
         return self.secs
+
+
+def bf_ref_command(vargs: list, w: int, h: int, k: int, refopts: list, ad: int, oct_name: str,
+                   extra: tuple = ()) -> str:
+    """The converged reference by rpict-gpu's brute force (--bf-ref: where real Radiance's takes hours, as the
+    hall's 64 x 36 took 10,400 s on two cores): the reference's options with -aa 0, -ad ``ad`` at the first
+    bounce and -lw 1e-7, so that every bounce is sampled (bench_ambient.py's bf mode, which agrees with real
+    Radiance's hall reference to 0.09% in the mean at its rays), one ray at each pixel's centre, rendered k
+    times larger each way and filtered down as real Radiance's references are."""
+    opts = list(refopts)
+    for flag, value in (("-aa", "0"), ("-ad", str(ad)), ("-lw", BF_LW)):
+        opts[opts.index(flag) + 1] = value
+    return (f"{sys.executable} -m rpict_gpu {' '.join(vargs)} -x {w * k} -y {h * k} {' '.join(opts)} -ps 1 -pj 0 "
+            f"{' '.join(extra)} {oct_name}" + (f" | pfilt -1 -x /{k} -y /{k}" if k > 1 else ""))
 
 
 def rpict_command(name: str, w: int, h: int, ab: int, ad: int, quick: bool = False) -> list:
@@ -237,6 +254,9 @@ def main():
     ap.add_argument("--ref-dir", help="stored references, <scene>-<view>.hdr, used where they are there")
     ap.add_argument("--store-refs", action="store_true",
                     help="write the references this run makes into --ref-dir (with their time)")
+    ap.add_argument("--bf-ref", default="", help="scenes (a comma list) whose reference is rpict-gpu's brute "
+                                                 "force instead of real Radiance's (bf_ref_command)")
+    ap.add_argument("--bf-ad", type=int, default=BF_AD, help="--bf-ref's first-bounce divisions")
     ap.add_argument("--rpict-size", default="16x12")
     ap.add_argument("--rpict-timeout", type=float, default=300.0)
     ap.add_argument("--quick", action="store_true", help="-ad 32 -as 8 for the reference and real rpict: "
@@ -290,6 +310,14 @@ def main():
                 continue
             vw = " ".join(vargs)
             k = max(1, args.ref_oversample)
+            if name in args.bf_ref.split(","):      # rpict-gpu's brute force, before the points (on their device)
+                cmd = bf_ref_command(vargs, fw, fh, k, refopts, 32 if args.quick else args.bf_ad, f"{name}.oct",
+                                     () if card != "cpu" else ("-n", str(ncpu)))      # the CPU: every core
+                genv_ref = dict(env, PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
+                job = start_timed(["sh", "-c", cmd], genv_ref, d, d / f"ref_{label}.hdr", timeout=args.ref_timeout)
+                job.result()
+                jobs[name, "ref", label] = (job, cmd)
+                continue
             # -af: rtrace -n's processes share their records through the file; without it each builds its own
             cmd = (f"vwrays -ff {vw} -x {fw * k} -y {fh * k} | rtrace -n {ref_cores} -ffc "
                    f"$(vwrays -d {vw} -x {fw * k} -y {fh * k}) {' '.join(refopts)} -af ref_{label}.amb {name}.oct"
@@ -353,11 +381,14 @@ def main():
                 continue
             secs = job.result()
             if kind == "ref":
-                cores = job.cores if isinstance(job, StoredRef) else ref_cores
-                sc.setdefault("ref", {})[key] = {"s": secs, "cores": cores, "cmd": cmd}
-                if np.isfinite(secs) and args.store_refs and args.ref_dir:
+                bf = name in args.bf_ref.split(",")
+                cores = job.cores if isinstance(job, StoredRef) else (0 if bf else ref_cores)
+                software = job.software if isinstance(job, StoredRef) else ("rpict-gpu" if bf else "RADIANCE")
+                sc.setdefault("ref", {})[key] = {"s": secs, "cores": cores, "cmd": cmd, "software": software}
+                if np.isfinite(secs) and args.store_refs and args.ref_dir and not isinstance(job, StoredRef):
                     Path(args.ref_dir).mkdir(parents=True, exist_ok=True)
-                    timing = f"TIMING= wall {secs:.0f} s on {ref_cores} cores ({os.uname().nodename}), {cmd}"
+                    on = f"{card}, {os.uname().nodename}" if bf else f"{ref_cores} cores ({os.uname().nodename})"
+                    timing = f"TIMING= wall {secs:.0f} s on {on}, {cmd}"
                     (Path(args.ref_dir) / f"{name}-{key}.hdr").write_bytes(subprocess.run(
                         ["getinfo", "-a", timing], input=(d / f"ref_{key}.hdr").read_bytes(), env=env,
                         capture_output=True, check=True).stdout)
@@ -391,8 +422,10 @@ def main():
     save()
 
     print(f"\ncard: {card}   commit: {commit}   size: {W}x{H}" + ("   QUICK" if args.quick else ""))
-    print(f"reference: real Radiance on {ref_cores} cores at {fw}x{fh} ({' '.join(refopts)}); real rpict on one "
-          f"core at {rw}x{rh}, scaled per pixel")
+    print(f"reference: real Radiance on {ref_cores} cores at {fw}x{fh} ({' '.join(refopts)})"
+          + (f", rpict-gpu's brute force for {args.bf_ref} (-ad {args.bf_ad})" if args.bf_ref else "")
+          + (f", stored ones from {args.ref_dir}" if args.ref_dir else "")
+          + f"; real rpict on one core at {rw}x{rh}, scaled per pixel")
     print(f"{'scene':7} {'point':36} {'wall s':>7} {'kern':>5} {'cache':>6} {'gath':>6} {'x rpict':>7} "
           f"{'mean/ref':>8} {'rms':>6} {'lum err':>7} {'Mray/s':>7} {'% ceil':>6} {'dev MiB':>7}")
     for name, sc in results["scenes"].items():
