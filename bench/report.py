@@ -121,18 +121,25 @@ def plot_pictures(d, name, sc, path):
     base = next((r for r in _ok(sc["runs"]) if r["mode"] == "refined" and r["scale"] == 1), None)
     if base is None or not ref_path.exists():
         return False
+    import subprocess
+
+    from bench_direct import radiance_env
     ref = read_picture(ref_path.read_bytes()).pixels.astype(np.float64)
-    ours = read_picture((d / name / f"{base['tag']}.hdr").read_bytes()).pixels.astype(np.float64)
+    ours_path = d / name / f"{base['tag']}.hdr"
+    ours = read_picture(ours_path.read_bytes()).pixels.astype(np.float64)
     h, w = ref.shape[:2]
-    fy, fx = ours.shape[0] // h, ours.shape[1] // w
-    small = ours[:h * fy, :w * fx].reshape(h, fy, w, fx, 3).mean(axis=(1, 3))
+    # filtered down as sweep.py filters it for its errors (pfilt's box: the sizes need not divide evenly)
+    small = read_picture(subprocess.run(["pfilt", "-1", "-x", str(w), "-y", str(h), str(ours_path)], env=radiance_env(),
+                                        capture_output=True, check=True).stdout).pixels.astype(np.float64)
     la, lb = small @ np.array([0.265, 0.670, 0.065]), ref @ np.array([0.265, 0.670, 0.065])
     err = np.abs(la - lb) / np.maximum(0.5 * (la + lb), 1e-3 * lb.mean())
     fig, axes = plt.subplots(1, 3, figsize=(11, 3.2))
     axes[0].imshow(tonemap(ours))
     axes[0].set_title(f"rpict-gpu {base['tag']}", fontsize=8)
     axes[1].imshow(tonemap(ref))
-    axes[1].set_title(f"real Radiance reference {w}x{h}", fontsize=8)
+    who = "rpict-gpu brute force" if "rpict-gpu" in sc.get("ref", {}).get("main", {}).get("software", "") else \
+        "real Radiance"
+    axes[1].set_title(f"{who} reference {w}x{h}", fontsize=8)
     im = axes[2].imshow(err, vmin=0, vmax=0.5, cmap="magma")
     axes[2].set_title("|L - Lref| / mean(L, Lref), rpict-gpu filtered to the reference's size", fontsize=7)
     fig.colorbar(im, ax=axes[2], fraction=0.04)
@@ -183,7 +190,9 @@ def table(res, name, sc):
                      + f", {f(main_ref.get('s'), 0)} s on {on})")
     elif refs:
         where = f"{main_ref['cores']} cores" if main_ref.get("cores") else "one device"
-        reference = f"reference: {who} on {where} at {size}, `{' '.join(res['refopts'])}`"
+        opts = (main_ref["cmd"].split(" -m ", 1)[-1] if "rpict-gpu" in main_ref.get("software", "")
+                else " ".join(res["refopts"]))               # (the brute force: its own command)
+        reference = f"reference: {who} on {where} at {size}, `{opts}`"
     else:
         reference = (f"reference: real Radiance at {size}, `{' '.join(res['refopts'])}`, "
                      "not finished in this run, so no error columns")
