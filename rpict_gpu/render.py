@@ -1328,9 +1328,10 @@ def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width:
     band = max(1, min(rows, (1 << 20) // max(width, 1)))
     if ambient:                              # a band's hemispheres: about 512 strata per pixel
         band = max(1, min(band, (1 << 16 if device.is_cuda else 1 << 12) // max(width, 1)))
-    if progress is not None and not ambient:  # about 20 reports over the picture.  Not with hemispheres: their
-        band = max(1, min(band, (height + 19) // 20))   # random numbers follow the bands' queues, and -t (or a
-                                                        # terminal's progress bar) must not change the picture
+    # about 20 progress reports over the picture; not with hemispheres, whose random numbers follow the
+    # bands' queues: -t (or a terminal's progress bar) must not change the picture
+    if progress is not None and not ambient:
+        band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
     capacity = 2 * band * width + 64
     hemis = accum = None
