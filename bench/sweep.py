@@ -19,7 +19,10 @@ For each scene, in one run:
     points' pictures are: one ray per pixel at 48 x 48 missed 6% of the women's light in small bright reflections),
     started first and stopped at --ref-timeout; or, with --ref-dir DIR, DIR/<scene>-<view>.hdr where it is
     there (docs/results/sweep-refs/: made on the development machine by this script with --store-refs, the
-    same command, its time in the picture's TIMING= line), so that the device call spends no time on it;
+    same command, its time in the picture's TIMING= line), so that the device call spends no time on it; or,
+    for the scenes of --bf-ref, rpict-gpu's converged brute force (bf_ref_command), made before the points on
+    their device (the hall's: real Radiance's one ray per pixel misses its thin bright strips, and more rays
+    take it hours; sweep-refs/hall-main.hdr is one, made on an H200 at 8 x 8 rays a pixel);
   - real rpict on one core at --rpict-size for each -ab of the plan, with the point's -ad and -aa 0.1, its time
     scaled per pixel to --size (said so: at a tiny size rpict shares each record among fewer pixels);
   - Warp's ray-casting ceiling on the scene's own mesh (bench_ceiling.py), in this process;
