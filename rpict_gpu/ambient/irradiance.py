@@ -481,14 +481,18 @@ def _subset(pts: Points, n: int, seed: int) -> Points:
     return pts.take(pick)
 
 
+def _per_point(kernel, store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
+    """``kernel`` (covered_kernel, beyond_reach_kernel) at each point: its 0 or 1 there."""
+    out = wp.zeros(len(pos), dtype=int, device=device)
+    wpos = wp.array(np.ascontiguousarray(pos), dtype=wp.vec3, device=device)
+    wnrm = wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device)
+    wp.launch(kernel, dim=len(pos), inputs=[store.cache, wpos, wnrm, rweight, level, out], device=device)
+    return out.numpy()
+
+
 def _covered(store: RecordStore, pos, nrm, rweight: float, level: int, device) -> np.ndarray:
     """1 where a lookup at level ``level`` by a ray of weight ``rweight`` finds records."""
-    out = wp.zeros(len(pos), dtype=int, device=device)
-    wp.launch(covered_kernel, dim=len(pos), inputs=[store.cache, wp.array(np.ascontiguousarray(pos), dtype=wp.vec3,
-                                                                           device=device),
-                                                    wp.array(np.ascontiguousarray(nrm), dtype=wp.vec3, device=device),
-                                                    rweight, level, out], device=device)
-    return out.numpy()
+    return _per_point(covered_kernel, store, pos, nrm, rweight, level, device)
 
 
 def _beyond_reach(store: RecordStore, pts: Points, rweight: float, level: int, device) -> float | None:
@@ -497,12 +501,7 @@ def _beyond_reach(store: RecordStore, pts: Points, rweight: float, level: int, d
     level's uncovered lookups, the ones that lose light."""
     if len(pts) == 0 or store.count == 0:
         return None
-    out = wp.zeros(len(pts), dtype=int, device=device)
-    wp.launch(beyond_reach_kernel, dim=len(pts),
-              inputs=[store.cache, wp.array(np.ascontiguousarray(pts.pos), dtype=wp.vec3, device=device),
-                      wp.array(np.ascontiguousarray(pts.nrm), dtype=wp.vec3, device=device), rweight, level, out],
-              device=device)
-    return float(out.numpy().mean())
+    return float(_per_point(beyond_reach_kernel, store, pts.pos, pts.nrm, rweight, level, device).mean())
 
 
 def _fraction_in_view(view, pts, sample: int = 2000) -> float:
@@ -652,7 +651,8 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
                                          DEEP_AU if lv > 0 else None)
         stats.uncovered.append(uncovered)
         stats.refine_stops.append(stop)
-        stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device) if lv > 0 else None)
+        stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device)   # (-t reports it)
+                                  if lv > 0 and store.cache.tallying else None)
         stats.records[lv] = store.count - before
         if tally0 is not None and share is None:    # (other devices' and processes' lookups are theirs)
             stats.lookups[lv + 1] = tuple(int(n) for n in store.lookups()[lv + 1] - tally0)
