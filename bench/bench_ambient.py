@@ -66,6 +66,12 @@ def parse_plan(text):
     return runs
 
 
+def at_reference(mode: str) -> bool:
+    """Whether a plan mode traces the reference's own rays (atref, bf, and their combinations such as
+    paper+atref)."""
+    return bool(set(mode.split("+")) & {"atref", "bf"})
+
+
 def header_timing(path):
     """Wall seconds and cores from a Radiance picture's TIMING= line (as ../shared/refs writes it)."""
     head = Path(path).read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
@@ -204,7 +210,7 @@ def main():
         if mode == "cold":
             shutil.rmtree(cache, ignore_errors=True)
         size = ["-x", str(W), "-y", str(H)]
-        if modes & {"atref", "bf"}:         # the reference's rays: its size exactly (-pa 0), as vwrays made it
+        if at_reference(mode):              # the reference's rays: its size exactly (-pa 0), as vwrays made it
             aw, ah = ref_dims()
             size = ["-x", str(aw), "-y", str(ah), "-pa", "0"]
         p = work / f"{label}.hdr"
@@ -290,7 +296,7 @@ def main():
             print(f"{r['label']:22} failed rc={r['rc']}: {r['stderr'].strip().splitlines()[-1:]}")
             continue
         st = r["stages_s"]
-        at = (rw_ * rh_) / (W * H) if set(r["mode"].split("+")) & {"atref", "bf"} else 1.0   # (the reference's pixels)
+        at = (rw_ * rh_) / (W * H) if at_reference(r["mode"]) else 1.0   # (the reference's pixels)
         # the floor: rpict's own time at its smaller size, which a picture of this run's size cannot take less;
         # both only against real rpict at the run's own -ab (rpict runs at RADOPTS' -ab 5)
         same_ab = r["ab"] == rpict_ab

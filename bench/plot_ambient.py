@@ -16,6 +16,8 @@ import math
 import sys
 from pathlib import Path
 
+from bench_ambient import at_reference
+
 COLOURS = {"office": "#1f77b4", "hall": "#d62728"}
 MARK = {"refined": "circle", "cold": "circle", "paper": "square", "bf": "diamond"}
 PW, PH, ML, MR, MT, MB = 460, 300, 60, 20, 30, 45
@@ -63,11 +65,6 @@ def _panel(x0, title, runs, metric, lines, tmin, tmax, ymax):
     return s
 
 
-def at_reference(r) -> bool:
-    """Whether run ``r`` traced the reference's own rays (bench_ambient's atref and bf modes)."""
-    return bool(set(r["mode"].split("+")) & {"atref", "bf"})
-
-
 def main():
     args = sys.argv[1:]
     at_ref = "--at-ref" in args
@@ -77,7 +74,7 @@ def main():
         res = json.loads(Path(f).read_text())
         c = COLOURS.get(res["scene"], "#000")
         runs += [(res["scene"], r) for r in res["runs"] if r.get("rc") == 0 and "wall_s" in r
-                 and (at_reference(r) or not at_ref)]
+                 and (at_reference(r["mode"]) or not at_ref)]
         if res.get("rpict_finished") and not at_ref:
             lines.append((res["rpict_scaled_s"], c, f"rpict 1 core ({res['scene']})"))
         lines.append((res["ref_s"] if at_ref else res["ref_scaled_s"], c,

@@ -137,8 +137,7 @@ def plot_pictures(d, name, sc, path):
     axes[0].imshow(tonemap(ours))
     axes[0].set_title(f"rpict-gpu {base['tag']}", fontsize=8)
     axes[1].imshow(tonemap(ref))
-    who = "rpict-gpu brute force" if "rpict-gpu" in sc.get("ref", {}).get("main", {}).get("software", "") else \
-        "real Radiance"
+    who = "rpict-gpu brute force" if _by_rpict_gpu(sc.get("ref", {}).get("main", {})) else "real Radiance"
     axes[1].set_title(f"{who} reference {w}x{h}", fontsize=8)
     im = axes[2].imshow(err, vmin=0, vmax=0.5, cmap="magma")
     axes[2].set_title("|L - Lref| / mean(L, Lref), rpict-gpu filtered to the reference's size", fontsize=7)
@@ -149,6 +148,11 @@ def plot_pictures(d, name, sc, path):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return True
+
+
+def _by_rpict_gpu(ref: dict) -> bool:
+    """Whether a sweep's reference was made by rpict-gpu's brute force (sweep.py --bf-ref), not real Radiance."""
+    return "rpict-gpu" in ref.get("software", "")
 
 
 def _finite(v) -> bool:
@@ -179,8 +183,7 @@ def table(res, name, sc):
     size = f"{res['ref_size'][0]}x{res['ref_size'][1]}" + (f" (rendered {k}x larger, filtered down)" if k > 1 else "")
     main_ref = refs.get("main") or next(iter(refs.values()), {})
     stored = main_ref.get("cmd", "").startswith("stored: ")
-    who = ("rpict-gpu's brute force (-aa 0, sweep.py --bf-ref)" if "rpict-gpu" in main_ref.get("software", "")
-           else "real Radiance")
+    who = "rpict-gpu's brute force (-aa 0, sweep.py --bf-ref)" if _by_rpict_gpu(main_ref) else "real Radiance"
     if stored:                  # sweep.py --ref-dir: made before, with its own size and time
         path = main_ref["cmd"][len("stored: "):]
         own = main_ref.get("size") or _picture_size(path)
@@ -190,7 +193,7 @@ def table(res, name, sc):
                      + f", {f(main_ref.get('s'), 0)} s on {on})")
     elif refs:
         where = f"{main_ref['cores']} cores" if main_ref.get("cores") else "one device"
-        opts = (main_ref["cmd"].split(" -m ", 1)[-1] if "rpict-gpu" in main_ref.get("software", "")
+        opts = (main_ref["cmd"].split(" -m ", 1)[-1] if _by_rpict_gpu(main_ref)
                 else " ".join(res["refopts"]))               # (the brute force: its own command)
         reference = f"reference: {who} on {where} at {size}, `{opts}`"
     else:

@@ -281,8 +281,10 @@ def main():
     if args.quick:
         refopts[refopts.index("-ad") + 1], refopts[refopts.index("-as") + 1] = "32", "8"
     env = radiance_env()
+    pyenv = dict(env, PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")   # rpict-gpu from this tree
     work = Path(tempfile.mkdtemp(prefix="sweep_"))
     names = args.scenes.split(",")
+    bf_scenes = set(filter(None, args.bf_ref.split(",")))
     plan = parse_plan(args.plan)
     ncpu = os.cpu_count() or 1
     commit = tree_commit()
@@ -313,11 +315,10 @@ def main():
                 continue
             vw = " ".join(vargs)
             k = max(1, args.ref_oversample)
-            if name in args.bf_ref.split(","):      # rpict-gpu's brute force, before the points (on their device)
+            if name in bf_scenes:                   # rpict-gpu's brute force, before the points (on their device)
                 cmd = bf_ref_command(vargs, fw, fh, k, refopts, 32 if args.quick else args.bf_ad, f"{name}.oct",
                                      () if card != "cpu" else ("-n", str(ncpu)))      # the CPU: every core
-                genv_ref = dict(env, PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
-                job = start_timed(["sh", "-c", cmd], genv_ref, d, d / f"ref_{label}.hdr", timeout=args.ref_timeout)
+                job = start_timed(["sh", "-c", cmd], pyenv, d, d / f"ref_{label}.hdr", timeout=args.ref_timeout)
                 job.result()
                 jobs[name, "ref", label] = (job, cmd)
                 continue
@@ -334,7 +335,7 @@ def main():
                                                    timeout=args.rpict_timeout), " ".join(cmd))
 
     cache = work / "warpcache"
-    genv = dict(env, WARP_CACHE_PATH=str(cache), PYTHONPATH=f"{ROOT}{os.pathsep}{env.get('PYTHONPATH', '')}")
+    genv = dict(pyenv, WARP_CACHE_PATH=str(cache))
     for name in names:
         d = octs[name].parent
         sc = results["scenes"].setdefault(name, {"runs": []})
@@ -384,7 +385,7 @@ def main():
                 continue
             secs = job.result()
             if kind == "ref":
-                bf = name in args.bf_ref.split(",")
+                bf = name in bf_scenes
                 cores = job.cores if isinstance(job, StoredRef) else (0 if bf else ref_cores)
                 software = job.software if isinstance(job, StoredRef) else ("rpict-gpu" if bf else "RADIANCE")
                 sc.setdefault("ref", {})[key] = {"s": secs, "cores": cores, "cmd": cmd, "software": software}
