@@ -478,13 +478,15 @@ def test_cache_statistics_with_t(tmp_path):
 def test_t_counts_the_deeper_levels_lookups(tmp_path):
     """-t's "level 1 lookups" line counts the lookups that level 0's records' hemispheres make at level 1:
     in the closed room with -as 0 every record traces its 8 x 8 strata and all of them but those that hit the
-    light panel look up level 1.  Fewer, coarser records (-ac 8, no refinement) leave more of them uncovered."""
+    light panel look up level 1.  Fewer, coarser records (-ac 8, no refinement) leave more of them uncovered
+    than level 1 refined to -au whatever its records cost (RPICT_GPU_MISSES_PER_RECORD=0)."""
     (tmp_path / "s.rad").write_text(ROOM)
     (tmp_path / "s.oct").write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     uncovered = []
     for extra in (["-au", "1", "-ac", "8"], ["-ac", "64"]):
         p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", "-x", "16", "-y", "16", "-ab", "2",
-                            "-ad", "64", "-as", "0", *extra, *VIEW, "s.oct"], cwd=tmp_path, capture_output=True)
+                            "-ad", "64", "-as", "0", *extra, *VIEW, "s.oct"], cwd=tmp_path, capture_output=True,
+                           env={**os.environ, "RPICT_GPU_MISSES_PER_RECORD": "0"})
         err = p.stderr.decode()
         assert p.returncode == 0, err[-800:]
         records0 = int(re.search(r"level 0: .* (\d+) records", err).group(1))
@@ -570,7 +572,10 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
     """Records of maximum radius inside a closed sphere: 512 per level cover about a fifth of the deeper
     bounces' lookups.  The paper's method (-au 1) left those at -av (0) and lost light; a lookup that misses
     now takes its nearest record's value, so both it and the refined cache (-au, the default) give the
-    analytic illuminance, and refinement still adds records where lookups miss."""
+    analytic illuminance, and refinement still adds records where lookups miss.  At this size a deeper record
+    would spare fewer lookups a miss than it costs, so by default refinement stops there at once (the
+    deeper levels' cost rule); refined to -au whatever the records cost (RPICT_GPU_MISSES_PER_RECORD=0), the
+    illuminance is the same."""
     R, r0, L, rho, ab = 1.0, 0.05, 100.0, 0.5, 6
     (tmp_path / "s.rad").write_text(f"void plastic wall 0 0 5 {rho} {rho} {rho} 0 0\n"
                                     f"void light lamp 0 0 3 {L} {L} {L}\n"
@@ -588,16 +593,19 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
 
     assert rpict_gpu(["-w-", *args, "-au", "1", "-o", str(tmp_path / "plain.hdr"), str(oct_path)]) == 0
     plain = illuminance(tmp_path / "plain.hdr")
-    # the refined cache, with its statistics (-t): the same run tells how refinement went
-    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-o",
-                        str(tmp_path / "refined.hdr"), str(oct_path)], capture_output=True)
-    assert p.returncode == 0, p.stderr.decode()[-800:]
-    refined = illuminance(tmp_path / "refined.hdr")
     assert abs(plain - expected) <= 0.03 * expected, (plain, expected)
-    assert abs(refined - expected) <= 0.03 * expected, (refined, expected)
-    assert re.search(rb"level 3 uncovered: [0-9.]+% -> .*refinement passes; (at most -au uncovered|pass budget "
-                     rb"spent|every placement point covered|no record could be made|stalled)", p.stderr), \
-        p.stderr.decode()[-1500:]
+    # the refined caches, with their statistics (-t): the same run tells how refinement went
+    for misses, name in (("320", "refined.hdr"), ("0", "to-au.hdr")):
+        p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-o", str(tmp_path / name),
+                            str(oct_path)], capture_output=True,
+                           env={**os.environ, "RPICT_GPU_MISSES_PER_RECORD": misses})
+        assert p.returncode == 0, p.stderr.decode()[-800:]
+        refined = illuminance(tmp_path / name)
+        assert abs(refined - expected) <= 0.03 * expected, (misses, refined, expected)
+        stop = (rb"a record would spare fewer than the 320 lookups' misses it costs; 0.[0-9]+% beyond" if misses != "0"
+                else rb"-> .*refinement passes; (at most -au uncovered|pass budget spent|every placement point "
+                     rb"covered|no record could be made|stalled)")
+        assert re.search(rb"level 3 uncovered: [0-9.]+% .*" + stop, p.stderr), p.stderr.decode()[-1500:]
 
 
 def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
@@ -611,6 +619,7 @@ def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     monkeypatch.setattr(irr, "PLACEMENT_POOL", 300)
+    monkeypatch.setattr(irr, "MISSES_PER_RECORD", 0.0)        # (refined to -au whatever the records cost)
     last = {}
     for pools in (1, 3):
         monkeypatch.setattr(irr, "PLACEMENT_POOLS", pools)

@@ -43,6 +43,10 @@ PLACEMENT_POOL = 1 << 20    # lookup points per level among which -au places rec
 PLACEMENT_POOLS = 3         # pools per level at the most: the next is drawn where one is used up
 KMEANS_POINTS = 65536       # points a refinement pass clusters at the most (k-means is points x clusters)
 IN_VIEW = 0.95              # "enclosed" placement where the eye sees this much of what the bounces see
+# A deeper level's record pays for itself where it spares at least this many of the level above's lookups a
+# miss (the nearest record's search): a record with its hemisphere cost 115 us on the H100, a miss 0.36 us
+# (docs/benchmarks.md, "What a miss costs"); 0 refines the deeper levels to -au whatever they cost
+MISSES_PER_RECORD = float(os.environ.get("RPICT_GPU_MISSES_PER_RECORD", "320"))
 # -au for the levels below the first bounce, for an A/B on a card (bench/ab_env.sh RPICT_GPU_DEEP_AU): their
 # refinement costs time and, on the CPU evidence, buys no accuracy (docs/benchmarks.md); unset: -au itself
 DEEP_AU = float(os.environ["RPICT_GPU_DEEP_AU"]) if os.environ.get("RPICT_GPU_DEEP_AU") else None
@@ -359,14 +363,22 @@ def _add_records(compiled, opts, store, hemis, pts: Points, ns, wt, lv, minarad,
 
 
 def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad, kernels,
-            counter, device, share=None, au=None):
+            counter, device, share=None, au=None, lookups=0):
     """-au: test the level's lookup points ``query`` (measured, placement pools: _lookup_points) against the
     records, cluster the uncovered points of the placement pool into new locations and make records there,
     until at most -au of the measured points is uncovered (or REFINE_PASSES); where a pool is used up (all
     covered, or its records no longer cover measured points) the next pool takes its place.
     Returns the hemisphere sampler, the uncovered fraction before each pass and why refinement stopped
     (the measured points are other lookups than the placement points: where a record covers little more than
-    its own placement point, at low resolution, measured points can stay uncovered when no placement point is)."""
+    its own placement point, at low resolution, measured points can stay uncovered when no placement point is).
+
+    A deeper level (lv > 0, ``lookups`` its expected lookups, from the level above's records) is refined for
+    two reasons.  A lookup beyond every record's reach takes -av and loses light: those are refined to -au,
+    with records placed where the pool's points are beyond reach.  A lookup that is only uncovered takes its
+    nearest record's value (nearly as good, docs/benchmarks.md): those are refined only while a new record,
+    at the last pass's rate, spares at least MISSES_PER_RECORD of them its miss, that is while it costs less
+    time than it saves.  (A small picture's level 0 makes few records, whose lookups below do not pay for
+    records in every gap.)"""
     measured, pools = query
     qpos, qnrm = measured.pos, measured.nrm
     au, au_name = (float(ropts.au), "-au") if au is None else (au, "RPICT_GPU_DEEP_AU")
@@ -375,6 +387,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     rweight = 1.0 if lv == 0 else wt
     uncovered = []
     per_record = None                   # measured points each new record covered in the last pass
+    previous = 1.0                      # the uncovered (or, light_only, beyond reach) fraction the last pass met
     stop = ""
     for refine in range(REFINE_PASSES + 1):
         if len(qpos) == 0 or len(placing) == 0:
@@ -389,29 +402,42 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if uncovered[-1] <= au:
             stop = f"at most {au_name} uncovered"
             break
-        if refine > 0 and uncovered[-1] > STALLED * uncovered[-2]:
+        # a deeper level's misses that only take the nearest record's value: refined while a record pays
+        light_only, lost = _misses_not_worth_records(store, measured, lv, wt, per_record, uncovered[-1], before,
+                                                     lookups, device)
+        if light_only and lost <= au:
+            stop = (f"a record would spare fewer than the {MISSES_PER_RECORD:.0f} lookups' misses it costs; "
+                    f"{100 * lost:.2f}% beyond every record's reach")
+            break
+        target = lost if light_only else uncovered[-1]   # what the pass is to bring down
+        if refine > 0 and target > STALLED * previous:
             if pool + 1 == len(pools):
                 stop = "stalled: the last pass's records covered few of the uncovered points"
                 break
             pool += 1                   # the gaps are narrower than this pool's spacing: a pool of other points
             placing = pools[pool]
+        previous = target
         if refine == REFINE_PASSES:
             stop = "pass budget spent"
             break
         if per_record is None:          # the first pass: as many as the level's records cover each
             per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
-        up = placing.take(_covered(store, placing.pos, placing.nrm, rweight, lv, device) == 0)
+        def to_place(pts):
+            if light_only:
+                return pts.take(_per_point(beyond_reach_kernel, store, pts.pos, pts.nrm, rweight, lv, device) == 1)
+            return pts.take(_covered(store, pts.pos, pts.nrm, rweight, lv, device) == 0)
+        up = to_place(placing)
         while len(up) == 0 and pool + 1 < len(pools):   # this pool covered: the next
             pool += 1
             placing = pools[pool]
-            up = placing.take(_covered(store, placing.pos, placing.nrm, rweight, lv, device) == 0)
+            up = to_place(placing)
         if len(up) == 0:
-            stop = "every placement point covered"
+            stop = "every placement point " + ("within a record's reach" if light_only else "covered")
             break
         # enough new records to cover the uncovered points at the last pass's rate (records made where
         # the level's first ones did not reach are smaller: edges, small objects), at least 64, at most
         # refine_per_pass(-ac, pass) and one per uncovered placement point
-        want = uncovered[-1] * len(qpos) / max(per_record, 1e-3)
+        want = target * len(qpos) / max(per_record, 1e-3)
         kn = int(min(len(up), refine_per_pass(k, refine), max(64, math.ceil(want))))
         if 4 * kn >= len(up):
             # nearly a record per point: a random choice of them does as well as clustering
@@ -433,6 +459,42 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     if pool > 0:
         stop += f" ({pool + 1} placement pools)"
     return hemis, uncovered, stop
+
+
+def _misses_not_worth_records(store, measured: Points, lv: int, wt: float, per_record, uncovered: float,
+                              before: int, lookups: float, device) -> tuple[bool, float]:
+    """Whether a deeper level's next records would cost more time than the misses they spare (MISSES_PER_RECORD
+    a record, each covering the measured points the last pass's records covered, ``per_record``, or the
+    level's first records before any pass), and if so the fraction of the measured points beyond every
+    record's reach (they take -av): (False, 0) where records pay, at level 0, or with no estimate of the
+    lookups."""
+    if lv == 0 or MISSES_PER_RECORD <= 0 or lookups <= 0 or len(measured) == 0:
+        return False, 0.0
+    if per_record is None:
+        per_record = (1.0 - uncovered) * len(measured) / max(1, store.count - before)
+    if per_record * lookups / len(measured) >= MISSES_PER_RECORD:
+        return False, 0.0
+    return True, float(_beyond_reach(store, measured, wt, lv, device) or 0.0)
+
+
+def expected_lookups(locs: list, queries: list, ad: int, ss: int) -> list[float]:
+    """Per level, at most how many lookups the level above's records will make there (0 at level 0, whose
+    lookups are the pixels'): each of the level above's records makes its hemisphere's strata and -as
+    super-samples, and a level has its k-means locations and at most one record a point of its placement
+    pools, or, below level 0, as many more as would each spare MISSES_PER_RECORD of its lookups a miss (the
+    refinement rule).  A bound, not a count: at 1024 x 768 level 0 makes about a tenth of the records it
+    allows.  It leaves out level 1's lookups by the final gather's hemispheres."""
+    out = [0.0]
+    most = 0.0                          # the level above's records at the most
+    for lv in range(len(locs)):
+        placed = float(sum(len(p) for p in queries[lv][1]))
+        if lv > 0:
+            wt = AVGREFL ** (lv - 1)
+            out.append(most * (record_divisions(ad, wt) ** 2 + int(ss * wt + 0.5)))
+            if MISSES_PER_RECORD > 0:
+                placed = min(placed, out[-1] / MISSES_PER_RECORD)
+        most = len(locs[lv]) + placed
+    return out
 
 
 def refine_per_pass(k: int, refine: int = 0) -> int:
@@ -623,6 +685,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         stats.seconds[f"locations {lv}"] = time.perf_counter() - t1
     # 3. records from the deepest level up
     opts.ambmode, opts.ambssamp = AMB_LOOKUP, ss0
+    lookups = expected_lookups(locs, queries, int(ropts.ad), int(ropts.as_))
     stats.records = [0] * levels
     for lv in range(levels - 1, -1, -1):
         t1 = time.perf_counter()
@@ -648,7 +711,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         # -au: records where the level's lookups would find none, until few are left uncovered
         hemis, uncovered, stop = _refine(compiled, opts, ropts, store, hemis, queries[lv], lv, wt, ns, before, k,
                                          alpha, minarad, maxarad, kernels, counter, device, share,
-                                         DEEP_AU if lv > 0 else None)
+                                         DEEP_AU if lv > 0 else None, lookups[lv])
         stats.uncovered.append(uncovered)
         stats.refine_stops.append(stop)
         stats.beyond_reach.append(_beyond_reach(store, queries[lv][0], wt, lv, device)   # (-t reports it)
