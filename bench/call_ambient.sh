@@ -12,6 +12,9 @@
 #   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh);
 #   6. with DEEP_AU_VALUES set ("0.05 1"): -au for the levels below the first bounce against -au itself
 #      (bench/ab_env.sh RPICT_GPU_DEEP_AU), the hall at -ab 5 -ac 256, at the reference's rays and 1024 x 768.
+#   7. with MISSES_VALUES set ("0"): the deeper levels' cost rule (MISSES_PER_RECORD, the default) against
+#      refinement to -au whatever the records cost (bench/ab_env.sh RPICT_GPU_MISSES_PER_RECORD), the hall and
+#      the office at -ab 5 -ac 256, at the reference's rays and at 1024 x 768.
 # A step whose plan is set empty is skipped.
 #
 #     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh, with
@@ -63,7 +66,17 @@ if [[ -n ${DEEP_AU_VALUES:-} ]]; then
     "$DEEP_AU_VALUES" --ref-file docs/results/hall-ref-64x36-ab5.hdr --rpict-timeout 5 > "$out/deepau.log" 2>&1
   echo "rc $? (deeper levels' -au)" >> "$out/summary.txt"
 fi
-for d in "$out"/regs/*/ "$out"/inline/*/ "$out"/deepau/*/ "$out/hall/" "$out/office/"; do
+if [[ -n ${MISSES_VALUES:-} ]]; then
+  timeout "${MISSES_HALL_TIMEOUT:-330}" bash bench/ab_env.sh "$out/misses" hall 5:256:atref,5:256 \
+    RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file docs/results/hall-ref-64x36-ab5.hdr --rpict-timeout 5 \
+    > "$out/misses-hall.log" 2>&1
+  echo "rc $? (the cost rule, hall)" >> "$out/summary.txt"
+  timeout "${MISSES_OFFICE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/misses" office 5:256:atref,5:256 \
+    RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 \
+    > "$out/misses-office.log" 2>&1
+  echo "rc $? (the cost rule, office)" >> "$out/summary.txt"
+fi
+for d in "$out"/regs/*/ "$out"/inline/*/ "$out"/deepau/*/ "$out"/misses/*/ "$out/hall/" "$out/office/"; do
   rel=${d#"$out"/}
   [[ -f $d/results.json ]] && cp "$d/results.json" "$out/$(echo "${rel%/}" | tr / -).json"
 done
@@ -71,6 +84,7 @@ cat "$out/host.log"
 [[ -f $out/inline.log ]] && tail -n 30 "$out/inline.log"
 [[ -f $out/regs.log ]] && tail -n 30 "$out/regs.log"
 [[ -f $out/deepau.log ]] && tail -n 30 "$out/deepau.log"
+for s in hall office; do [[ -f $out/misses-$s.log ]] && tail -n 30 "$out/misses-$s.log"; done
 for s in hall office; do
   [[ -f $out/$s.log ]] && sed -n '/^card: /,$p' "$out/$s.log"
 done
