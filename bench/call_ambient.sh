@@ -14,7 +14,8 @@
 #      (bench/ab_env.sh RPICT_GPU_DEEP_AU), the hall at -ab 5 -ac 256, at the reference's rays and 1024 x 768.
 #   7. with MISSES_VALUES set ("0"): the deeper levels' cost rule (MISSES_PER_RECORD, the default) against
 #      refinement to -au whatever the records cost (bench/ab_env.sh RPICT_GPU_MISSES_PER_RECORD), the hall and
-#      the office at -ab 5 -ac 256, at the reference's rays and at 1024 x 768.
+#      the office at -ab 5 -ac 256, at the reference's rays and at 1024 x 768 (MISSES_PLAN; MISSES_SIZE: another
+#      size than 1024 x 768).
 # A step whose plan is set empty is skipped.
 #
 #     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh, with
@@ -67,12 +68,15 @@ if [[ -n ${DEEP_AU_VALUES:-} ]]; then
   echo "rc $? (deeper levels' -au)" >> "$out/summary.txt"
 fi
 if [[ -n ${MISSES_VALUES:-} ]]; then
-  timeout "${MISSES_HALL_TIMEOUT:-330}" bash bench/ab_env.sh "$out/misses" hall 5:256:atref,5:256 \
+  misses_plan=${MISSES_PLAN:-5:256:atref,5:256} misses_size=(${MISSES_SIZE:+--size "$MISSES_SIZE"})
+  timeout "${MISSES_HALL_TIMEOUT:-330}" bash bench/ab_env.sh "$out/misses" hall "$misses_plan" \
     RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file docs/results/hall-ref-64x36-ab5.hdr --rpict-timeout 5 \
+    ${misses_size[@]+"${misses_size[@]}"} \
     > "$out/misses-hall.log" 2>&1
   echo "rc $? (the cost rule, hall)" >> "$out/summary.txt"
-  timeout "${MISSES_OFFICE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/misses" office 5:256:atref,5:256 \
+  timeout "${MISSES_OFFICE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/misses" office "$misses_plan" \
     RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 \
+    ${misses_size[@]+"${misses_size[@]}"} \
     > "$out/misses-office.log" 2>&1
   echo "rc $? (the cost rule, office)" >> "$out/summary.txt"
 fi
