@@ -602,7 +602,8 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
         assert p.returncode == 0, p.stderr.decode()[-800:]
         refined = illuminance(tmp_path / name)
         assert abs(refined - expected) <= 0.03 * expected, (misses, refined, expected)
-        stop = (rb"a record would spare fewer than the 320 lookups' misses it costs; 0.[0-9]+% beyond" if misses != "0"
+        stop = (rb"a record would spare fewer than the 320 lookups' misses it costs\); 0.[0-9]+% beyond every "
+                rb"record's reach" if misses != "0"
                 else rb"-> .*refinement passes; (at most -au uncovered|pass budget spent|every placement point "
                      rb"covered|no record could be made|stalled)")
         assert re.search(rb"level 3 uncovered: [0-9.]+% .*" + stop, p.stderr), p.stderr.decode()[-1500:]

@@ -406,8 +406,7 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         light_only, lost = _misses_not_worth_records(store, measured, lv, wt, per_record, uncovered[-1], before,
                                                      lookups, device)
         if light_only and lost <= au:
-            stop = (f"a record would spare fewer than the {MISSES_PER_RECORD:.0f} lookups' misses it costs; "
-                    f"{100 * lost:.2f}% beyond every record's reach")
+            stop = f"a record would spare fewer than the {MISSES_PER_RECORD:.0f} lookups' misses it costs"
             break
         target = lost if light_only else uncovered[-1]   # what the pass is to bring down
         if refine > 0 and target > STALLED * previous:
