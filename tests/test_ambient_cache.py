@@ -609,6 +609,29 @@ def test_refinement_covers_an_integrating_sphere(tmp_path):
         assert re.search(rb"level 3 uncovered: [0-9.]+% .*" + stop, p.stderr), p.stderr.decode()[-1500:]
 
 
+def test_deeper_refinement_where_lookups_would_lose_light(tmp_path):
+    """The deeper levels' cost rule: in the room at 32 x 32 a level-1 record would spare fewer lookups a miss
+    than it costs, so level 1 is not refined for coverage; but with -ac 16 and -ar 256 (a reach of 64 minarad,
+    about 1.5 m) a third of its lookups would find no record within reach and take -av (0), losing light.
+    Those are refined: records are placed where the pool's points are beyond reach, and at most 1% of the
+    lookups level 0's records make are left beyond reach (21% without that refinement); the picture agrees
+    with real rpict's at the same settings."""
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-ad", "128", "-as", "8", "-ar", "256", *VIEW]
+    p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-ac", "16", "-o",
+                        str(tmp_path / "ours.hdr"), str(oct_path)], capture_output=True)
+    err = p.stderr.decode()
+    assert p.returncode == 0, err[-800:]
+    records1 = int(re.search(r"level 1: .* (\d+) records", err).group(1))
+    lost = float(re.search(r"level 1 lookups by level 0's records: \d+, [0-9.]+% uncovered .*, ([0-9.]+)% beyond",
+                           err).group(1))
+    assert records1 > 16 and lost <= 1.0, err[-1500:]
+    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
+    _means_within(read_picture(tmp_path / "ours.hdr").pixels, theirs, 0.05)
+
+
 def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
     """Where every point of a placement pool is covered, gaps narrower than its spacing stay uncovered:
     refinement then places records among the next pool's points (the hall's deeper levels have millions of
