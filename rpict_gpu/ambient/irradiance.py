@@ -411,7 +411,8 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         target = lost if light_only else uncovered[-1]   # what the pass is to bring down
         if refine > 0 and target > STALLED * previous:
             if pool + 1 == len(pools):
-                stop = "stalled: the last pass's records covered few of the uncovered points"
+                stop = ("stalled: the last pass's records covered few of the "
+                        + ("points beyond reach" if light_only else "uncovered points"))
                 break
             pool += 1                   # the gaps are narrower than this pool's spacing: a pool of other points
             placing = pools[pool]
