@@ -402,9 +402,10 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if uncovered[-1] <= au:
             stop = f"at most {au_name} uncovered"
             break
+        if per_record is None:          # the first pass: as many as the level's records cover each
+            per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
         # a deeper level's misses that only take the nearest record's value: refined while a record pays
-        light_only, lost = _misses_not_worth_records(store, measured, lv, wt, per_record, uncovered[-1], before,
-                                                     lookups, device)
+        light_only, lost = _misses_not_worth_records(store, measured, lv, wt, per_record, lookups, device)
         if light_only and lost <= au:
             stop = f"a record would spare fewer than the {MISSES_PER_RECORD:.0f} lookups' misses it costs"
             break
@@ -420,17 +421,13 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
         if refine == REFINE_PASSES:
             stop = "pass budget spent"
             break
-        if per_record is None:          # the first pass: as many as the level's records cover each
-            per_record = (1.0 - uncovered[-1]) * len(qpos) / max(1, store.count - before)
-        def to_place(pts):
-            if light_only:
-                return pts.take(_per_point(beyond_reach_kernel, store, pts.pos, pts.nrm, rweight, lv, device) == 1)
-            return pts.take(_covered(store, pts.pos, pts.nrm, rweight, lv, device) == 0)
-        up = to_place(placing)
+        # the pool's points to place among: those no record covers, or (light_only) those beyond reach
+        test, placeable = (beyond_reach_kernel, 1) if light_only else (covered_kernel, 0)
+        up = placing.take(_per_point(test, store, placing.pos, placing.nrm, rweight, lv, device) == placeable)
         while len(up) == 0 and pool + 1 < len(pools):   # this pool covered: the next
             pool += 1
             placing = pools[pool]
-            up = to_place(placing)
+            up = placing.take(_per_point(test, store, placing.pos, placing.nrm, rweight, lv, device) == placeable)
         if len(up) == 0:
             stop = "every placement point " + ("within a record's reach" if light_only else "covered")
             break
@@ -461,17 +458,14 @@ def _refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, a
     return hemis, uncovered, stop
 
 
-def _misses_not_worth_records(store, measured: Points, lv: int, wt: float, per_record, uncovered: float,
-                              before: int, lookups: float, device) -> tuple[bool, float]:
+def _misses_not_worth_records(store, measured: Points, lv: int, wt: float, per_record: float, lookups: float,
+                              device) -> tuple[bool, float]:
     """Whether a deeper level's next records would cost more time than the misses they spare (MISSES_PER_RECORD
-    a record, each covering the measured points the last pass's records covered, ``per_record``, or the
-    level's first records before any pass), and if so the fraction of the measured points beyond every
-    record's reach (they take -av): (False, 0) where records pay, at level 0, or with no estimate of the
-    lookups."""
+    a record, each covering ``per_record`` measured points, as the last pass's records did, or the level's
+    first records before any pass), and if so the fraction of the measured points beyond every record's
+    reach (they take -av): (False, 0) where records pay, at level 0, or with no estimate of the lookups."""
     if lv == 0 or MISSES_PER_RECORD <= 0 or lookups <= 0 or len(measured) == 0:
         return False, 0.0
-    if per_record is None:
-        per_record = (1.0 - uncovered) * len(measured) / max(1, store.count - before)
     if per_record * lookups / len(measured) >= MISSES_PER_RECORD:
         return False, 0.0
     return True, float(_beyond_reach(store, measured, wt, lv, device) or 0.0)
