@@ -135,7 +135,7 @@ def main() -> int:
     plain_refine = irr._refine
 
     def refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad, maxarad,
-               kernels, counter, device, share=None):
+               kernels, counter, device, *rest, **kw):
         plain_add = irr._add_records
 
         def add(compiled_, opts_, store_, hemis_, pts, *rest, **kw):
@@ -149,7 +149,7 @@ def main() -> int:
         irr._add_records = add
         try:
             out = plain_refine(compiled, opts, ropts, store, hemis, query, lv, wt, ns, before, k, alpha, minarad,
-                               maxarad, kernels, counter, device, share)
+                               maxarad, kernels, counter, device, *rest, **kw)
         finally:
             irr._add_records = plain_add
         measured = query[0]
