@@ -4,7 +4,7 @@
 #
 #     bash bench/ab_env.sh OUT SCENE PLAN VAR "VALUE VALUE..." [bench_ambient.py's other options...]
 #
-# e.g. `bash bench/ab_env.sh OUT office 5:256:cold RPICT_GPU_INLINE_PATH 1 --ref-file bench/office-256-ab5.hdr`
+# e.g. `bash bench/ab_env.sh OUT office 5:256:cold RPICT_GPU_INLINE_PATH 1 --ref-file docs/results/office-ref-256x170-ab5.hdr`
 # (trace_path inlined into its two kernels against out of line).  On the device machine, after source
 # .device/bin/setup.sh.  OUT/SCENE-VALUE/results.json per setting, without the pictures; the tables are printed
 # last.  bench/ab_regs.sh is this with RPICT_GPU_MODULE_OPTIONS's register caps.

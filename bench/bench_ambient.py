@@ -5,7 +5,7 @@
 
 One call of the device machine (10 minutes at most) runs, in this order and in parallel where they can:
   - the reference: --ref-file, a real Radiance picture whose header carries its command and TIMING= (the office's
-    is ../shared/refs/office-256-ab5.hdr: copy it into bench/, ../shared does not travel), else real Radiance on
+    is docs/results/office-ref-256x170-ab5.hdr), else real Radiance on
     all but two of the host's cores now (vwrays | rtrace -n, every rpict option set explicitly, since rtrace's
     defaults differ) at --ref-size with the paper's rpict settings (-ab 5 -ad 3000 -aa 0.05 -lw 0.002);
   - real rpict, single core, at --rpict-size (its time scaled per pixel to --size, said so), stopped at
@@ -73,7 +73,7 @@ def at_reference(mode: str) -> bool:
 
 
 def header_timing(path):
-    """Wall seconds and cores from a Radiance picture's TIMING= line (as ../shared/refs writes it)."""
+    """Wall seconds and cores from a Radiance picture's TIMING= line (as docs/results' references have it)."""
     head = Path(path).read_bytes().split(b"\n\n", 1)[0].decode(errors="replace")
     m = re.search(r"TIMING=\s*wall\s+([0-9.]+)\s*s\s+on\s+(?:(\d+)\s+cores)?", head)   # (a card: no cores)
     return (float(m.group(1)), int(m.group(2) or 0)) if m else (float("nan"), 0)
@@ -134,7 +134,7 @@ def main():
     else:
         fw, fh = map(int, args.ref_size.split("x"))
         ref_cores = max(1, ncpu - 2)        # two cores left for rpict and rpict-gpu's host side
-        # -af: rtrace -n's processes share their records through the file (as ../shared/refs/office-256-ab5.hdr
+        # -af: rtrace -n's processes share their records through the file (as docs/results/office-ref-256x170-ab5.hdr
         # was made); without it each process builds its own cache and the cores barely help
         ref_cmd = (f"vwrays -ff -vf {vf} -x {fw} -y {fh} | rtrace -n {ref_cores} -ffc "
                    f"$(vwrays -d -vf {vf} -x {fw} -y {fh}) {' '.join(radopts)} -af ref.amb {scene}.oct")

@@ -12,8 +12,7 @@
    file (a subprocess, its peak memory from getrusage of the children).
 3. Peak Python memory (tracemalloc) of reading + triangulating against the
    size of the numpy arrays produced, and the process's peak RSS.
-4. The same for the two benchmark scenes of
-   /work/shared/scenes/bench/make_bench_scenes.py.
+4. The same for the two benchmark scenes of bench/make_bench_scenes.py.
 
 Not a test: it prints a table.
 """
@@ -37,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-from radiance_tools import BIN, SCENES, env  # noqa: E402
+from radiance_tools import BIN, env  # noqa: E402
 from radparse.geometry import bounding_cube, triangulate  # noqa: E402
 from radparse.reader import read_scene  # noqa: E402
 
@@ -135,7 +134,7 @@ def main() -> None:
         print(f"wrote {big} ({big.stat().st_size / 2**20:.0f} MiB, {counts}) in {time.perf_counter() - t0:.1f} s")
         measure(f"{a.polygons:,}-polygon grid", [big], tmp)
         if not a.skip_bench_scenes:
-            gen = SCENES / "bench" / "make_bench_scenes.py"
+            gen = ROOT / "bench" / "make_bench_scenes.py"
             subprocess.run([sys.executable, str(gen), str(tmp)], check=True, env=env(),
                            stdout=subprocess.DEVNULL)
             for name in ("office", "hall"):

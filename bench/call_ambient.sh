@@ -7,7 +7,7 @@
 #      RPICT_GPU_INLINE_PATH), the office at -ab 5 -ac 256, cold kernel cache each: compile and render time;
 #   3. the hall's error against run time (bench_ambient.py, HALL_PLAN, against its real Radiance reference
 #      docs/results/hall-ref-64x36-ab5.hdr), default: -ab 1-4 at -ac 256, and -ab 5 at -ac 1024 and 16384;
-#   4. the office's (OFFICE_PLAN, against bench/office-256-ab5.hdr), default -ab 1-4 at -ac 256; real rpict's
+#   4. the office's (OFFICE_PLAN, against docs/results/office-ref-256x170-ab5.hdr), default -ab 1-4 at -ac 256; real rpict's
 #      single-core time from docs/results/rpict-office-64x43-dev.hdr, carried over by step 1's ratio;
 #   5. with REGS_CAPS set ("128 168"): the register cap's A/B on the office (bench/ab_regs.sh);
 #   6. with DEEP_AU_VALUES set ("0.05 1"): -au for the levels below the first bounce against -au itself
@@ -18,9 +18,7 @@
 #      size than 1024 x 768).
 # A step whose plan is set empty is skipped.
 #
-#     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh, with
-#                                         ../shared/refs/office-256-ab5.hdr copied into bench/ and
-#                                         `python bench/sweep.py --pack bench/_shared` run here first)
+#     bash bench/call_ambient.sh OUT     (on the device machine, after source .device/bin/setup.sh)
 #
 # OUT/*.json: each run's results.json under a name of its own (the device tool brings back 8 files, a
 # folder's own first); the tables are printed last.
@@ -28,7 +26,7 @@ set -u
 out=$1
 cd "$(dirname "$0")/.."
 mkdir -p "$out"
-timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py --shared bench/_shared \
+timeout "${HOST_TIMEOUT:-30}" python3 bench/host_speed.py \
   --against docs/results/host-speed-dev.json > "$out/host.log" 2>&1
 echo "rc $? (host speed)" >> "$out/summary.txt"
 # real rpict on one core of the development machine, carried over by the host speed just measured
@@ -39,7 +37,7 @@ f=docs/results/rpict-office-64x43-dev.hdr
 inline_values=${INLINE_VALUES-}
 if [[ -n $inline_values ]]; then
   timeout "${INLINE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/inline" office 5:256:cold RPICT_GPU_INLINE_PATH \
-    "$inline_values" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 ${office_rpict[@]+"${office_rpict[@]}"} \
+    "$inline_values" --ref-file docs/results/office-ref-256x170-ab5.hdr --rpict-timeout 5 ${office_rpict[@]+"${office_rpict[@]}"} \
     > "$out/inline.log" 2>&1
   echo "rc $? (inline)" >> "$out/summary.txt"
 fi
@@ -53,13 +51,13 @@ fi
 office_plan=${OFFICE_PLAN-1:256,2:256,3:256,4:256}
 if [[ -n $office_plan ]]; then
   timeout "${OFFICE_TIMEOUT:-110}" python3 bench/bench_ambient.py "$out/office" --scene office \
-    --ref-file bench/office-256-ab5.hdr --plan "$office_plan" ${office_rpict[@]+"${office_rpict[@]}"} \
+    --ref-file docs/results/office-ref-256x170-ab5.hdr --plan "$office_plan" ${office_rpict[@]+"${office_rpict[@]}"} \
     --budget "${OFFICE_BUDGET:-70}" --rpict-timeout 20 > "$out/office.log" 2>&1
   echo "rc $? (office)" >> "$out/summary.txt"
 fi
 if [[ -n ${REGS_CAPS:-} ]]; then
   timeout "${REGS_TIMEOUT:-240}" bash bench/ab_regs.sh "$out/regs" office 5:256:cold "$REGS_CAPS" \
-    --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 > "$out/regs.log" 2>&1
+    --ref-file docs/results/office-ref-256x170-ab5.hdr --rpict-timeout 5 > "$out/regs.log" 2>&1
   echo "rc $? (register caps)" >> "$out/summary.txt"
 fi
 if [[ -n ${DEEP_AU_VALUES:-} ]]; then
@@ -75,7 +73,7 @@ if [[ -n ${MISSES_VALUES:-} ]]; then
     > "$out/misses-hall.log" 2>&1
   echo "rc $? (the cost rule, hall)" >> "$out/summary.txt"
   timeout "${MISSES_OFFICE_TIMEOUT:-150}" bash bench/ab_env.sh "$out/misses" office "$misses_plan" \
-    RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file bench/office-256-ab5.hdr --rpict-timeout 5 \
+    RPICT_GPU_MISSES_PER_RECORD "$MISSES_VALUES" --ref-file docs/results/office-ref-256x170-ab5.hdr --rpict-timeout 5 \
     ${misses_size[@]+"${misses_size[@]}"} \
     > "$out/misses-office.log" 2>&1
   echo "rc $? (the cost rule, office)" >> "$out/summary.txt"

@@ -74,7 +74,6 @@ def main() -> int:
     ap.add_argument("--scene", default="hall")
     ap.add_argument("--size", default="1024x768")
     ap.add_argument("--args", default="-ab 5 -aa 0.1 -ac 4096")
-    ap.add_argument("--shared", type=Path, default=ROOT.parent / "shared" / "scenes")
     a = ap.parse_args()
     a.out.mkdir(parents=True, exist_ok=True)
     import os
@@ -84,7 +83,7 @@ def main() -> int:
     from bench_direct import radiance_env
     work = Path(tempfile.mkdtemp(prefix="diag_refine_"))      # (not under OUT: the device brings back 8 files)
     os.environ.update(radiance_env())                          # (real oconv and gensky on PATH, RAYPATH)
-    octree = build(a.scene, work, a.shared, dict(os.environ))
+    octree = build(a.scene, work, dict(os.environ))
     from rpict_gpu import cli
     from rpict_gpu.ambient import irradiance as irr
     from rpict_gpu.ambient.hemisphere import MINADIV

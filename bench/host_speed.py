@@ -1,9 +1,8 @@
 """One core's speed at real rpict, for comparing single-core times taken on different hosts.
 
-    python bench/host_speed.py [--shared ../shared/scenes] [--against RESULTS.json]
+    python bench/host_speed.py [--against RESULTS.json]
 
-(on the device machine: --shared bench/_shared, made by `python bench/sweep.py --pack bench/_shared`;
-docs/results/host-speed-dev.json: the development machine's times, for --against)
+(docs/results/host-speed-dev.json: the development machine's times, for --against)
 
 Runs, one after another on one core, the real rpict commands that bench/sweep.py times beside its pv points
 (the PV row at 16 x 12, -ab 1, 2, 3 and 5, -ad 1024 -aa 0.1 and sweep.py's fixed options), and prints each
@@ -36,7 +35,6 @@ ABS = (1, 2, 3, 5)
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--shared", default=str(ROOT.parent / "shared" / "scenes"))
     ap.add_argument("--against", help="a sweep's results.json with pv's real rpict times (or --out's file)")
     ap.add_argument("--out", help="write this host's times here, in the same form")
     args = ap.parse_args()
@@ -45,7 +43,7 @@ def main():
     if args.against:
         theirs = json.loads(Path(args.against).read_text())["scenes"]["pv"].get("rpict", {})
     with tempfile.TemporaryDirectory() as tmp:
-        oct_path = build("pv", Path(tmp), Path(args.shared), env)
+        oct_path = build("pv", Path(tmp), env)
         print(f"{'rpict':8} {'here s':>8} {'there s':>8} {'here/there':>10}   (CPU seconds)")
         ratios, mine = [], {}
         for ab in ABS:

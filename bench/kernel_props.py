@@ -100,7 +100,7 @@ def main():
     from bench_direct import radiance_env
     from sweep import build
     env = radiance_env()
-    work = build(a.scene, Path(tempfile.mkdtemp(prefix="kprops_")), ROOT, env).parent    # (needs no shared files)
+    work = build(a.scene, Path(tempfile.mkdtemp(prefix="kprops_")), env).parent
     commit = os.environ.get("BENCH_COMMIT", "")
     results = {"commit": commit, "scene": a.scene, "size": a.size, "args": a.args, "variants": []}
     for n in map(int, a.maxreg.split(",")):

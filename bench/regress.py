@@ -1,11 +1,11 @@
-"""The regression mode: rpict-gpu on Warp's CPU device at tiny sizes over ../shared/scenes, against pictures
+"""The regression mode: rpict-gpu on Warp's CPU device at tiny sizes over the repository's scenes/, against pictures
 real Radiance made once and stored in tests/regress/ (this script makes them again).
 
     python bench/regress.py               # render every case with rpict-gpu, compare, print a table
     python bench/regress.py --update      # remake the stored pictures with real rpict (pyradiance's)
     python bench/regress.py --case NAME   # one case
 
-Each case is a scene of ../shared/scenes (built in a scratch folder: ../shared is read-only in CI), a view
+Each case is a scene of scenes/ with its stand-ins (scenes/standins.py, built in a scratch folder), a view
 and rpict's options; -ab 0 with every pixel traced at its centre (-ps 1 -pj 0 -dj 0) and rough specular not
 sampled (-st 1), where Radiance is deterministic, so the stored picture is what rpict computes and not one
 draw of its noise.  Tolerances (TOLERANCE): mean radiance within 1% in every channel, radcompare's per-pixel
@@ -28,7 +28,6 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "scenes"
 STORE = ROOT / "tests" / "regress"
 TOLERANCE = 0.01            # mean radiance, relative, every channel
 MAX_OUTLIERS = 0.005        # pixels beyond radcompare's per-pixel maximum, at most this fraction
@@ -43,7 +42,7 @@ ROOM_SKY = ("!gendaylit 3 21 10 -a 40.78 -o 73.97 -m 75 -W 700 80\n"
 # the tutorial room's room.rad includes these (!xform)
 ROOM_OBJECTS = [f"objects/{n}.rad" for n in ("Ground", "ExteriorWalls", "Floor", "InteriorWall", "Ceiling")]
 
-# name: (folder under ../shared/scenes, files copied, extra files written {name: text}, oconv inputs, view args)
+# name: (folder under scenes/, files copied, extra files written {name: text}, oconv inputs, view args)
 CASES = {
     # (the view shifted a little: pixel centres on the box's diagonal edges would be ties between two walls)
     "cornell": ("cornell-box", ["cornell.rad", "cornell.vf"], {}, ["cornell.rad"],
@@ -92,7 +91,14 @@ def radiance_env() -> dict:
 def build(name: str, work: Path) -> Path:
     """The case's octree, made with real oconv in ``work`` from copies of its files."""
     folder, files, extra, inputs, _ = CASES[name]
-    return octree_of(name, SHARED / folder, files, extra, inputs, work, radiance_env())
+    return octree_of(name, scene_tree() / folder, files, extra, inputs, work, radiance_env())
+
+
+def scene_tree() -> Path:
+    """scenes/ with the stand-ins of its large binaries, made by real Radiance tools (scenes/standins.py)."""
+    sys.path.insert(0, str(ROOT / "scenes"))
+    from standins import scene_tree as tree
+    return tree()
 
 
 def octree_of(name: str, src: Path, files, extra: dict, inputs, work: Path, env: dict) -> Path:

@@ -3,12 +3,10 @@ with memory, rays per second against Warp's ceiling on the same scene, and error
 reference; real Radiance beside it in the same run.
 
     python bench/sweep.py OUT [--scenes office,hall,women,daylit,pv] [--size 512x384] [--plan PLAN]
-                              [--budget S] [--shared DIR] [--quick]
-    python bench/sweep.py --pack DIR     # copy the ../shared files the scenes need into DIR: ../shared does not
-                                         # travel to the device machine, DIR (inside the tree) does
+                              [--budget S] [--quick]
 
-Scenes: the two benchmark scenes (bench/make_bench_scenes.py); women, mesh.rif's diorama of ../shared's
-radiance-test (18 women of woman.rtm, about 0.9 million triangles, chrome and cloth, the IES fixture); daylit,
+Scenes: the two benchmark scenes (bench/make_bench_scenes.py); women, mesh.rif's diorama of scenes/radiance-test
+(18 women of woman.rtm, scenes/standins.py's figure of 12,560 triangles, chrome and cloth, the IES fixture); daylit,
 the tutorial room under gendaylit (with a fisheye view at the desk facing the window, for glare); pv, the PV row
 at 10:30 on its open ground.
 
@@ -59,7 +57,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 from bench_ambient import BF_AD, BF_LW, CEILING, errors, header_timing  # noqa: E402
 from bench_direct import radiance_env, start_timed, tree_commit  # noqa: E402
-from regress import ROOM_OBJECTS, ROOM_SKY, octree_of  # noqa: E402
+from regress import ROOM_OBJECTS, ROOM_SKY, octree_of, scene_tree  # noqa: E402
 
 # the reference's options: the paper's rpict settings, rpict's defaults set explicitly (rtrace's differ)
 REFOPTS = ["-dt", ".05", "-dc", ".5", "-dr", "1", "-ds", ".25", "-dj", "0", "-dp", "512", "-lr", "7", "-ss", "1",
@@ -76,7 +74,7 @@ WOMEN = ("!xform -n plainclothes -s 1.5 -rx 90 -rz -80 -t 1 0 0 -a 9 -rz 40 -i 1
          "!xform -m chrome -n shiny -s 1.5 -rx 90 -rz -105 -t 1 0 0 -rz 20 -a 9 -rz 40 -i 1 -t -5 2.5 0 woman.rad\n")
 PV_HOUR = "2022-01-01_1030"
 PV_ROW = "objects/1axis2022-01-01_1030__C_3.03869_rtr_0.00000_tilt_29.16000_25modsx1rows_origin0,0.rad"
-# name: folder under the shared scenes (None: make_bench_scenes.py), files copied, files written, oconv's inputs,
+# name: folder under scenes/ (None: make_bench_scenes.py), files copied, files written, oconv's inputs,
 # views {label: view options}
 SCENES = {
     "office": (None, [], {}, ["office.rad"], {"main": ["-vf", "office.vf"]}),
@@ -144,24 +142,16 @@ def parse_plan(text):
     return points
 
 
-def pack(dest: Path, shared: Path) -> None:
-    """Copies every file the scenes need from the shared scenes into dest (same layout)."""
-    for folder, files, *_ in SCENES.values():
-        for f in files if folder else []:
-            (dest / folder / f).parent.mkdir(parents=True, exist_ok=True)
-            shutil.copy(shared / folder / f, dest / folder / f)
-    print(f"packed into {dest}: {sum(p.stat().st_size for p in dest.rglob('*') if p.is_file()) / 2**20:.1f} MiB")
-
-
-def build(name: str, work: Path, shared: Path, env: dict) -> Path:
-    """The scene's octree, made by real oconv in work/name from copies of its files."""
+def build(name: str, work: Path, env: dict) -> Path:
+    """The scene's octree, made by real oconv in work/name from copies of its files (scenes/ with its
+    stand-ins, regress.scene_tree)."""
     folder, files, extra, inputs, _ = SCENES[name]
     d = work / name
     d.mkdir(parents=True, exist_ok=True)
     if folder is None:
         subprocess.run([sys.executable, str(ROOT / "bench" / "make_bench_scenes.py"), str(d)], check=True,
                        stdout=subprocess.DEVNULL)
-    return octree_of(name, shared / (folder or ""), files, extra, inputs, d, env)
+    return octree_of(name, scene_tree() / folder if folder else d, files, extra, inputs, d, env)
 
 
 def luminance(pixels):
@@ -244,12 +234,10 @@ def main():
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("out", nargs="?")
-    ap.add_argument("--pack", help="copy the shared files the scenes need into this folder, and stop")
     ap.add_argument("--scenes", default="office,hall,women,daylit,pv")
     ap.add_argument("--size", default="512x384")
     ap.add_argument("--plan", default=DEFAULT_PLAN)
     ap.add_argument("--budget", type=float, default=480.0, help="start no point after this many seconds")
-    ap.add_argument("--shared", default=str(ROOT.parent / "shared" / "scenes"), help="the shared scenes")
     ap.add_argument("--ref-size", default="64x48")
     ap.add_argument("--ref-oversample", type=int, default=2,
                     help="render the reference this many times larger each way, then filter it to --ref-size")
@@ -265,10 +253,6 @@ def main():
     ap.add_argument("--quick", action="store_true", help="-ad 32 -as 8 for the reference and real rpict: "
                                                          "a check of this script on a CPU")
     args = ap.parse_args()
-    shared = Path(args.shared)
-    if args.pack:
-        pack(Path(args.pack), shared)
-        return
     if not args.out:
         ap.error("OUT is needed")
     t0 = time.perf_counter()
@@ -305,7 +289,7 @@ def main():
     # scene per device call gets most of the host)
     ref_cores = max(1, (ncpu - 2 - len(names) * len({p["ab"] for p in plan})) // len(names))
     for name in names:
-        octs[name] = build(name, work, shared, env)
+        octs[name] = build(name, work, env)
         d = octs[name].parent
         for label, vargs in SCENES[name][4].items():
             stored = Path(args.ref_dir) / f"{name}-{label}.hdr" if args.ref_dir else None

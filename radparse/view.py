@@ -3,8 +3,8 @@
 A port of Radiance's ``common/image.c`` and ``common/view.h`` (pure Python and
 numpy).  The functions keep the C names and follow the C code line by line, so
 that the GPU kernel can copy :func:`viewray` later.  Where the real Radiance 6.0a
-binaries differ from the (slightly older) source in /work/radsrc, the binaries
-win; those places are marked "6.0a".
+binaries differ from the (slightly older) published source of
+src/common/image.c, the binaries win; those places are marked "6.0a".
 
 Typical use, as rpict does it::
 
@@ -634,7 +634,7 @@ def fprintview(view: View) -> str:
     """image.c fprintview as in the Radiance 6.0a binaries.
 
     The 6.0a rpict writes -vp and -vd with %.7g and the other values with
-    %.5g (the older source in /work/radsrc uses %.6g throughout).  -vd is
+    %.5g (the older published image.c uses %.6g throughout).  -vd is
     vdir*vdist.  The string starts with a space.
     """
     v = view

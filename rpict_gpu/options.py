@@ -4,8 +4,9 @@ A port of the option handling of Radiance 6.0a's ``rt/rpmain.c`` (main),
 ``rt/renderopts.c`` (getrenderopt, print_rdefaults), ``rt/pmapopt.c``
 (getPmapRenderOpt, printPmapDefaults) and ``common/image.c`` (getviewopt,
 through :mod:`radparse.view`), checked against the real ``rpict`` binary of
-the pyradiance wheel (which says "RADIANCE 6.0a").  Where that binary and the
-older source tree in /work/radsrc differ, the binary wins:
+the pyradiance wheel (which says "RADIANCE 6.0a").  Where that binary and
+Radiance's older published source (src/rt, src/common of the LBNL-ETA/Radiance
+repository) differ, the binary wins:
 
 * booleans take only ``-X`` (toggle), ``-X+``/``-X1`` (on), ``-X-``/``-X0``
   (off); ``-Xy``, ``-Xt``, ``-Xn``, ``-Xf`` are command-line errors (as in

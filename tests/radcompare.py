@@ -49,11 +49,13 @@ def mean_radiance(img) -> np.ndarray:
     return np.asarray(img, np.float64).reshape(-1, 3).mean(axis=0)
 
 
-def assert_matches(ours, theirs, mean_tol=0.01, per_pixel=True) -> None:
-    """Mean radiance within ``mean_tol`` in every channel and, with ``per_pixel``, radcompare's test."""
+def assert_matches(ours, theirs, mean_tol=0.01, per_pixel=True, edge_shift=False):
+    """Mean radiance within ``mean_tol`` in every channel and, with ``per_pixel``, radcompare's test (its
+    largest error over shifted_errors with ``edge_shift``); returns the two mean radiances."""
     assert ours.shape == theirs.shape, f"sizes differ: {ours.shape} vs {theirs.shape}"
     m1, m2 = mean_radiance(ours), mean_radiance(theirs)
     assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
     if per_pixel:
-        ok, msg = check(ours, theirs)
+        ok, msg = check(ours, theirs, edge_shift=edge_shift)
         assert ok, msg
+    return m1, m2

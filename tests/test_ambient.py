@@ -14,10 +14,8 @@ import pytest
 import warp as wp
 
 import radcompare
-from radiance_tools import SCENES as SCENE_DIR, run
+from radiance_tools import SCENES as SCENE_DIR, our_picture, rpict_picture, run
 from rpict_gpu.ambient.hemisphere import hemi_divisions
-from rpict_gpu.cli import run as rpict_gpu
-from rpict_gpu.picture import read_picture
 from rpict_gpu.raytree import OptsGPU
 
 ROOM = """
@@ -58,22 +56,6 @@ def octrees(tmp_path_factory):
     return out
 
 
-def _rpict(args, oct_path) -> np.ndarray:
-    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
-
-
-def _ours(args, oct_path, tmp_path) -> np.ndarray:
-    out = tmp_path / f"ours{len(list(tmp_path.iterdir()))}.hdr"
-    assert rpict_gpu(["-w-", *args, "-o", str(out), str(oct_path)]) == 0
-    return read_picture(out).pixels
-
-
-def _means_agree(ours, theirs, tol=0.02):
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= tol * m2), f"mean {m1} vs rpict {m2}"
-    return m1, m2
-
-
 @pytest.mark.parametrize("scene,extra", [
     ("room", ["-ab", "1"]),
     ("room", ["-ab", "2"]),
@@ -88,11 +70,11 @@ def _means_agree(ours, theirs, tol=0.02):
 ])
 def test_aa0_mean_matches_rpict(scene, extra, octrees, tmp_path):
     args = COMMON + VIEW + extra
-    _means_agree(_ours(args, octrees[scene], tmp_path), _rpict(args, octrees[scene]))
+    radcompare.assert_matches(our_picture(args, octrees[scene], tmp_path), rpict_picture(args, octrees[scene]), mean_tol=0.02, per_pixel=False)
 
 
 def test_mean_rises_with_bounces_and_levels_off(octrees, tmp_path):
-    means = [radcompare.mean_radiance(_ours(COMMON + VIEW + ["-ab", str(ab)], octrees["room"], tmp_path)).mean()
+    means = [radcompare.mean_radiance(our_picture(COMMON + VIEW + ["-ab", str(ab)], octrees["room"], tmp_path)).mean()
              for ab in range(5)]
     steps = np.diff(means)                  # each bounce adds light, less than the one before
     assert np.all(steps > 0) and np.all(np.diff(steps) < 0), means
@@ -103,7 +85,7 @@ def test_cornell_box_aa0_matches_rpict(tmp_path):
     oct_path = tmp_path / "c.oct"
     oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
     args = ["-vf", str(where / "cornell.vf"), *COMMON, "-x", "24", "-y", "24", "-ab", "1"]
-    _means_agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path), mean_tol=0.02, per_pixel=False)
 
 
 @pytest.mark.parametrize("rho", [0.5, 0.8])
@@ -127,13 +109,13 @@ def test_integrating_sphere_illuminance(rho, tmp_path):
     args = ["-i", "-ab", str(ab), "-aa", "0", "-ad", "128", "-lw", "1e-6", "-lr", "30", "-ps", "1", "-pj", "0",
             "-x", "12", "-y", "12", "-vta", "-vp", ".2", "0", "0", "-vd", "1", "0", "0", "-vh", "120",
             "-vv", "120"]
-    ours = _ours(args, oct_path, tmp_path)
+    ours = our_picture(args, oct_path, tmp_path)
     lum = 179.0 * (ours.reshape(-1, 3) @ np.array([0.265, 0.670, 0.065]))
     seen = lum > 0
     assert seen.mean() > 0.5
     assert abs(lum[seen].mean() - expected) <= 0.02 * expected, (lum[seen].mean(), expected)
-    theirs = _rpict(args, oct_path)
-    _means_agree(ours, theirs)
+    theirs = rpict_picture(args, oct_path)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
 
 
 def test_hemisphere_divisions_follow_samp_hemi():

@@ -17,7 +17,7 @@ import pytest
 import warp as wp
 
 import radcompare
-from radiance_tools import SCENES as SCENE_DIR, run
+from radiance_tools import SCENES as SCENE_DIR, rpict_and_ours, run
 from radparse.octree import read_octree
 from rpict_gpu.ambient.cache import AmbCache, RecordStore, sumambient
 from rpict_gpu.ambient.hemisphere import ambdirgrad
@@ -382,26 +382,13 @@ bright polygon panel 0 0 12 2.5 2.5 2.99  2.5 3.5 2.99  3.5 3.5 2.99  3.5 2.5 2.
 VIEW = ["-vp", "3", ".3", "1.6", "-vd", "0", "1", "-.1", "-vu", "0", "0", "1", "-vh", "80", "-vv", "60"]
 
 
-def _both(args, oct_path, tmp_path, cwd=None, ours_only=()):
-    out = tmp_path / f"ours{len(list(tmp_path.iterdir()))}.hdr"
-    assert rpict_gpu(["-w-", *args, *ours_only, "-o", str(out), str(oct_path)]) == 0
-    ours = read_picture(out).pixels
-    theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=cwd)).pixels
-    return ours, theirs
-
-
-def _means_within(ours, theirs, tol):
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= tol * m2), f"mean {m1} vs rpict {m2}"
-
-
 @pytest.mark.parametrize("ab", [1, 2])
 def test_cached_room_matches_rpict(ab, tmp_path):
     (tmp_path / "s.rad").write_text(ROOM)
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-ab", str(ab), *VIEW]
-    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
+    radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), mean_tol=0.05, per_pixel=False)
 
 
 def test_cached_cornell_box_matches_rpict(tmp_path):
@@ -409,7 +396,7 @@ def test_cached_cornell_box_matches_rpict(tmp_path):
     oct_path = tmp_path / "c.oct"
     oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
     args = ["-vf", str(where / "cornell.vf"), "-ps", "1", "-pj", "0", "-x", "40", "-y", "40", "-ab", "1"]
-    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
+    radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), mean_tol=0.05, per_pixel=False)
 
 
 @pytest.mark.parametrize("ab", [1, 2])
@@ -434,7 +421,7 @@ def test_cached_instances_scene_matches_rpict(ab, tmp_path):
     finally:
         os.chdir(cwd)
     theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=where)).pixels
-    _means_within(read_picture(out).pixels, theirs, 0.05)
+    radcompare.assert_matches(read_picture(out).pixels, theirs, mean_tol=0.05, per_pixel=False)
 
 
 # four panes of glass between a floor and a ceiling: each ray that crosses them splits at every pane, so
@@ -460,7 +447,7 @@ def test_cached_stack_of_glass_panes_matches_rpict(tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-ad", "128", "-as", "32", "-vp", "0", "0",
             "2.4", "-vd", "0", "0", "-1", "-vu", "0", "1", "0", "-vh", "60", "-vv", "60"]
-    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "16"]), 0.05)
+    radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-ac", "16"]), mean_tol=0.05, per_pixel=False)
 
 
 def test_cache_statistics_with_t(tmp_path):
@@ -524,9 +511,9 @@ def test_aw_averages_av_with_the_records(tmp_path):
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     base = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "1", "-av", ".3", ".3", ".3", *VIEW]
-    ours, theirs = _both([*base, "-aw", "20"], oct_path, tmp_path, ours_only=["-ac", "512"])
-    plain, _ = _both(base, oct_path, tmp_path, ours_only=["-ac", "512"])
-    _means_within(ours, theirs, 0.08)
+    ours, theirs = rpict_and_ours([*base, "-aw", "20"], oct_path, tmp_path, ours_only=["-ac", "512"])
+    plain, _ = rpict_and_ours(base, oct_path, tmp_path, ours_only=["-ac", "512"])
+    radcompare.assert_matches(ours, theirs, mean_tol=0.08, per_pixel=False)
     m_aw, m_plain = radcompare.mean_radiance(ours).mean(), radcompare.mean_radiance(plain).mean()
     assert abs(m_aw - m_plain) > 2 * abs(m_aw - radcompare.mean_radiance(theirs).mean())
 
@@ -538,10 +525,20 @@ def test_az_seeds_from_a_sphere_of_directions(tmp_path):
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "1", *VIEW]
-    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-az", "64", "-ac", "1024"]), 0.05)
+    radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-az", "64", "-ac", "1024"]), mean_tol=0.05, per_pixel=False)
     p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-t", "100", *args, "-az", "64", "-ac", "4096",
                         str(oct_path)], capture_output=True)
-    assert b"level 0: 2048 candidates" in p.stderr or b"level 0: 20" in p.stderr, p.stderr.decode()[-800:]
+    # a candidate for each of the 32 x 64 directions (cos theta and phi at cell centres) but those that
+    # meet the light panel (1.39 m above the eye; nothing stands between them)
+    i, j = np.divmod(np.arange(32 * 64), 64)
+    cost = 1 - 2 * (i + 0.5) / 32
+    sint, phi = np.sqrt(1 - cost ** 2), 2 * np.pi * (j + 0.5) / 64
+    up = cost > 0
+    t = (2.99 - 1.6) / cost[up]
+    x, y = 3 + t * sint[up] * np.cos(phi[up]), 0.3 + t * sint[up] * np.sin(phi[up])
+    on_panel = int(((abs(x - 3) < 0.5) & (abs(y - 3) < 0.5)).sum())
+    assert 0 < on_panel < 100
+    assert f"level 0: {2048 - on_panel} candidates".encode() in p.stderr, p.stderr.decode()[-800:]
 
 
 def test_record_store_grows_and_keeps_its_records():
@@ -629,7 +626,7 @@ def test_deeper_refinement_where_lookups_would_lose_light(tmp_path):
                            err).group(1))
     assert records1 > 16 and lost <= 1.0, err[-1500:]
     theirs = read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
-    _means_within(read_picture(tmp_path / "ours.hdr").pixels, theirs, 0.05)
+    radcompare.assert_matches(read_picture(tmp_path / "ours.hdr").pixels, theirs, mean_tol=0.05, per_pixel=False)
 
 
 def test_refinement_draws_another_placement_pool(tmp_path, monkeypatch, capsys):
@@ -690,7 +687,7 @@ def test_ambient_file_round_trips_with_radiance(tmp_path):
                         str(tmp_path / "b.hdr"), str(oct_path)], capture_output=True)
     assert p.returncode == 0 and f"{len(recs['val'])} records from the ambient file".encode() in p.stderr, \
         p.stderr.decode()[-1500:]
-    _means_within(read_picture(tmp_path / "b.hdr").pixels, second, 0.05)
+    radcompare.assert_matches(read_picture(tmp_path / "b.hdr").pixels, second, mean_tol=0.05, per_pixel=False)
     (tmp_path / "bad.amb").write_text("#?RADIANCE\nFORMAT=ascii\n\nnot records\n")
     p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-w-", *args, "-af", str(tmp_path / "bad.amb"),
                         str(oct_path)], capture_output=True)
@@ -728,10 +725,10 @@ def test_ambient_file_second_view_builds_what_it_adds(tmp_path):
     assert all(0 < n < f for n, f in zip(second, first)), (first, second)    # some, fewer, at both levels
     with_file = read_picture(tmp_path / "p1.hdr").pixels
     alone, _, _ = ours(*view_b)
-    _means_within(with_file, alone, 0.05)
+    radcompare.assert_matches(with_file, alone, mean_tol=0.05, per_pixel=False)
     rargs = [a for k, a in enumerate(args) if a != "-ac" and args[k - 1] != "-ac"]        # (Accelerad's -ac)
     theirs = read_picture(run(["rpict", *rargs, *view_b, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
-    _means_within(with_file, theirs, 0.05)                                               # and real rpict
+    radcompare.assert_matches(with_file, theirs, mean_tol=0.05, per_pixel=False)                                               # and real rpict
     # view A again: only what its first render left to the final gather (the first render's level-0
     # refinement covers the seeds it places records among, all but those it measures, see _lookup_points)
     _, third, err = ours("-af", str(amb))
@@ -851,4 +848,4 @@ def test_cached_irradiance_picture_matches_rpict(tmp_path):
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-i", *VIEW]
-    _means_within(*_both(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), 0.05)
+    radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), mean_tol=0.05, per_pixel=False)

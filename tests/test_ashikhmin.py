@@ -12,18 +12,17 @@ ashik2 porsche (an instance whose modifier replaces its materials) is compared t
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import rpict_and_ours, run
+from radiance_tools import SCENES, rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 from test_aniso import COMMON, VIEW, brushed_room
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "scenes" / "radiance-test"
+RT = SCENES / "radiance-test"
 
 SCENE = """
 void plastic white 0 0 5 .7 .7 .7 0 0
@@ -113,15 +112,14 @@ def test_bad_ashikhmin_arguments_are_fatal(tmp_path, monkeypatch, capsys):
     assert not out.exists()
 
 
-@pytest.mark.skipif(not (SHARED / "porsche.octf").exists(), reason="../shared/scenes/radiance-test not here")
 def test_inst_scenes_ashikhmin_porsche_matches_rpict(tmp_path):
     """porsches.rad's second car: the frozen porsche.octf as an instance whose ashik2 modifier replaces its
     materials, lit by inst.rif's spotlights and fixtures; real rpict's picture per pixel where the car is."""
     import shutil
     for name in ("basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "porsche.octf",
                  "spotlights.rad", "rect_fixture.rad", "rect_fixture.dat", "glowbulb.rad"):
-        shutil.copy(SHARED / name, tmp_path / name)
-    text = (SHARED / "porsches.rad").read_text()
+        shutil.copy(RT / name, tmp_path / name)
+    text = (RT / "porsches.rad").read_text()
     (tmp_path / "porsche2.rad").write_text(text[text.index('void ashik2 "ashik mat"'):])
     files = ["basic.mat", "diorama_walls.rad", "closed_end.rad", "front_cap.rad", "porsche2.rad", "spotlights.rad",
              "rect_fixture.rad", "glowbulb.rad"]
@@ -130,8 +128,11 @@ def test_inst_scenes_ashikhmin_porsche_matches_rpict(tmp_path):
     ours, theirs = rpict_and_ours(COMMON + view + ["-x", "48", "-y", "48", "-st", "1", "-ab", "0"], "inst.oct",
                                   tmp_path)
     radcompare.assert_matches(ours, theirs)
-    car = (slice(24, 42), slice(25, 39))               # the car's pixels in this view
-    assert theirs[car].mean() > 2 * theirs.mean()       # (it is there, and lit)
+    # the car's pixels: where real rtrace's ray through each pixel centre meets the ashik2 modifier
+    rays = run(["vwrays", "-ff", *view, "-x", "48", "-y", "48"], cwd=tmp_path)
+    hit = run(["rtrace", "-h", "-ffa", "-om", "inst.oct"], cwd=tmp_path, input=rays).decode().splitlines()
+    car = np.array([m.strip() == "ashik mat" for m in hit]).reshape(48, 48)
+    assert car.sum() > 100 and theirs[car].mean() > 2 * theirs.mean()      # (it is there, and lit)
     radcompare.assert_matches(ours[car], theirs[car])
 
 

@@ -204,9 +204,10 @@ def test_bsdf_illegal_orientation(room, capsys):
     assert float(np.sqrt(np.mean(e * e))) <= 0.01
 
 
-@pytest.mark.parametrize("replace,message", [("sawtooth.xml -1", "missing.xml -1"), ("sawtooth.xml -1", "tt.xml -1")],
+@pytest.mark.parametrize("replace,message,says", [("sawtooth.xml -1", "missing.xml -1", "cannot find"),
+                                                  ("sawtooth.xml -1", "tt.xml -1", "Extra characters")],
                          ids=["missing", "broken-tree"])
-def test_bsdf_bad_file(room, capsys, replace, message):
+def test_bsdf_bad_file(room, capsys, replace, message, says):
     """A BSDF file not found, or a tensor tree with a brace missing: one line, fatal, nothing on stdout."""
     (room / "tt.xml").write_text((room / "gloss3.xml").read_text().replace("</ScatteringData>", "}</ScatteringData>"))
     (room / "b2.rad").write_text(ROOM.replace(*((replace, message))))
@@ -221,4 +222,4 @@ def test_bsdf_bad_file(room, capsys, replace, message):
     err = capsys.readouterr().err
     assert rc != 0 and not (room / "never.hdr").exists()
     lines = [ln for ln in err.splitlines() if "fatal" in ln]
-    assert len(lines) == 1 and ("cannot find" in lines[0] or "Extra characters" in lines[0]), err
+    assert len(lines) == 1 and says in lines[0], err

@@ -33,9 +33,8 @@ def test_render_module_ptx_stays_small(extra, budget_kb, tmp_path):
     oc = read_octree(str(tmp_path / "s.oct"), load_tree=False)
     comp = compile_scene(oc.scene, "cpu", float(oc.cusize))
     module = make_kernel(frozenset(comp.features | set(extra)))[0].module
-    try:
-        files = wp.compile_aot_module(module, arch=90, module_dir=str(tmp_path / "aot"), use_ptx=True)
-    except Exception as e:  # noqa: BLE001 - no NVRTC in this Warp
-        pytest.skip(f"cannot compile for CUDA here: {e}")
+    if 90 not in wp.get_cuda_supported_archs():
+        pytest.skip("this Warp has no NVRTC for sm_90")     # (Warp's CPU-only builds)
+    files = wp.compile_aot_module(module, arch=90, module_dir=str(tmp_path / "aot"), use_ptx=True)
     size = sum(f.stat().st_size for f in files) / 1e3
     assert 50 < size <= budget_kb, f"PTX {size:.0f} kB (budget {budget_kb} kB)"

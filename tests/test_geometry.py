@@ -87,8 +87,7 @@ def scene_combos():
               ("cornell_window", SCENES / "cornell-box", ["cornell_window.rad"]),
               ("goldball", SCENES / "goldball", ["examp"])]
     for rif in sorted(RT.glob("*.rif")):
-        combos.append((f"rt-{rif.stem}", "RTCOPY", rif_inputs(rif)))
-    combos.append(("rt-ref-combined", "RTCOPY", ["ref/combined.rad"]))
+        combos.append((f"rt-{rif.stem}", RT, rif_inputs(rif)))
     room = SCENES / "tutorial-rooms" / "room"
     combos.append(("room", room, ["materials.rad", "room.rad", "objects/Glazing.rad",
                                   "!gendaylit 3 20 10:30EDT -m 75 -o 73.96 -a 40.78 -W 706 162",
@@ -121,24 +120,9 @@ def _inputs(inputs, tmp_path):
 # the bounding cube
 # ---------------------------------------------------------------------------
 
-@pytest.fixture(scope="module")
-def rtcopy(tmp_path_factory):
-    """radiance-test with its missing vase.rtm stood in for by ref/cab.rtm."""
-    d = tmp_path_factory.mktemp("radiance-test")
-    for f in RT.iterdir():
-        (d / f.name).symlink_to(f)
-    (d / "vase.rtm").symlink_to(RT / "ref" / "cab.rtm")
-    return d
-
-
-def _cwd(cwd, rtcopy):
-    return rtcopy if cwd == "RTCOPY" else cwd
-
-
 @pytest.mark.parametrize("cid,cwd,inputs", COMBOS, ids=[c[0] for c in COMBOS])
-def test_cube_matches_oconv(cid, cwd, inputs, tmp_path, rtcopy):
+def test_cube_matches_oconv(cid, cwd, inputs, tmp_path):
     inputs = _inputs(inputs, tmp_path)
-    cwd = _cwd(cwd, rtcopy)
     proc = subprocess.run([str(BIN / "oconv"), *inputs], cwd=cwd, env=env(), capture_output=True)
     if proc.returncode != 0:
         pytest.skip(f"real oconv rejects it: {proc.stderr.decode()[-200:]}")
@@ -476,13 +460,12 @@ def test_generated_coverage(tmp_path):
     check_winding(scene, tri)
 
 
-SCENE_POLYS = ["cornell", "cornell_window", "goldball", "rt-combined", "rt-ref-combined", "room", "pv-0"]
+SCENE_POLYS = ["cornell", "cornell_window", "goldball", "rt-combined", "room", "pv-0"]
 
 
 @pytest.mark.parametrize("cid", SCENE_POLYS)
-def test_scene_polygons_coverage(cid, tmp_path, rtcopy):
+def test_scene_polygons_coverage(cid, tmp_path):
     _, cwd, inputs = next(c for c in COMBOS if c[0] == cid)
-    cwd = _cwd(cwd, rtcopy)
     scene = read_scene(_inputs(inputs, tmp_path), cwd=str(cwd))
     tri = triangulate(scene, warnings=False, dtype=np.float64)
     objs = tri.polygons.astype(np.int64)

@@ -46,7 +46,7 @@ def test_porsches_bbox_and_cache(in_rt):
     ins = resolve_instances(s, loader)
     assert [x.otype for x in ins] == [OBJ_INSTANCE, OBJ_INSTANCE]
     assert ins[0].octree is ins[1].octree and len(loader.octrees) == 1     # read once
-    assert ins[0].scene.counts()["polygon"] == 10413
+    assert ins[0].scene.counts()["polygon"] == (RT / "porsche.rad").read_text().count(" polygon ")   # obj2rad's
     assert ins[0].xf.args == ("-rx", "90", "-s", ".15", "-t", "-4", "2", "1")
     assert ins[0].xf.sca == pytest.approx(0.15)
     assert_bbox(scene_bbox(s, ins), getbbox(["porsches.rad"], RT))

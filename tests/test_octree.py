@@ -229,14 +229,16 @@ def _write_octree(o, objsize):
 
 
 def test_porsche_roundtrip_bytes_and_8byte_objects():
-    """porsche.octf (a frozen octree from an older Radiance, 53 types): written
-    again from what we read, it is byte for byte the same file; written with
-    8-byte OBJECTs, it reads back the same."""
+    """porsche.octf (a frozen octree of real oconv, scenes/standins.py): its
+    type table is Radiance 6.0a's, which radparse.otypes mirrors; written again
+    from what we read, it is byte for byte the same file; written with 8-byte
+    OBJECTs, it reads back the same."""
     path = RT / "porsche.octf"
     data = path.read_bytes()
     o = read_octree(str(path))
     assert [*o.cuorg, o.cusize] == getinfo_cube(path)
-    assert len(o.type_names) == 53 and o.scene.counts()["polygon"] == 10413
+    assert tuple(o.type_names) == tuple(OTYPES)
+    assert o.scene.counts()["polygon"] == (RT / "porsche.rad").read_text().count(" polygon ")     # obj2rad's
     assert o.header == ["#?RADIANCE\n", "oconv -f grey_metal.mat porsche.mat porsche.rad\n"]
     assert _write_octree(o, 4) == data
     o8 = parse_octree(_write_octree(o, 8), "porsche8.oct")

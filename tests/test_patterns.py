@@ -36,29 +36,12 @@ SKIES = {
 }
 
 
-def _theirs(rad_text, tmp_path, args):
-    """Real rpict's picture of the scene ``rad_text`` (written to tmp_path/scene.rad and .oct)."""
-    rad = tmp_path / "scene.rad"
-    rad.write_text(rad_text)
-    oct_path = tmp_path / "scene.oct"
-    oct_path.write_bytes(run(["oconv", str(rad)], cwd=tmp_path))
-    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)], cwd=tmp_path)).pixels
-
-
 def _pictures(rad_text, tmp_path, args):
-    theirs = _theirs(rad_text, tmp_path, args)
+    """(rpict-gpu's picture, real rpict's) of the scene ``rad_text``, written to tmp_path/scene.rad and .oct."""
+    (tmp_path / "scene.rad").write_text(rad_text)
     oct_path = tmp_path / "scene.oct"
-    out = tmp_path / "ours.hdr"
-    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
-    return read_picture(out).pixels, theirs
-
-
-def _compare(ours, theirs, mean_tol=0.01):
-    assert ours.shape == theirs.shape
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
-    ok, msg = radcompare.check(ours, theirs)
-    assert ok, msg
+    oct_path.write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
+    return rpict_and_ours(args, oct_path, tmp_path)
 
 
 @pytest.mark.parametrize("sky", sorted(SKIES))
@@ -66,7 +49,7 @@ def test_sky_matches_rpict_in_every_direction(sky, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     ours, theirs = _pictures(SKIES[sky] + "\n" + SKY_SCENE, tmp_path, COMMON + FISHEYE)
     assert theirs.max() > 0
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 PATTERNED = """
@@ -107,7 +90,7 @@ def test_brightfunc_and_colorfunc_on_materials_sources_and_glass(tmp_path, monke
     (tmp_path / "check.cal").write_text(CHECK_CAL)
     view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
     ours, theirs = _pictures(PATTERNED, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 def test_patterns_are_compiled_only_where_a_scene_uses_them(tmp_path, monkeypatch):
@@ -162,7 +145,7 @@ def test_brightdata_luminaire_distribution_matches_rpict(tmp_path, monkeypatch):
     scene = "void plastic white 0 0 5 .6 .6 .6 0 0\n!genbox white room 8 5 3 -i | xform -t -8 0 0\n!cat rect_fixture.rad\n"
     view = ["-vp", "-6", "1", "1.5", "-vd", "1", "0.6", "0.1", "-vu", "0", "0", "1", "-vh", "90", "-vv", "70"]
     ours, theirs = _pictures(scene, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 COLORDATA = """
@@ -194,7 +177,7 @@ def test_colordata_with_given_points_and_extrapolation_matches_rpict(tmp_path, m
     (tmp_path / "tint2.dat").write_text(TINT2_DAT)
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(COLORDATA, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 def test_daylit_tutorial_room_with_gendaylit_matches_rpict(tmp_path):
@@ -252,7 +235,7 @@ def test_texfunc_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
     (tmp_path / "wave.cal").write_text(WAVE_CAL)
     view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
     ours, theirs = _pictures(TEXTURED, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 PICTURE = """
@@ -275,7 +258,7 @@ def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
     shutil.copy(SCENES / "radiance-test" / "flower.hdr", tmp_path / "flower.hdr")
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 TEXDATA = """
@@ -301,7 +284,7 @@ def test_texdata_perturbs_the_normal_as_rpict(tmp_path, monkeypatch):
     (tmp_path / "bump2.dat").write_text(BUMP2_DAT)
     view = ["-vp", "0", "-5", "2", "-vd", "0", "1", "-.35", "-vu", "0", "0", "1", "-vh", "70", "-vv", "60"]
     ours, theirs = _pictures(TEXDATA, tmp_path, COMMON + view)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 SMALL_PATTERNED_SOURCES = """
@@ -321,7 +304,7 @@ def test_small_patterned_sources_are_drawn_with_their_patterns(tmp_path, monkeyp
     ours, theirs = _pictures(SMALL_PATTERNED_SOURCES, tmp_path, COMMON[:6] + ["-x", "40", "-y", "40", "-ab", "0"]
                              + view)
     assert theirs.max() > 100 * np.median(theirs)    # the bulbs are drawn
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 # patterns on the colours of materials that pass or bend rays, each in a scene that shows it (name: scene,
@@ -432,7 +415,7 @@ def test_patterns_on_passing_and_bending_materials_match_rpict(case, tmp_path, m
     monkeypatch.chdir(tmp_path)
     scene, view = PATTERNED_PASSING[case]
     ours, theirs = _pictures(scene, tmp_path, COMMON + view + ["-vu", "0", "0", "1"])
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
     if case == "textured glass and mirror":
         # the floor behind the rippled pane is lit through it: its shadow rays keep m_glass's transmission at
         # the perturbed normal (the unperturbed one gives an RMS error of 0.008 here)

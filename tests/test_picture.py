@@ -55,8 +55,6 @@ def test_extreme_values_encode_as_setcolr():
                      [0.5, 0.25, 0.125], [3.999, 4.0, 4.001]], dtype=np.float32)
     img = np.repeat(vals[None], 3, axis=0)
     assert _body(_ours(img)) == _body(_pvalue_picture(img))
-    c = float_to_rgbe(np.array([1.0, 1.0, 1.0]))
-    assert tuple(c) == tuple(float_to_rgbe(np.array([1.0, 1.0, 1.0])))
     # decoding matches pvalue's reading of the same bytes
     pv = np.frombuffer(run(["pvalue", "-h", "-H", "-df"], input=_ours(img)), np.float32)
     np.testing.assert_allclose(pv.reshape(-1, 3),

@@ -1,4 +1,4 @@
-"""The regression mode in CI (bench/regress.py): each case of ../shared/scenes rendered by rpict-gpu on the
+"""The regression mode in CI (bench/regress.py): each case of the repository's scenes/ rendered by rpict-gpu on the
 CPU device at 32 x 32 against the picture real rpict made once (tests/regress/, remade by
 ``python bench/regress.py --update``), within the tolerances bench/regress.py states."""
 

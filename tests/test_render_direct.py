@@ -15,8 +15,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import SCENES as SCENE_DIR, run
-from rpict_gpu.cli import run as rpict_gpu
+from radiance_tools import SCENES as SCENE_DIR, our_picture, rpict_picture, run
 from rpict_gpu.picture import read_picture
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
@@ -156,29 +155,10 @@ def octrees(tmp_path_factory):
     return out
 
 
-def _rpict(args, oct_path) -> np.ndarray:
-    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
-
-
-def _ours(args, oct_path, tmp_path) -> np.ndarray:
-    out = tmp_path / f"ours{len(list(tmp_path.iterdir()))}.hdr"
-    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
-    return read_picture(out).pixels
-
-
-def _compare(ours, theirs, mean_tol=0.01, per_pixel=True):
-    assert ours.shape == theirs.shape
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
-    if per_pixel:
-        ok, msg = radcompare.check(ours, theirs)
-        assert ok, msg
-
-
 @pytest.mark.parametrize("feature", list(SCENES_BY_FEATURE))
 def test_feature_matches_rpict(feature, octrees, tmp_path):
     args = COMMON + VIEW
-    _compare(_ours(args, octrees[feature], tmp_path), _rpict(args, octrees[feature]))
+    radcompare.assert_matches(our_picture(args, octrees[feature], tmp_path), rpict_picture(args, octrees[feature]))
 
 
 VIEWS = {
@@ -196,7 +176,7 @@ VIEWS = {
 def test_view_types_match_rpict(vt, octrees, tmp_path):
     oct_path = octrees["spheres"]
     args = COMMON + VIEWS[vt]
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 @pytest.mark.parametrize("opts", [["-dv-"], ["-bv-"], ["-av", ".1", ".05", ".02"], ["-lr", "1"],
@@ -204,7 +184,7 @@ def test_view_types_match_rpict(vt, octrees, tmp_path):
 def test_options_match_rpict(opts, octrees, tmp_path):
     oct_path = octrees["mirrors"]
     args = COMMON + VIEW + opts
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 def test_example_scene_mean(tmp_path):
@@ -214,11 +194,11 @@ def test_example_scene_mean(tmp_path):
     os.chdir(EXAMPLES)
     try:
         args = ["-ps", "1", "-pj", "0", "-x", "48", "-y", "48", "-vf", "room.vf"]
-        ours = _ours(args, "room.oct", tmp_path)
-        theirs = _rpict(args, "room.oct")
+        ours = our_picture(args, "room.oct", tmp_path)
+        theirs = rpict_picture(args, "room.oct")
     finally:
         os.chdir(cwd)
-    _compare(ours, theirs, mean_tol=0.02, per_pixel=False)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.02, per_pixel=False)
 
 
 @pytest.mark.parametrize("feature", ["mirrors", "spheres"])
@@ -230,7 +210,7 @@ def test_depth_file_matches_rpict(feature, octrees, tmp_path):
     theirs_z = tmp_path / "theirs.z"
     run(["rpict", *args, "-dt", "0", "-z", str(theirs_z), str(oct_path)])
     ours_z = tmp_path / "ours.z"
-    _ours([*args, "-z", str(ours_z)], oct_path, tmp_path)
+    our_picture([*args, "-z", str(ours_z)], oct_path, tmp_path)
     a = np.fromfile(ours_z, dtype=np.float32)
     b = np.fromfile(theirs_z, dtype=np.float32)
     assert a.shape == b.shape
@@ -282,7 +262,7 @@ white mesh m2 9 cube.rtm -s .5 -rz 45 -t 3.3 4.6 0 0 0
     (tmp_path / "scene.oct").write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
     args = COMMON + VIEW
     theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
-    _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)
+    radcompare.assert_matches(our_picture(args, "scene.oct", tmp_path / ".."), theirs)
 
 
 def _smooth_obj() -> str:
@@ -316,18 +296,18 @@ void mesh mirrored 8 cyl.rtm -mx -s .8 -t 1.8 2.5 0 0 0
     (tmp_path / "scene.oct").write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
     args = COMMON + VIEW
     theirs = read_picture(run(["rpict", *args, "-dt", "0", "scene.oct"], cwd=tmp_path)).pixels
-    _compare(_ours(args, "scene.oct", tmp_path / ".."), theirs)
+    radcompare.assert_matches(our_picture(args, "scene.oct", tmp_path / ".."), theirs)
 
 
 def test_cornell_box_dielectric_matches_rpict(tmp_path):
-    """The Cornell box of ../shared: plastic walls, a light, a dielectric
+    """The Cornell box of scenes/cornell-box: plastic walls, a light, a dielectric
     sphere (refraction, Fresnel reflection, total internal reflection,
     refracted shadow rays) and a glass sphere."""
     where = SCENE_DIR / "cornell-box"
     oct_path = tmp_path / "c.oct"
     oct_path.write_bytes(run(["oconv", "-f", str(where / "cornell.rad")]))
     args = ["-vf", str(where / "cornell.vf"), *COMMON]
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 @pytest.mark.parametrize("extra", [
@@ -347,7 +327,7 @@ def test_depth_of_field_mean_matches_rpict(extra, octrees, tmp_path):
     oct_path = octrees["spheres"]
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "64", "-y", "64", "-pd", ".15",
             "-vp", "3", ".3", "1.6", "-vu", "0", "0", "1", "-vh", "60", "-vv", "45", *extra]
-    ours, theirs = _ours(args, oct_path, tmp_path), _rpict(args, oct_path)
+    ours, theirs = our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path)
     # the few pixels that see the bulb (radiance 20) dominate a mean and vary
     # by 6% between two of rpict's own seeds: compare the rest, and their count
     lo, lt = ours.mean(-1), theirs.mean(-1)
@@ -377,7 +357,7 @@ def test_mirror_matches_rpict_dr0(extra, tmp_path):
     oct_path = tmp_path / "m.oct"
     oct_path.write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
     args = COMMON + ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-vh", "90", "-vv", "60", "-dr", "0", *extra]
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 def test_mirror_with_virtual_sources_matches_rpict(tmp_path):
@@ -387,7 +367,7 @@ def test_mirror_with_virtual_sources_matches_rpict(tmp_path):
     oct_path = tmp_path / "m.oct"
     oct_path.write_bytes(run(["oconv", "-f", "m.rad"], cwd=tmp_path))
     args = COMMON + ["-vp", "2", ".5", "1.5", "-vd", "1", ".8", "0", "-vh", "90", "-vv", "60"]
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 INTERFACE = ROOM + """
@@ -409,7 +389,7 @@ def test_interface_matches_rpict(tmp_path):
     oct_path = tmp_path / "i.oct"
     oct_path.write_bytes(run(["oconv", "-f", "i.rad"], cwd=tmp_path))
     args = COMMON + VIEW
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 IRRADIANCE_SCREENS = ROOM + """
@@ -432,7 +412,7 @@ def test_irradiance_picture_passes_transparent_materials_and_flattens_the_rest(t
     oct_path = tmp_path / "s.oct"
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = COMMON + VIEW + ["-i", "-dr", "0"]
-    _compare(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(our_picture(args, oct_path, tmp_path), rpict_picture(args, oct_path))
 
 
 SPECULAR_SAMPLES = ROOM + """
@@ -454,8 +434,8 @@ def test_multiple_specular_samples_match_rpict_in_the_mean(tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "300", "-y", "216", "-vp", "3", ".3", "1.6", "-vd", "0", "1",
             "-.25", "-vu", "0", "0", "1", "-vh", "70", "-vv", "50"]
-    theirs16 = radcompare.mean_radiance(_rpict([*args, "-ss", "16"], oct_path))
-    theirs1 = radcompare.mean_radiance(_rpict([*args, "-ss", "1"], oct_path))
-    ours16 = radcompare.mean_radiance(_ours([*args, "-ss", "16"], oct_path, tmp_path))
+    theirs16 = radcompare.mean_radiance(rpict_picture([*args, "-ss", "16"], oct_path))
+    theirs1 = radcompare.mean_radiance(rpict_picture([*args, "-ss", "1"], oct_path))
+    ours16 = radcompare.mean_radiance(our_picture([*args, "-ss", "16"], oct_path, tmp_path))
     assert theirs1.sum() > 1.008 * theirs16.sum()                 # -ss matters in this scene
     assert np.all(np.abs(ours16 - theirs16) <= 0.005 * theirs16), f"{ours16} vs rpict {theirs16}"

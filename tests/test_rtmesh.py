@@ -1,6 +1,6 @@
-"""radparse.rtmesh against real Radiance: meshes made by real obj2mesh (and
-the shipped woman.rtm) checked with real rtrace hits, real getbbox, real
-obj2mesh -v statistics and the .obj input itself."""
+"""radparse.rtmesh against real Radiance: meshes made by real obj2mesh (a small
+height field, radiance-test's cab.obj and its woman figure) checked with real
+rtrace hits, real getbbox, real obj2mesh -v statistics and the .obj input itself."""
 
 from __future__ import annotations
 
@@ -222,13 +222,23 @@ def test_bbox_matches_getbbox(meshes, name, tmp_path):
 
 
 def test_woman_contents(meshes):
+    """radiance-test's woman.rtm (a figure of scenes/standins.py, made by real ``obj2mesh -a woman.mat`` from
+    its .obj on the standard input): the header, woman.mat's materials in its order, and as many triangles of
+    each material as the .obj has faces under its usemtl."""
     m = read_mesh(str(meshes["woman"]))
     assert m.header == ["#?RADIANCE\n", "obj2mesh -a woman.mat\n"]
-    assert len(m.materials) == 21 and m.materials.names[0] == "band:2"
+    mats = [line.split()[2] for line in (RT / "woman.mat").read_text().splitlines() if line.startswith("void")]
+    assert m.materials.names == mats
+    faces, current = {}, None
+    for line in (RT / "woman.obj").read_text().splitlines():
+        if line.startswith("usemtl "):
+            current = line.split()[1]
+        elif line.startswith("f "):
+            faces[current] = faces.get(current, 0) + 1
+    assert np.bincount(m.material, minlength=len(mats)).tolist() == [faces.get(n, 0) for n in mats]
     assert m.has_normal.all() and m.has_uv.all()
     assert m.triangles.dtype == np.int32 and m.triangles.shape[1] == 3
     assert m.triangles.min() >= 0 and m.triangles.max() < len(m.vertices)
-    assert m.material.min() >= 0 and m.material.max() < 21
 
 
 def test_dircode_roundtrip():
@@ -311,9 +321,10 @@ def test_random_damage_raises_raderror_only(data, tiny_bytes):
 def test_radiance_test_mesh_scene(tmp_path, view):
     """Radiance's own test of triangle-mesh instances (test/renders mesh.rif: two circles of nine women
     from woman.rtm, one in chrome, under the IES fixture) in its three views, per pixel against real rpict
-    at -ab 0 (-st 1: chrome's highlights are not sampled).  A pixel or two may differ where a mirror ray
-    between two chrome women's smooth normals hops 2 mm (float32 against Radiance's double): at most 0.5%
-    of the pixels beyond radcompare's 1.5."""
+    at -ab 0 (-st 1: chrome's highlights are not sampled).  A mirror ray between two chrome women's smooth
+    normals can hop a few millimetres (float32 against Radiance's double) and land on a neighbouring
+    pixel's surface, so the per-pixel test allows each pixel the best of real rpict's pixel and its eight
+    neighbours (radcompare.shifted_errors), and at most 0.5% of the pixels beyond 1.5 without that shift."""
     import shutil
     import radcompare
     from radiance_tools import rpict_and_ours
@@ -329,6 +340,7 @@ def test_radiance_test_mesh_scene(tmp_path, view):
     args = [*view, "-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-ab", "0", "-st", "1", "-w-"]
     ours, theirs = rpict_and_ours(args, tmp_path / "mesh.oct", tmp_path)
     radcompare.assert_matches(ours, theirs, per_pixel=False)
+    shifted = radcompare.shifted_errors(ours, theirs)
+    assert np.sqrt((shifted ** 2).mean()) <= 0.1 and shifted.max() <= 1.5
     err = radcompare.errors(ours, theirs)
-    assert np.sqrt((err ** 2).mean()) <= 0.1                 # radcompare's rms
     assert (err > 1.5).mean() <= 0.005, f"{(err > 1.5).sum()} pixels beyond 1.5"

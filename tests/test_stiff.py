@@ -16,9 +16,7 @@ import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import run
-from rpict_gpu.cli import run as rpict_gpu
-from rpict_gpu.picture import read_picture
+from radiance_tools import our_picture, rpict_picture, run
 
 SCALE = int(os.environ.get("RPICT_GPU_STIFF_SCALE", "1"))
 
@@ -50,44 +48,29 @@ def _octree(tmp_path, text, name="s"):
 
 
 def _ours(args, oct_path, tmp_path):
-    out = tmp_path / f"ours{len(list(tmp_path.glob('ours*')))}.hdr"
-    assert rpict_gpu([*args, "-o", str(out), str(oct_path)]) == 0
-    pix = read_picture(out).pixels
+    pix = our_picture(args, oct_path, tmp_path)
     assert np.all(np.isfinite(pix)) and pix.min() >= 0.0
     return pix
 
 
-def _rpict(args, oct_path):
-    return read_picture(run(["rpict", *args, "-dt", "0", str(oct_path)])).pixels
+# at SCALE > 1 every edge crosses SCALE times as many pixel centres, and float32's edges (ours) land a fraction
+# of a pixel from double precision's (rpict's) at a few of them: 2 of 102,400 pixels of the slats' shadow edges
+# at 8 times the size; the largest error is then taken over a pixel's neighbours, the RMS still pixel for pixel
+EDGE_SHIFT = SCALE > 1
 
 
-def _agree(ours, theirs, mean_tol=0.01, per_pixel=True):
-    m1, m2 = radcompare.mean_radiance(ours), radcompare.mean_radiance(theirs)
-    assert np.all(np.abs(m1 - m2) <= mean_tol * np.maximum(m2, 1e-9)), f"mean {m1} vs rpict {m2}"
-    if per_pixel:
-        # at SCALE > 1 every edge crosses SCALE times as many pixel centres, and float32's edges (ours)
-        # land a fraction of a pixel from double precision's (rpict's) at a few of them: 2 of 102,400
-        # pixels of the slats' shadow edges at 8 times the size; the largest error is then taken over a
-        # pixel's neighbours, the RMS still pixel for pixel
-        ok, msg = radcompare.check(ours, theirs, edge_shift=SCALE > 1)
-        assert ok, msg
-
-
-def test_scene_far_from_the_origin_renders_like_the_original(tmp_path):
+def test_scene_far_from_the_origin_matches_rpict(tmp_path):
     # xform -t 1e5 1e5 0: float32 has ~8 mm of resolution there; the device frame is the scene's centre
-    near = _octree(tmp_path, ROOM, "near")
+    _octree(tmp_path, ROOM, "near")
     far = _octree(tmp_path, run(["xform", "-t", "100000", "100000", "0", "near.rad"], cwd=tmp_path).decode(), "far")
-    args = COMMON + VIEW + ["-ab", "0"]
-    a = _ours(args + ["-vp", "3", ".3", "1.6"], near, tmp_path)
-    b = _ours(args + ["-vp", "100003", "100000.3", "1.6"], far, tmp_path)
-    _agree(b, _rpict(args + ["-vp", "100003", "100000.3", "1.6"], far))
-    _agree(b, a)
-    # the cache: records and the ambient file in world coordinates
+    eye = ["-vp", "100003", "100000.3", "1.6"]
+    args = COMMON + VIEW + eye + ["-ab", "0"]
+    radcompare.assert_matches(_ours(args, far, tmp_path), rpict_picture(args, far), edge_shift=EDGE_SHIFT)
+    # the cache: records and the ambient file in world coordinates; rpict samples too, so the means agree
     amb = tmp_path / "far.amb"
-    cached = ["-ab", "1", "-aa", ".15", "-ad", "256", "-as", "64", "-ar", "32", "-af", str(amb)]
-    c = _ours(COMMON + VIEW + cached + ["-vp", "100003", "100000.3", "1.6"], far, tmp_path)
-    d = _ours(COMMON + VIEW + cached[:-2] + ["-vp", "3", ".3", "1.6"], near, tmp_path)
-    _agree(c, d, mean_tol=0.05, per_pixel=False)
+    cached = COMMON + VIEW + eye + ["-ab", "1", "-aa", ".15", "-ad", "256", "-as", "64", "-ar", "32"]
+    c = _ours(cached + ["-af", str(amb)], far, tmp_path)
+    radcompare.assert_matches(c, rpict_picture(cached, far), mean_tol=0.05, per_pixel=False, edge_shift=EDGE_SHIFT)
     from rpict_gpu.ambient.ambfile import read_records
     pos = read_records(str(amb))["pos"]
     assert len(pos) > 10 and np.all(np.abs(pos[:, :2] - 100003) < 5)
@@ -109,22 +92,18 @@ def test_sun_of_millions_seen_directly_and_through_glass(width, tmp_path):
     # gensky's sun is about 6e6 W/sr/m2 in a 0.5 degree disc: a narrow view centred on it, half the
     # frame seen through a pane; at 0.7 degrees a pixel is 0.015 degrees, finer than float32's
     # 2 pi (1 - d.s) resolves near the disc's edge (trace.cone_solid_angle: 3 pixels were wrong)
-    text = run(["gensky", "6", "21", "12", "+s", "-a", "40", "-o", "100", "-m", "105"]).decode()
-    sun = [line for line in text.splitlines() if line.strip() and "source sun" in text and line.split()[:1]]
-    d = None
-    for k, line in enumerate(text.splitlines()):
-        if line.startswith("solar source sun"):
-            d = [float(v) for v in text.splitlines()[k + 3].split()[1:4]]
-    assert d is not None and sun
+    lines = run(["gensky", "6", "21", "12", "+s", "-a", "40", "-o", "100", "-m", "105"]).decode().splitlines()
+    k = lines.index("solar source sun")             # then 0, 0 and "4 dx dy dz 0.533"
+    d = [float(v) for v in lines[k + 3].split()[1:4]]
     oct_path = _octree(tmp_path, SUN_AND_GLASS)
     eye = np.array([0.0, -1.0, 1.0])
     at = eye + 5 * np.array(d)
     args = ["-ps", "1", "-pj", "0", "-dj", "0", *_size(48), "-ab", "0", "-vp", *map(str, eye),
             "-vd", *map(str, at - eye), "-vu", "0", "0", "1", "-vh", width, "-vv", width, "-vs", "0"]
     ours = _ours(args, oct_path, tmp_path)
-    theirs = _rpict(args, oct_path)
+    theirs = rpict_picture(args, oct_path)
     assert theirs.max() > 1e6                      # the sun is in the frame
-    _agree(ours, theirs)
+    radcompare.assert_matches(ours, theirs, edge_shift=EDGE_SHIFT)
 
 
 TINY = """
@@ -145,7 +124,7 @@ def test_tiny_intense_sources(tmp_path):
     oct_path = _octree(tmp_path, TINY)
     args = COMMON + ["-ab", "0", "-vp", "2", ".2", "1.5", "-vd", "0", "1", ".2", "-vu", "0", "0", "1", "-vh", "90",
                      "-vv", "70"]
-    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(_ours(args, oct_path, tmp_path), rpict_picture(args, oct_path), edge_shift=EDGE_SHIFT)
 
 
 THIN = """
@@ -168,14 +147,14 @@ def test_thin_coplanar_and_degenerate_geometry(tmp_path):
     oct_path = _octree(tmp_path, THIN)
     args = COMMON + ["-ab", "0", "-vp", "1.5", "-4", "3", "-vd", "-.3", "1", "-.6", "-vu", "0", "0", "1",
                      "-vh", "60", "-vv", "60"]
-    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(_ours(args, oct_path, tmp_path), rpict_picture(args, oct_path), edge_shift=EDGE_SHIFT)
 
 
 def test_grazing_view_along_a_floor(tmp_path):
     oct_path = _octree(tmp_path, ROOM)
     args = COMMON + ["-ab", "0", "-vp", "0.2", "3", "0.002", "-vd", "1", "0", "0.0005", "-vu", "0", "0", "1",
                      "-vh", "60", "-vv", "10"]
-    _agree(_ours(args, oct_path, tmp_path), _rpict(args, oct_path))
+    radcompare.assert_matches(_ours(args, oct_path, tmp_path), rpict_picture(args, oct_path), edge_shift=EDGE_SHIFT)
 
 
 def test_closed_sphere_of_reflectance_095_at_twenty_bounces(tmp_path):
@@ -203,8 +182,8 @@ def test_extreme_options_stay_finite_and_agree_with_rpict(extra, tmp_path):
     oct_path = _octree(tmp_path, ROOM)
     args = ["-ps", "1", "-pj", "0", *_size(24), "-ab", "2", "-vp", "3", ".3", "1.6", *VIEW, *extra]
     ours = _ours(args, oct_path, tmp_path)
-    theirs = _rpict(args, oct_path)
-    _agree(ours, theirs, mean_tol=0.15, per_pixel=False)
+    theirs = rpict_picture(args, oct_path)
+    radcompare.assert_matches(ours, theirs, mean_tol=0.15, per_pixel=False, edge_shift=EDGE_SHIFT)
 
 
 def test_shadow_edges_exact_under_a_huge_ground_plane(tmp_path):
@@ -225,6 +204,6 @@ grey polygon wall 0 0 12 -2 0 0  -2 0 {top}  2 0 {top}  2 0 0
 """, f"edge{k}")
         args = ["-vp", *map(str, p + [0, 0.05, 0.05]), "-vd", "0", "-1", "-1", "-vu", "0", "0", "1",
                 "-vh", ".001", "-vv", ".001", "-x", "1", "-y", "1", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0"]
-        ours, theirs = _ours(args, oct_path, tmp_path), _rpict(args, oct_path)
+        ours, theirs = _ours(args, oct_path, tmp_path), rpict_picture(args, oct_path)
         assert (theirs.max() > 0) == bool(k), theirs          # rpict: blocked below the edge, lit above it
-        _agree(ours, theirs, per_pixel=False)
+        radcompare.assert_matches(ours, theirs, per_pixel=False, edge_shift=EDGE_SHIFT)

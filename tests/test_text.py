@@ -1,5 +1,5 @@
 """brighttext, colortext and mixtext (Radiance's rt/text.c, common/font.c) against real rpict, on Warp's CPU
-device, with ../shared/scenes/fonts/helvet.fnt.
+device, with scenes/fonts/helvet.fnt.
 
 One wall of three panels: a colortext line squeezed (negative spacing), a brighttext line of several words
 spaced uniformly, and a brighttext file of three lines spaced proportionally (a tab, runs of spaces), then a

@@ -268,7 +268,6 @@ def _scene_view_files():
     return sorted(p for p in SCENES.rglob("*") if p.suffix in (".vf", ".vp"))
 
 
-@pytest.mark.skipif(not SCENES.exists(), reason="no shared scenes")
 def test_every_scene_view_file():
     files = _scene_view_files()
     assert files

@@ -102,7 +102,7 @@ def test_radiance_test_mirror_scene(tmp_path):
     """Radiance's own test of mirrors, virtual sources and antimatter (test/renders mirror.rif: the
     diorama, its end wall cut by antimatter_portal.rad behind blue glass, the water cube with its ruby
     bubble, the wall mirror whose pink alternate material the eye sees), with a gensky sky of the sunset's sun
-    position in place of its photograph (sunset.hdr is not in ../shared), its sun, and mirror.rif's fisheye view, at -ab 0 (-st 1:
+    position in place of its photograph (the repository keeps no sunset.hdr), its sun, and mirror.rif's fisheye view, at -ab 0 (-st 1:
     the pink alternate's highlight is not sampled, so both renders are deterministic)."""
     import shutil
     from radiance_tools import SCENES as SCENE_DIR
