@@ -66,8 +66,7 @@ def test_records_match_radiance(table_room):
     # maximum 1.2): the median of seven draws, each rtrace run in a differently padded environment.  The
     # environment is built here, not copied from pytest's, and the files are named relative to the scene's
     # folder: pytest's PYTEST_CURRENT_TEST, xdist worker and temporary folders change from run to run, and
-    # point 2's median minor radius came out 0.93 in one fresh clone, where it is 0.71 in this environment
-    # (whose seven draws come out alike on the development machine: then the median is that draw)
+    # with them one record's minor radius (from 0.71 to 0.93)
     draws = []
     for rep in range(7):
         env = {"PATH": os.environ["PATH"], "RAYPATH": os.environ.get("RAYPATH", ""),
@@ -251,8 +250,8 @@ def _dirgrad(val: wp.array(dtype=wp.vec3), xval: wp.array(dtype=wp.vec3), xok: w
 def test_rotation_gradient_is_finite_at_the_horizon():
     """ambcomp.c ambdirgrad sums each stratum's value times tan(theta): in doubles no sample reaches the
     horizon, but in float32 a last-row direction can lie in the tangent plane.  With such a
-    sample among ordinary ones the gradient stays finite (before, it was infinite, and -af failed to write
-    the record), and with none it is Radiance's sum."""
+    sample among ordinary ones the gradient stays finite (an infinite one would keep -af from writing the
+    record), and with none it is Radiance's sum."""
     rng = np.random.default_rng(3)
     nn = 16
     pos, onrm, ux, uy = np.array([37.0, 8.4, 0.8]), np.array([0, 0, 1.0]), np.array([1.0, 0, 0]), np.array([0, 1.0, 0])

@@ -1,10 +1,9 @@
 """The CUDA code the render module compiles to stays small: cold start on a GPU is its NVRTC compile.
 
-Compiled here for sm_90 with the NVRTC that Warp carries (no GPU needed); skipped where this Warp cannot.
-The budgets are about twice the PTX when they were set (438 kB at -ab 0, 876 kB with the ambient kernels, on
-this scene; 521 kB and 937 kB, compiled here in 3.1 s and 4.3 s, since trace_path is out of line at 63b453f);
-before trace_path was compiled into fewer kernels and shadow_trans lost its early returns they were
-1319 kB and 5391 kB, with compile times of 41 s and 156 s against 4.7 s and 8.6 s (docs/benchmarks.md).
+Compiled here for sm_90 with the NVRTC that Warp carries (no GPU needed); skipped only where this Warp has
+no NVRTC for sm_90.  The budgets are about twice this scene's PTX, at -ab 0 and with the ambient kernels: a
+change that inlines the path tracer into more kernels, or multiplies a function's call sites, exceeds them
+(docs/benchmarks.md has the sizes and compile times).
 """
 
 from __future__ import annotations

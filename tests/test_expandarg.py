@@ -16,7 +16,6 @@ from radparse.errors import RadError
 from radparse.expandarg import expand_args, expandarg, wordstring
 from radparse.view import View, parse_view_option
 
-pytestmark = pytest.mark.skipif(not (BIN / "rpict").exists(), reason="no Radiance binaries")
 
 
 @pytest.fixture()

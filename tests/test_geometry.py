@@ -124,8 +124,7 @@ def _inputs(inputs, tmp_path):
 def test_cube_matches_oconv(cid, cwd, inputs, tmp_path):
     inputs = _inputs(inputs, tmp_path)
     proc = subprocess.run([str(BIN / "oconv"), *inputs], cwd=cwd, env=env(), capture_output=True)
-    if proc.returncode != 0:
-        pytest.skip(f"real oconv rejects it: {proc.stderr.decode()[-200:]}")
+    assert proc.returncode == 0, proc.stderr.decode()[-200:]
     want = getinfo_cube(proc.stdout, tmp_path)
     scene = read_scene(inputs, cwd=str(cwd))
     got = fmt(bounding_cube(scene, cwd=str(cwd)))

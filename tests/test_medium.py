@@ -111,8 +111,8 @@ def test_hemisphere_rays_start_in_the_medium_of_their_surface(tmp_path):
     """A pool: its floor and walls inside the water's volume.  The refracted lamp lights a patch of the
     floor; the rest sees it only by the first bounce, whose rays cross the water from floor to wall and
     never leave it (Radiance's ambient rays inherit r->cext, the water's): their absorption is in rpict's
-    picture.  Where the light is the bounce alone, the mean within 3% of rpict's (started outside the water,
-    as before, the red, which the water absorbs most, was 1.75x too bright there)."""
+    picture.  Where the light is the bounce alone, the mean within 3% of rpict's (rays started outside the
+    water make the red, which the water absorbs most, 1.75x too bright there)."""
     (tmp_path / "pool.rad").write_text(POOL)
     (tmp_path / "room.oct").write_bytes(run(["oconv", "pool.rad"], cwd=tmp_path))
     view = ["-vp", "0", "-3.5", "2.5", "-vd", "0", ".8", "-.6", "-vu", "0", "0", "1", "-vh", "60", "-vv", "45",

@@ -8,7 +8,7 @@ extinction of rays and shadow rays through overlapping mists (the albedo a mist 
 ray's extinction, and leaving the mist takes it back to -ma), a camera inside the cone (m_mist's "fix old":
 the segment before leaving a mist the ray did not know it was in), -i (raytirrad passes mist), the ambient
 bounce in mist, and a pinhead lamp in a ball of fog, smaller than a pixel (srcdraw draws it through the fog:
-drawn without its extinction it was 50% too bright)."""
+drawn without its extinction it would be 50% too bright)."""
 
 from __future__ import annotations
 

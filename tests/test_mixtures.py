@@ -13,9 +13,9 @@ import shutil
 import numpy as np
 
 import radcompare
-from radiance_tools import SCENES, run
+from radiance_tools import SCENES, rpict_picture, run
 from rpict_gpu.cli import run as rpict_gpu
-from test_patterns import COMMON, _compare, _pictures, _theirs
+from test_patterns import COMMON, _pictures, scene_octree
 
 MIXED = """
 void light bright 0 0 3 40 40 40
@@ -85,19 +85,19 @@ def test_mixfunc_of_patterns_textures_and_void_matches_rpict(tmp_path, monkeypat
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mix.cal").write_text(MIX_CAL)
     ours, theirs = _pictures(MIXED, tmp_path, COMMON + VIEW)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
     # the mixture matters here: rpict's picture without it (the foreground alone) fails this comparison
     other = tmp_path / "alone"
     other.mkdir()
     shutil.copy(tmp_path / "mix.cal", other / "mix.cal")
     monkeypatch.chdir(other)
-    alone = _theirs(MIXED.replace("blend plastic", "warm plastic"), other, COMMON + VIEW)
+    alone = rpict_picture(COMMON + VIEW, scene_octree(MIXED.replace("blend plastic", "warm plastic"), other), other)
     assert np.abs(alone.mean() / theirs.mean() - 1) > 0.02 or not _passes(alone, theirs)
 
 
 def _passes(ours, theirs) -> bool:
     try:
-        _compare(ours, theirs)
+        radcompare.assert_matches(ours, theirs)
     except AssertionError:
         return False
     return True
@@ -110,7 +110,7 @@ def test_mixdata_and_mixpict_match_rpict(tmp_path, monkeypatch):
     (tmp_path / "mix.dat").write_text(MIX_DAT)
     shutil.copy(SCENES / "radiance-test" / "flower.hdr", tmp_path / "flower.hdr")
     ours, theirs = _pictures(DATA_AND_PICTURE, tmp_path, COMMON + VIEW)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 MATERIALS = """
@@ -145,7 +145,7 @@ def test_mixtures_of_materials_match_rpict(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "mix.cal").write_text(MIX_CAL)
     ours, theirs = _pictures(MATERIALS, tmp_path, COMMON + VIEW)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
     from rpict_gpu.compile import compile_scene
     from radparse.reader import read_bytes
     assert "mixture" in compile_scene(read_bytes(MATERIALS.encode(), "m.rad"), "cpu").features
@@ -188,7 +188,7 @@ def test_patterns_on_and_before_mixtures_of_materials_match_rpict(tmp_path, monk
     args = ["-x", "48", "-y", "48", "-ps", "1", "-pj", "0", "-dj", "0", "-vp", "0", "-3", "2", "-vd", "0", "1", "-.6",
             "-vu", "0", "0", "1", "-st", "1", "-av", ".05", ".05", ".05"]
     ours, theirs = _pictures(PATTERNED_SIDES, tmp_path, args)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
     ok, why = radcompare.check(ours, theirs, rms=0.01)
     assert ok, why
     # the patterns matter: without the stripes, or without the texture and brightfunc, rpict's picture fails
@@ -197,7 +197,7 @@ def test_patterns_on_and_before_mixtures_of_materials_match_rpict(tmp_path, monk
                    ("dim sphere ball2", "half sphere ball2")):
         other = tmp_path / change[1].split()[-1]
         other.mkdir()
-        alone = _theirs(PATTERNED_SIDES.replace(*change), other, args)
+        alone = rpict_picture(args, scene_octree(PATTERNED_SIDES.replace(*change), other), other)
         assert not radcompare.check(alone, theirs, rms=0.01)[0], change
     (tmp_path / "bad.rad").write_text("void plastic red 0 0 5 .7 .2 .2 0 0\n"
                                       "void texfunc wavy 4 .3*sin(9*Px) 0 0 . 0 0\n"

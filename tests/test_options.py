@@ -31,7 +31,6 @@ from rpict_gpu.options import (
 )
 
 RPICT = BIN / "rpict"
-pytestmark = pytest.mark.skipif(not RPICT.exists(), reason="no Radiance binaries")
 ROOM = Path(__file__).resolve().parents[1] / "examples" / "room.oct"
 
 
@@ -329,7 +328,6 @@ def real_header_line(words: list[str], cwd, extra_env=None) -> str:
     return next(ln for ln in lines if ln.startswith("rpict"))
 
 
-@pytest.mark.skipif(not ROOM.exists(), reason="no example octree")
 def test_header_line_like_real(tmp, monkeypatch):
     monkeypatch.setenv("RPV", "-vh 30 -vv 30")
     extra = {"RPV": "-vh 30 -vv 30"}

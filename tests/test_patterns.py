@@ -36,12 +36,17 @@ SKIES = {
 }
 
 
+def scene_octree(rad_text, folder):
+    """folder/scene.oct, real oconv's octree of the scene ``rad_text`` (written to folder/scene.rad)."""
+    (folder / "scene.rad").write_text(rad_text)
+    oct_path = folder / "scene.oct"
+    oct_path.write_bytes(run(["oconv", "scene.rad"], cwd=folder))
+    return oct_path
+
+
 def _pictures(rad_text, tmp_path, args):
-    """(rpict-gpu's picture, real rpict's) of the scene ``rad_text``, written to tmp_path/scene.rad and .oct."""
-    (tmp_path / "scene.rad").write_text(rad_text)
-    oct_path = tmp_path / "scene.oct"
-    oct_path.write_bytes(run(["oconv", "scene.rad"], cwd=tmp_path))
-    return rpict_and_ours(args, oct_path, tmp_path)
+    """(rpict-gpu's picture, real rpict's) of the scene ``rad_text``, both run in tmp_path."""
+    return rpict_and_ours(args, scene_octree(rad_text, tmp_path), tmp_path)
 
 
 @pytest.mark.parametrize("sky", sorted(SKIES))

@@ -7,8 +7,9 @@ every pixel traced, compared per pixel with radcompare's tolerances and by mean 
 
 from __future__ import annotations
 
+import radcompare
 from radiance_tools import run
-from test_patterns import COMMON, _compare, _pictures
+from test_patterns import COMMON, _pictures
 
 INNER = """
 void colorfunc stripes 4 .5+.5*sin(4*Px) .6 .5+.5*cos(3*Py+Pz) .
@@ -74,7 +75,7 @@ def test_patterns_and_textures_move_with_their_instances(tmp_path, monkeypatch):
     (tmp_path / "inner.rad").write_text(INNER)
     (tmp_path / "inner.oct").write_bytes(run(["oconv", "-f", "inner.rad"], cwd=tmp_path))
     ours, theirs = _pictures(OUTER, tmp_path, COMMON + VIEW)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)
 
 
 def test_mesh_local_coordinates_lu_lv(tmp_path, monkeypatch):
@@ -84,4 +85,4 @@ def test_mesh_local_coordinates_lu_lv(tmp_path, monkeypatch):
     (tmp_path / "mat.rad").write_text(UV_MAT)
     run(["obj2mesh", "-a", "mat.rad", "tile.obj", "tile.rtm"], cwd=tmp_path)
     ours, theirs = _pictures(MESHED, tmp_path, COMMON + VIEW)
-    _compare(ours, theirs)
+    radcompare.assert_matches(ours, theirs)

@@ -60,8 +60,6 @@ def assert_same_objects(ours, theirs) -> None:
 @pytest.mark.parametrize("folder,files", SCENE_SETS, ids=[f"{f}:{fs[-1][:20]}" for f, fs in SCENE_SETS])
 def test_same_objects_as_oconv(folder, files, tmp_path, monkeypatch):
     where = SCENES / folder
-    if not all(f.startswith("!") or (where / f).exists() for f in files):
-        pytest.skip("scene files missing")
     oct_path = _frozen(where, files, tmp_path)
     monkeypatch.chdir(where)
     monkeypatch.setenv("RAYPATH", f"{where}{os.pathsep}{os.environ['RAYPATH']}")

@@ -91,7 +91,7 @@ pane polygon window 0 0 12 -1 2 0.01  1 2 0.01  1 2 2  -1 2 2
 def test_sun_of_millions_seen_directly_and_through_glass(width, tmp_path):
     # gensky's sun is about 6e6 W/sr/m2 in a 0.5 degree disc: a narrow view centred on it, half the
     # frame seen through a pane; at 0.7 degrees a pixel is 0.015 degrees, finer than float32's
-    # 2 pi (1 - d.s) resolves near the disc's edge (trace.cone_solid_angle: 3 pixels were wrong)
+    # 2 pi (1 - d.s) resolves near the disc's edge (trace.cone_solid_angle computes it another way)
     lines = run(["gensky", "6", "21", "12", "+s", "-a", "40", "-o", "100", "-m", "105"]).decode().splitlines()
     k = lines.index("solar source sun")             # then 0, 0 and "4 dx dy dz 0.533"
     d = [float(v) for v in lines[k + 3].split()[1:4]]

@@ -31,7 +31,6 @@ from radparse.view import (
     viewray,
 )
 
-pytestmark = pytest.mark.skipif(not (BIN / "vwrays").exists(), reason="no Radiance binaries")
 
 
 # ---------------------------------------------------------------------------
