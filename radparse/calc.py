@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import pyparsing as pp
 
-from .errors import RadError, line_of
+from .errors import RadError, RadSystemError, line_of
 
 CNTXMARK = "`"
 INITFILE = "rayinit.cal"
@@ -196,7 +196,7 @@ class Definitions:
             return
         path = getpath(filename, getrlibpath() if searchpath is None else searchpath, os.R_OK, cwd=cwd)
         if path is None:
-            raise RadError(f'cannot find function file "{filename}"')
+            raise RadSystemError(f'cannot find function file "{filename}"')
         key = os.path.realpath(path)
         self._asked.add(asked)
         if key in self.loaded:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import RadError
+from .errors import RadError, RadSystemError
 
 MAXDDIM = 5
 
@@ -54,7 +54,7 @@ def read_data(dname: str, searchpath: str | None = None, cwd: str | None = None)
     from .instance import getpath, getrlibpath
     path = getpath(dname, getrlibpath() if searchpath is None else searchpath, os.R_OK, cwd=cwd)
     if path is None:
-        raise RadError(f'cannot find data file "{dname}"')
+        raise RadSystemError(f'cannot find data file "{dname}"')
     with open(path, encoding="latin-1") as f:
         words = _words(f.read())
 

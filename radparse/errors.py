@@ -11,12 +11,26 @@ from __future__ import annotations
 
 
 class RadError(Exception):
-    """Bad Radiance input: a message, and where it was found."""
+    """Bad Radiance input: a message, and where it was found.  ``severity`` is rpict's error class:
+    "fatal" (a USER error, exit status 1) or "system" (a SYSTEM error, exit status 2: a file that cannot
+    be found or opened)."""
+
+    severity = "fatal"
 
     def __init__(self, message: str, where: str | None = None):
         self.message = message
         self.where = where
         super().__init__(f"{where}: {message}" if where else message)
+
+    def again(self, message: str, where: str | None = None) -> "RadError":
+        """The same kind of error with another message or place (one that names what it was met in)."""
+        return type(self)(message, where)
+
+
+class RadSystemError(RadError):
+    """A file that cannot be found or opened (Radiance's error(SYSTEM, ...))."""
+
+    severity = "system"
 
 
 def line_of(data: bytes | str, offset: int) -> int:

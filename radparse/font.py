@@ -13,7 +13,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 
-from .errors import RadError
+from .errors import RadError, RadSystemError
 
 
 @dataclass
@@ -48,7 +48,7 @@ def read_font(path: str, name: str | None = None) -> Font:
     try:
         text = open(path, errors="replace").read()
     except OSError as e:
-        raise RadError(f'cannot open font file "{path}": {e.strerror}') from None
+        raise RadSystemError(f'cannot open font file "{path}": {e.strerror}') from None
     f = Font(name or path)
     it = _integers(text, path)
     wsum = hsum = ngly = 0
@@ -90,7 +90,7 @@ def find_font(name: str, searchpath: str | None = None, cwd: str | None = None) 
     from .instance import getpath, getrlibpath
     path = getpath(name, getrlibpath() if searchpath is None else searchpath, os.R_OK, cwd=cwd)
     if path is None:
-        raise RadError(f'cannot find font file "{name}"')
+        raise RadSystemError(f'cannot find font file "{name}"')
     return read_font(path, name)
 
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import RadError
+from .errors import RadError, RadSystemError
 from .octree import Octree, read_octree
 from .otypes import OBJ_INSTANCE, OBJ_MESH
 from .rtmesh import Mesh, read_mesh
@@ -139,7 +139,7 @@ class InstanceLoader:
         sp = self.searchpath if self.searchpath is not None else getrlibpath()
         p = getpath(name, sp, os.R_OK, self.cwd)
         if p is None:
-            raise RadError(f'cannot find {what} file "{name}"', where)
+            raise RadSystemError(f'cannot find {what} file "{name}"', where)
         return p
 
     def octree(self, name: str, where: str | None = None) -> tuple[str, Octree]:

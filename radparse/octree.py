@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import RadError, warn
+from .errors import RadError, RadSystemError, warn
 from .otypes import FLAGS, OTYPES, OVOID, T_S, T_V, TYPE_INDEX
 from .portio import ByteReader, gather_flts, ints_at
 from .scene import Scene, Source
@@ -398,7 +398,7 @@ def _load(inpspec: str | None, cwd: str | None) -> tuple[bytes, str, float]:
             data = f.read()
             mtime = float(int(os.fstat(f.fileno()).st_mtime))     # time_t seconds, as fddate
     except OSError as e:
-        raise RadError(f'cannot open octree file "{inpspec}": {e.strerror}') from None
+        raise RadSystemError(f'cannot open octree file "{inpspec}": {e.strerror}') from None
     return data, inpspec, mtime
 
 

@@ -33,7 +33,7 @@ from array import array
 
 import numpy as np
 
-from .errors import RadError, warn
+from .errors import RadError, RadSystemError, warn
 from .otypes import MOD_ALIAS, OTYPES, OVOID, TYPE_INDEX, ismodifier
 from .plainrun import PARALLEL_MIN, RUN_BYTES, PlainRun, parse_parallel, parse_plain
 from .scene import Scene, Source
@@ -136,7 +136,7 @@ class SceneReader:
                 with open(path, "rb") as f:
                     data = f.read()
             except OSError as e:
-                raise RadError(f'cannot open scene file "{inpspec}": {e.strerror}', where) from None
+                raise RadSystemError(f'cannot open scene file "{inpspec}": {e.strerror}', where) from None
             name = inpspec
         self.read_bytes(data, name)
 
@@ -146,8 +146,8 @@ class SceneReader:
             proc = subprocess.run(command[1:], shell=True, cwd=self.cwd, stdout=subprocess.PIPE)
         except OSError as e:
             raise RadError(f'cannot execute "{command}": {e.strerror}', where) from None
-        if proc.returncode != 0:
-            raise RadError(f'bad status {proc.returncode} from "{command}"', where)
+        if proc.returncode != 0:                 # readobj: a warning, and what the command wrote is read
+            warn(f'bad status from "{command}"')
         return proc.stdout
 
     def read_bytes(self, data: bytes, name: str) -> None:

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import RadError, warn
+from .errors import RadError, RadSystemError, warn
 from .octree import _ISMOD, MAXOBJSIZ, OctTree, atof, read_binary_scene, read_header, walk_tree
 from .otypes import OTYPES
 from .portio import ByteReader
@@ -154,7 +154,7 @@ def read_mesh(path: str, load_tree: bool = True) -> Mesh:
         with open(path, "rb") as f:
             data = f.read()
     except OSError as e:
-        raise RadError(f'cannot open mesh file "{path}": {e.strerror}') from None
+        raise RadSystemError(f'cannot open mesh file "{path}": {e.strerror}') from None
     return parse_mesh(data, path, load_tree)
 
 

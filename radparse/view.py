@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import RadError
+from .errors import RadError, RadSystemError
 from .words import CSPACE, fskip, wordstring
 
 __all__ = [
@@ -333,7 +333,7 @@ def viewfile(path: str, view: View, progname: str | None = None) -> int:
     try:
         fp = sys.stdin.buffer if path == "-" else open(path, "rb")
     except OSError as e:
-        raise RadError(f'cannot open view file "{name}": {e.strerror or e}') from None
+        raise RadSystemError(f'cannot open view file "{name}": {e.strerror or e}') from None
     ok = 0
     try:
         for lineno, line in _header_lines(fp):
@@ -343,9 +343,9 @@ def viewfile(path: str, view: View, progname: str | None = None) -> int:
                 if sscanview(view, line, strict=True) > 0:
                     ok += 1
             except RadError as e:
-                raise RadError(e.message, f"{name}:{lineno}") from None
+                raise e.again(e.message, f"{name}:{lineno}") from None
     except OSError as e:
-        raise RadError(f'cannot read view file "{name}": {e.strerror or e}') from None
+        raise RadSystemError(f'cannot read view file "{name}": {e.strerror or e}') from None
     finally:
         if fp is not sys.stdin.buffer:
             fp.close()

@@ -11,6 +11,7 @@ output file clobbered.
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 import time
@@ -46,6 +47,36 @@ EVERY_PIXEL = {"-ps", "-pt"}
 PRETEST = {"-dp"}
 
 
+def _folder_refuses(path: str) -> str | None:
+    """Why a new file at ``path`` could not be created (strerror), or None: its folder must exist and be
+    writable."""
+    folder = os.path.dirname(path) or "."
+    if not os.path.isdir(folder):
+        return os.strerror(errno.ENOENT if not os.path.exists(folder) else errno.ENOTDIR)
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return os.strerror(errno.EACCES)
+    return None
+
+
+def _unwritable_outputs(opts) -> str | None:
+    """rpict's message for the first output that cannot be written (the picture of -o, -z's file, -af's
+    ambient file where the cache is used), or None; checked before the scene is read."""
+    outputs = []
+    if opts.o is not None and opts.S <= 0:
+        outputs.append(("output file", opts.o))
+    if opts.z and opts.S <= 0:
+        outputs.append(("z-file", opts.z))
+    for what, path in outputs:
+        why = _folder_refuses(path)
+        if why is not None:
+            return f'cannot open {what} "{path}": {why}'
+    if opts.af and opts.ab > 0 and opts.aa > 0 and opts.ad > 0 and not os.path.exists(opts.af):
+        why = _folder_refuses(opts.af)
+        if why is not None:
+            return f'cannot open ambient file "{opts.af}": {why}'
+    return None
+
+
 def _ambfile_writable(path: str) -> bool:
     """Whether -af's file can be appended to; an OSError where it can be
     neither read nor created (setambient's "cannot open ambient file")."""
@@ -58,9 +89,11 @@ def _ambfile_writable(path: str) -> bool:
         raise
 
 
-def _fatal(msg: str) -> int:
-    sys.stderr.write(f"{PROGNAME}: fatal - {msg}\n")
-    return 1
+def _fatal(msg: str, severity: str = "fatal") -> int:
+    """rpict's error line and exit status: 1 for a user error ("fatal"), 2 for a system one ("system": a
+    file that cannot be found, opened or written)."""
+    sys.stderr.write(f"{PROGNAME}: {severity} - {msg}\n")
+    return 2 if severity == "system" else 1
 
 
 def _warn(opts, msg: str) -> None:
@@ -197,9 +230,9 @@ def run(argv: list[str]) -> int:
     try:
         opts, view, octree = parse_args(argv)
     except UsageError as e:
-        return _fatal(str(e))
+        return _fatal(str(e), e.severity)
     except RadError as e:
-        return _fatal(str(e))
+        return _fatal(str(e), e.severity)
     if opts.action == "defaults":
         print_defaults(opts, view, sys.stdout)
         return 0
@@ -213,7 +246,7 @@ def run(argv: list[str]) -> int:
         try:
             sys.stderr = open(opts.e, "a")
         except OSError as err:
-            return _fatal(f'cannot open error file "{opts.e}": {err.strerror}')
+            return _fatal(f'cannot open error file "{opts.e}": {err.strerror}', "system")
     rgb = {"-cs"} if opts.cs == 3 else set()    # -cs 3: the three samples of RGB, which is what we render
     warn_unhonoured(opts, HONOURED | EVERY_PIXEL | PRETEST | rgb, progname=PROGNAME)
     if opts.explicit & EVERY_PIXEL and opts.ps > 1:     # (rpict's -ps 1 computes every pixel too, -pt unused)
@@ -231,7 +264,10 @@ def run(argv: list[str]) -> int:
         if isinstance(recover, int):
             return recover
     if opts.o is not None and opts.S <= 0 and os.path.exists(opts.o):
-        return _fatal(f'cannot open output file "{opts.o}": file exists')
+        return _fatal(f'cannot open output file "{opts.o}": File exists', "system")
+    unwritable = _unwritable_outputs(opts)        # checked before the work, as rpict opens them first
+    if unwritable:
+        return _fatal(unwritable, "system")
     t0 = time.time()
     try:
         from radparse.octree import read_octree
@@ -279,9 +315,9 @@ def run(argv: list[str]) -> int:
                     f"-cw 380 780 -cs 3 {octree or ''}".rstrip())
             ambfile = (opts.af, recs, line, amb_notes)
     except RadError as e:
-        return _fatal(str(e))
+        return _fatal(str(e), e.severity)
     except OSError as e:
-        return _fatal(f'cannot open ambient file "{opts.af}": {e.strerror}')
+        return _fatal(f'cannot open ambient file "{opts.af}": {e.strerror}', "system")
     import warp as wp
     t_scene = time.time()
     g = OptsGPU()
@@ -311,8 +347,9 @@ def run(argv: list[str]) -> int:
     if opts.z is not None and compiled.features & {"glass", "dielectric"}:
         _warn(opts, "-z behind glass and dielectric surfaces is the distance to the surface seen "
                     "through them, not rpict's virtual distance")
-    if compiled.sources is None or not len(compiled.sources.kind):
-        _warn(opts, "no light sources found")        # marksources
+    srcs = compiled.sources
+    if srcs is None or not (len(srcs.kind) or (opts.ab > 0 and srcs.glow_skies)):
+        _warn(opts, "no light sources found")        # marksources (6.0a: a glow sky counts at -ab > 0)
     for text in compiled.notices:
         _warn(opts, text)
     if "-dp" in opts.explicit and "virtual_sources" in compiled.features:
@@ -331,7 +368,7 @@ def run(argv: list[str]) -> int:
         except StopIteration:
             break
         except RadError as e:                    # a view line setview refuses
-            return _fatal(str(e))
+            return _fatal(str(e), e.severity)
         if restart and seq < restart:
             continue                            # rpict: the views before the restart frame skipped
         out_path = opts.o if (opts.o is None or seq == 0) else _frame_name(opts.o, seq)
@@ -345,7 +382,7 @@ def run(argv: list[str]) -> int:
             normaspect(viewaspect(view), opts.pa, opts.x, opts.y)
         if seq and out_path is not None and os.path.exists(out_path):
             if out_path == opts.o:                   # rpict: no %d in the name: every frame the same file
-                return _fatal(f'cannot open output file "{out_path}"')
+                return _fatal(f'cannot open output file "{out_path}"', "system")
             continue                                 # rpict: an existing frame is not clobbered
         if xres <= 0 or yres <= 0:
             _warn(opts, "empty output picture")
@@ -439,7 +476,7 @@ def _recover_file(opts, prvr: str, out: str | None):
         return None
     except OSError as err:
         os.unlink(tmp)
-        return _fatal(f'cannot rename "{prvr}" to "{tmp}": {err.strerror}')
+        return _fatal(f'cannot rename "{prvr}" to "{tmp}": {err.strerror}', "system")
     _RENAMED[tmp] = prvr
     return tmp
 
@@ -532,18 +569,18 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
             with open(z_path, "wb") as zf:
                 zf.write(depth.tobytes())
         except OSError as err:
-            return _fatal(f'cannot open z-file "{z_path}": {err.strerror}'), None
+            return _fatal(f'cannot open z-file "{z_path}": {err.strerror}', "system"), None
     from .picture import OIIO_FORMATS, write_oiio
     if out_path is not None and os.path.splitext(out_path)[1].lower() in OIIO_FORMATS:
         try:
             write_oiio(out_path, pixels, header, view_string(view))
         except OSError as err:
-            return _fatal(f'cannot write output file "{out_path}": {err.strerror or err}'), None
+            return _fatal(f'cannot write output file "{out_path}": {err.strerror or err}', "system"), None
     elif out_path is not None:
         try:
             fd = os.open(out_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
         except OSError as err:
-            return _fatal(f'cannot open output file "{out_path}": {err.strerror}'), None
+            return _fatal(f'cannot open output file "{out_path}": {err.strerror}', "system"), None
         with os.fdopen(fd, "wb") as f:
             f.write(buf.getvalue())
     else:

@@ -24,10 +24,11 @@ import numpy as np
 import warp as wp
 
 from radparse import otypes as ot
-from radparse.errors import RadError, warn
+from radparse.errors import RadError, RadSystemError, warn
 from radparse.geometry import analytic, triangulate
 from radparse.scene import Scene
 
+from .frame import Bulk, beyond_reach, device_origin, ray_offsets, split_far_reaching
 from .materials.bsdf import BsdfTables
 from .patterns.builtins import PatData
 from .patterns.text import TextSet, TextTables
@@ -357,13 +358,13 @@ class MaterialTable:
         name = str(scene.sargs[m][k])
         path = getpath(name, getrlibpath(), os.R_OK, cwd=self.patterns.cwd)
         if path is None:
-            raise RadError(f'{scene.describe(m)}: cannot find BSDF file "{name}"', scene.where(m))
+            raise RadSystemError(f'{scene.describe(m)}: cannot find BSDF file "{name}"', scene.where(m))
         key = os.path.realpath(path)
         if key not in self._bsdf_index:
             try:
                 sd = read_bsdf(path)
             except RadError as e:
-                raise RadError(f"{scene.describe(m)}: {e.message}", scene.where(m)) from None
+                raise e.again(f"{scene.describe(m)}: {e.message}", scene.where(m)) from None
             self.notes.update(sd.notes)
             self._bsdf_index[key] = len(self.bsdf_files)
             self.bsdf_files.append(sd)
@@ -499,6 +500,7 @@ class Sources:
     maxrad: np.ndarray    # glow proximity radius, 0 for none
     circ: np.ndarray      # SCIR: a circular source (sphere, disc, distant)
     mat: np.ndarray       # the source's material row (spotlight parameters)
+    glow_skies: int = 0   # distant glows (skipped: SSKIP), which rpict 6.0a counts as found at -ab > 0
 
 
 def _getperpendicular(v: np.ndarray) -> np.ndarray:
@@ -525,6 +527,7 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list,
     polygons (fsetsrc), spheres (sphsetsrc), rings (rsetsrc), cylinders
     (cylsetsrc) and distant sources (ssetsrc)."""
     rows = []
+    glow_skies = 0
     notices = [] if notices is None else notices
     triangle_warned = False
     face_objs = {}
@@ -542,7 +545,8 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list,
         if kind == MAT_GLOW and maxrad <= FTINY and t != ot.OBJ_SOURCE:
             continue
         if kind == MAT_GLOW and t == ot.OBJ_SOURCE:
-            continue          # a glow sky: SSKIP, visible only through sourcehit
+            glow_skies += 1   # a glow sky: SSKIP, visible only through sourcehit
+            continue
         ss = np.zeros((3, 3))
         tname = ot.OTYPES[t]
         if t == ot.OBJ_FACE:
@@ -606,12 +610,13 @@ def light_sources(scene: Scene, tris, ana: dict, mat_of: dict, table: list,
         else:   # marksources: no setsrc for this surface type
             raise RadError(f"{scene.describe(obj)}: illegal material", scene.where(obj))
     if not rows:
-        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), (), ()]))
+        return Sources(*(np.zeros((0,) + s) for s in [(), (), (3,), (3,), (3, 3), (), (), (3,), (), (), ()]),
+                       glow_skies=glow_skies)
     cols = list(zip(*rows))
     return Sources(np.array(cols[0], np.int32), np.array(cols[1], np.int32), np.array(cols[2]),
                    np.array(cols[3]), np.array(cols[4]), np.array(cols[5]), np.array(cols[6]),
                    np.array(cols[7]), np.array(cols[8]), np.array(cols[9], np.int32),
-                   np.array(cols[10], np.int32))
+                   np.array(cols[10], np.int32), glow_skies=glow_skies)
 
 
 @wp.struct
@@ -723,7 +728,8 @@ class SceneGPU:
     src_aim: wp.array(dtype=wp.vec3)           # a spotlight's aim (reflected for a virtual source)
     nsrc: int                                  # real and virtual sources (the real ones first)
     ndsrc: int
-    eps: float                                 # ray offset, relative to the cube
+    eps: float                                 # the least ray offset (frame.ray_offsets)
+    eps_max: float                             # the most
 
 
 @dataclass
@@ -909,7 +915,7 @@ def _add_instances(geo: Geometry, scene: Scene, table: MaterialTable, unsupporte
         if inst.octree is not None:
             sub = inst.octree.scene
             if inst.path not in cache:
-                t = triangulate(sub, warnings=False)
+                t = triangulate(sub, warnings=False, dtype=np.float64)
                 cache[inst.path] = (t, _prims(analytic(sub, warnings=False)))
             t, pr = cache[inst.path]
             mats = (np.full(len(t.obj), ovr, np.int32) if ovr is not None
@@ -965,7 +971,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     unsupported: set[str] = set()
     patterns = PatternSet(cwd=cwd)
     table = MaterialTable(unsupported, patterns)
-    tris = triangulate(scene)
+    tris = triangulate(scene, dtype=np.float64)   # (float32 would lose millimetres 1e5 m out)
     ana = analytic(scene)
     prims = _prims(ana)
     dsrc = ana.get("source")
@@ -1008,10 +1014,28 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                                  for m, uv in zip(geo.tri_mat, geo.tri_uv)])
     prims = ({k: np.concatenate([p[k] for p in geo.prims]) for k in geo.prims[0]} if geo.prims else None)
     table_rows = table.rows
-    # a scene far from the world's origin is moved (in double) to a frame about its centre: float32
-    # coordinates 1e5 m out would leave millimetres of resolution (Radiance computes in double)
-    origin = _device_origin(vertices, prims)
+    # the device frame (frame.py): about the scene's bulk where that lies far from the world's origin, and
+    # triangles far larger than their distance from the bulk cut, so that float32 resolves them where rays meet
+    if cube_size is None:
+        from radparse.geometry import bounding_cube
+        cube_size = float(bounding_cube(scene)[1])
+    bulk = Bulk.of(np.concatenate([vertices] + ([prims["lo"], prims["hi"]] if prims is not None else [])),
+                   cube_size)
+    flat = ~np.any(tri_normals, axis=(1, 2))
+    if tri_uv is not None:
+        flat &= ~np.any(tri_uv, axis=(1, 2))
+    per_tri = dict(mat=tri_mat, obj=tri_obj, normals=tri_normals, inst=tri_inst)
+    if tri_uv is not None:
+        per_tri["uv"] = tri_uv
+    vertices, indices, per_tri = split_far_reaching(vertices, indices, per_tri, flat, bulk)
+    indices = indices.astype(np.int32)
+    tri_mat, tri_obj, tri_normals, tri_inst = per_tri["mat"], per_tri["obj"], per_tri["normals"], per_tri["inst"]
+    tri_uv = per_tri.get("uv")
+    origin = device_origin(bulk)
     vertices = vertices - origin
+    for o in beyond_reach(vertices, indices, tri_obj):
+        notices.append(f"{scene.describe(int(o))}: reaches beyond float32's range; "
+                       "rays may miss it far from the scene")
     if prims is not None:
         prims = dict(prims, p0=prims["p0"] - origin, lo=prims["lo"] - origin, hi=prims["hi"] - origin)
 
@@ -1087,9 +1111,6 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
         if np.any(srcs.kind == SRC_CYL):
             features.add("cylinder_source")
 
-    if cube_size is None:
-        from radparse.geometry import bounding_cube
-        cube_size = float(bounding_cube(scene)[1])
     g = SceneGPU()
     keep = []
     bvh_seconds = 0.0
@@ -1332,7 +1353,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
     g.mist_albedo = f3(np.asarray([table.rows[r][1][3:6] for r in setting] or [[0.0, 0.0, 0.0]]))
     g.mist_gecc = f1(np.asarray([table.rows[r][1][6] if len(table.rows[r][1]) > 6 else -1.0 for r in setting]
                                 or [-1.0]))
-    g.eps = float(cube_size) * 1e-6
+    g.eps, g.eps_max = ray_offsets(cube_size, bulk)
     notices += sorted(table.notes)
     vgeo = None
     if vsrcs:
@@ -1354,25 +1375,6 @@ def _constant_zero(expr: str) -> bool:
         return float(expr) <= FTINY
     except ValueError:
         return False
-
-
-def _device_origin(vertices: np.ndarray, prims: dict | None) -> np.ndarray:
-    """The device frame's origin (float64): the world's, unless the geometry lies farther from it than four
-    times its size, where float32's steps would come near the ray offsets (the size times 1e-5); then the
-    centre of its bounds.  (Near the origin the world frame is kept: its exact zeros decide rays that start
-    on a surface, such as an eye in a room's corner, as Radiance's double precision does.)"""
-    los = [vertices.min(axis=0)] if len(vertices) else []
-    his = [vertices.max(axis=0)] if len(vertices) else []
-    if prims is not None and len(prims["lo"]):
-        los.append(prims["lo"].min(axis=0))
-        his.append(prims["hi"].max(axis=0))
-    if not los:
-        return np.zeros(3)
-    lo, hi = np.min(los, axis=0), np.max(his, axis=0)
-    size = float(np.max(hi - lo))
-    if float(np.max(np.abs(np.r_[lo, hi]))) <= 4.0 * max(size, 1e-30):
-        return np.zeros(3)
-    return 0.5 * (lo + hi)
 
 
 def _placement_arrays(g: SceneGPU, placements: list, tri_inst, prim_inst, tri_uv, needed: bool, uv: bool,

@@ -198,17 +198,16 @@ def read_picture(source) -> Picture:
 
 
 def _read(f) -> Picture:
+    """header.c getheader and checkheader, then the scanlines: the header ends at its first blank line;
+    its "#?RADIANCE" line is optional (old pictures start with the command that made them), and a header
+    without FORMAT= is read as RGBE, as checkheader lets it be."""
     header: list[str] = []
-    first = True
     while True:
         line = f.readline()
         if not line:
             raise ValueError("bad picture header (no blank line)")
         if line in (b"\n", b"\r\n"):
             break
-        if first and not line.startswith(b"#?"):
-            raise ValueError("not a Radiance picture")
-        first = False
         header.append(line.rstrip(b"\r\n").decode("latin-1"))
     pic = Picture(pixels=np.zeros((0, 0, 3), np.float32), header=header)
     for h in header:

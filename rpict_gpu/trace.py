@@ -247,10 +247,10 @@ def surface_offset(scene: SceneGPU, p: wp.vec3, t: float) -> float:
     """How far a ray leaving a surface at p (reached over distance t) starts off it, along the normal.
     Radiance leaves from the hit point itself and skips the surface it left (double precision); here
     float32's error in p, about 1e-7 of |p| + t, must be cleared: 1e-5 of it, at least half the scene's
-    eps (cube size 1e-6) and at most 10 eps.  Tied to the scene's size alone, the offset moved a room's
-    sun patch by 4 mm under a 400 m ground plane (rpict's shadow edges are exact)."""
+    eps and at most its eps_max (frame.ray_offsets: from the scene's bulk and its cube).  An offset tied
+    to the cube alone would lift a room's shadow rays by metres under a ground plane of 1e6 m."""
     s = wp.max(wp.max(wp.abs(p[0]), wp.abs(p[1])), wp.abs(p[2])) + wp.abs(t)
-    return wp.clamp(1.0e-5 * s, 0.5 * scene.eps, 10.0 * scene.eps)
+    return wp.clamp(1.0e-5 * s, 0.5 * scene.eps, scene.eps_max)
 
 
 @wp.func

@@ -6,11 +6,13 @@ and by mean radiance within 1%, as the direct-light tests do (real rpict at -dt 
 
 from __future__ import annotations
 
+import subprocess
+
 import numpy as np
 import pytest
 
 import radcompare
-from radiance_tools import LIB, SCENES as SCENE_DIR, rpict_and_ours, run
+from radiance_tools import BIN, LIB, SCENES as SCENE_DIR, env, rpict_and_ours, run
 from rpict_gpu.cli import run as rpict_gpu
 from rpict_gpu.picture import read_picture
 
@@ -264,6 +266,43 @@ def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
+
+
+def _old_header(picture: bytes) -> bytes:
+    """The picture with an old header, as Radiance's lib/pine.hdr has: no "#?RADIANCE" line and no FORMAT=,
+    its first line the command that made it."""
+    head, body = picture.split(b"\n\n", 1)
+    return b"oconv background !zcat pine.9.Z\nrpict -vf pine.vf -x 96 -y 72\n\n" + body
+
+
+def test_colorpict_picture_with_an_old_header_matches_rpict(tmp_path, monkeypatch):
+    from radiance_tools import SCENES
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "flower.hdr").write_bytes(_old_header((SCENES / "radiance-test" / "flower.hdr").read_bytes()))
+    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
+    radcompare.assert_matches(ours, theirs)
+    assert theirs.std() > 0.1 * theirs.mean()            # the texture is there
+
+
+@pytest.mark.parametrize("damage", ["truncated", "no-blank-line", "bad-resolution"])
+def test_bad_picture_file_is_one_fatal_line(damage, tmp_path, monkeypatch, capsys):
+    """A picture that cannot be read: rpict's exit status and one line naming the file."""
+    from radiance_tools import SCENES
+    monkeypatch.chdir(tmp_path)
+    good = (SCENES / "radiance-test" / "flower.hdr").read_bytes()
+    head, body = good.split(b"\n\n", 1)
+    bad = {"truncated": good[:len(good) // 2], "no-blank-line": head,
+           "bad-resolution": head + b"\n\n-Y 72 -Y 96\n" + body.split(b"\n", 1)[1]}[damage]
+    (tmp_path / "flower.hdr").write_bytes(bad)
+    oct_path = scene_octree(PICTURE, tmp_path)
+    args = COMMON + ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1"]
+    theirs = subprocess.run([str(BIN / "rpict"), *args, str(oct_path)], capture_output=True, env=env())
+    rc = rpict_gpu([*args, "-o", "never.hdr", str(oct_path)])
+    err = capsys.readouterr().err.splitlines()
+    assert rc == theirs.returncode != 0
+    assert len(err) == 1 and err[0].startswith("rpict-gpu: fatal - ") and "flower.hdr" in err[0], err
+    assert not (tmp_path / "never.hdr").exists()
 
 
 TEXDATA = """

@@ -127,7 +127,6 @@ BAD = [
     (b"void plastic m -1 0 5 1 1 1 0 0\n", 1, "bad string argument count"),
     (b"inherit plastic m 0 0 5 1 1 1 0 0\n", 1, "inappropriate use of 'inherit'"),
     (b"void alias m nothing\n", 1, 'bad reference "nothing"'),
-    (b"void plastic m 0 0 5 1 1 1 0 0\n!exit 3\n", 2, "bad status 3"),
     (b"void plastic m 0 0 5 1 1 1 0 0 m sphere s 0 0 4 0 0 0 1e\n", 1, 'bad real argument "1e"'),
 ]
 
@@ -140,9 +139,9 @@ def test_bad_input_names_file_and_line(data, line, message, tmp_path, monkeypatc
         read_scene(["bad.rad"])
     assert message in str(e.value)
     assert e.value.where == f"bad.rad:{line}"
-    # real oconv refuses the same input (or, for a bad command status, warns)
+    # real oconv refuses the same input
     proc = subprocess.run([shutil.which("oconv") or "oconv", "bad.rad"], capture_output=True, cwd=tmp_path)
-    assert proc.returncode != 0 or b"bad status" in proc.stderr
+    assert proc.returncode != 0
 
 
 def test_missing_file():

@@ -28,7 +28,7 @@ import numpy as np
 
 from radparse import otypes as ot
 from radparse.calc import Definitions, context_of, parse_expression, ray_definitions
-from radparse.errors import RadError
+from radparse.errors import RadError, RadSystemError
 from radparse.xform import invxf, xf
 
 from .calcgen import CalcCompiler, argument_text, emit_function
@@ -117,8 +117,8 @@ def _for_pattern(e: RadError, what: str, where: str) -> RadError:
     """An error met compiling the pattern ``what`` (at ``where``): one inside a function file keeps that
     file's place and names the pattern; else it is the pattern's."""
     if e.where and e.where != where:
-        return RadError(f"{e.message} (for {what})", e.where)
-    return RadError(f"{what}: {e.message}", where)
+        return e.again(f"{e.message} (for {what})", e.where)
+    return e.again(f"{what}: {e.message}", where)
 
 
 class PatternSet:
@@ -298,8 +298,11 @@ class PatternSet:
             from ..picture import read_picture
             path = getpath(name, getrlibpath() if self.searchpath is None else self.searchpath, os.R_OK, cwd=self.cwd)
             if path is None:
-                raise RadError(f'cannot find picture file "{name}"')
-            pic = read_picture(path)
+                raise RadSystemError(f'cannot find picture file "{name}"')
+            try:
+                pic = read_picture(path)
+            except (ValueError, OSError, EOFError, IndexError):
+                raise RadError(f'bad picture file "{path}"') from None
             if pic.format != "32-bit_rle_rgbe" or pic.pixaspect <= 1e-6:
                 raise RadError(f'bad picture file "{path}"')
             yr, xr = pic.pixels.shape[:2]

@@ -16,7 +16,7 @@ import numpy as np
 import warp as wp
 
 from radparse import otypes as ot
-from radparse.errors import RadError
+from radparse.errors import RadError, RadSystemError
 from radparse.font import find_font, layout
 
 TEXT_BRIGHT, TEXT_COLOR, TEXT_MIX = 0, 1, 2
@@ -159,11 +159,11 @@ class TextSet:
             sp = getrlibpath() if self.searchpath is None else self.searchpath
             path = getpath(sargs[ti], sp, os.R_OK, cwd=self.cwd)
             if path is None:
-                raise RadError(f'cannot find text file "{sargs[ti]}"', where)
+                raise RadSystemError(f'cannot find text file "{sargs[ti]}"', where)
             try:
                 data = open(path, "rb").read()
             except OSError as e:
-                raise RadError(f'cannot open text file "{path}": {e.strerror}', where) from None
+                raise RadSystemError(f'cannot open text file "{path}": {e.strerror}', where) from None
             lines = [ln[:-1] if ln.endswith(b"\n") else ln for ln in data.splitlines(keepends=True)]
             lines = [ln[:511] for ln in lines]         # fgets into a 512-byte buffer
         fname = sargs[fi]
