@@ -91,9 +91,9 @@ def _ambfile_writable(path: str) -> bool:
 
 def _fatal(msg: str, severity: str = "fatal") -> int:
     """rpict's error line and exit status: 1 for a user error ("fatal"), 2 for a system one ("system": a
-    file that cannot be found, opened or written)."""
+    file that cannot be found, opened or written), 3 for a signal ("signal")."""
     sys.stderr.write(f"{PROGNAME}: {severity} - {msg}\n")
-    return 2 if severity == "system" else 1
+    return {"system": 2, "signal": 3}.get(severity, 1)
 
 
 def _warn(opts, msg: str) -> None:
@@ -209,21 +209,36 @@ def _progress_bar():
     return bar
 
 
+class _Report:
+    """-t N: rpict's report line ("N rays, P% after ...") at most every N seconds as rows finish, with the
+    rays traced so far; and a line as each stage of the irradiance cache's build ends, which is most of an
+    ambient run's time, when N seconds have passed since the last line."""
+
+    def __init__(self, every: float, t0: float):
+        self.every, self.t0, self.last = every, t0, t0
+
+    def _times(self, now: float) -> str:
+        return (f"after {time.process_time() / 3600:.3f}u 0.000s {(now - self.t0) / 3600:.3f}r hours on "
+                f"{os.uname().nodename} (PID {os.getpid()})")
+
+    def __call__(self, done: int, total: int, rays: int = 0) -> None:
+        now = time.time()
+        if now - self.last >= self.every or done == total:
+            self.last = now
+            sys.stderr.write(f"{PROGNAME}: {rays} rays, {100.0 * done / total:4.2f}% {self._times(now)}\n")
+
+    def stage(self, name: str, rays: int) -> None:
+        now = time.time()
+        if now - self.last >= self.every:
+            self.last = now
+            sys.stderr.write(f"{PROGNAME}: irradiance cache, {name} done: {rays} rays {self._times(now)}\n")
+
+
 def _progress_printer(opts, t0: float):
-    """-t N: rpict's report line every N seconds, on stderr."""
+    """-t N: a _Report; else a progress bar where stderr is a terminal."""
     if opts.t <= 0:
         return _progress_bar() if sys.stderr.isatty() else None
-    last = [t0]
-
-    def report(done: int, total: int, rays: int = 0) -> None:
-        now = time.time()
-        if now - last[0] >= opts.t or done == total:
-            last[0] = now
-            cpu = time.process_time()
-            sys.stderr.write(f"{PROGNAME}: {rays} rays, {100.0 * done / total:4.2f}% after "
-                             f"{cpu / 3600:.3f}u 0.000s {(now - t0) / 3600:.3f}r hours on "
-                             f"{os.uname().nodename} (PID {os.getpid()})\n")
-    return report
+    return _Report(opts.t, t0)
 
 
 def run(argv: list[str]) -> int:
@@ -498,6 +513,47 @@ def _recovered_view(opts, prvr: str, view):
     return size
 
 
+def _oiio(out_path: str | None) -> bool:
+    """Whether -o names a picture OpenImageIO writes (.exr, .tif, .png) rather than a Radiance one."""
+    from .picture import OIIO_FORMATS
+    return out_path is not None and os.path.splitext(out_path)[1].lower() in OIIO_FORMATS
+
+
+def _header(opts, oct_, view, pa, seq) -> list[str]:
+    return header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, opts.out_prims == "XYZ", frame=seq,
+                        prims=opts.pc if opts.out_prims == "custom" else None)
+
+
+def _picture_bytes(opts, oct_, view, pa, seq, pixels, height: int | None = None) -> bytes:
+    """The Radiance picture of ``pixels`` (_output_values); with ``height``, the first rows of a picture that
+    tall."""
+    from .picture import write_picture
+    import io
+    buf = io.BytesIO()
+    fmt = "32-bit_rle_xyze" if opts.out_prims == "XYZ" else "32-bit_rle_rgbe"
+    write_picture(buf, _output_values(opts, pixels), _header(opts, oct_, view, pa, seq), fmt=fmt, height=height)
+    return buf.getvalue()
+
+
+def _output_values(opts, pixels):
+    """The picture's values as written: RGB, or with -pXYZ CIE XYZ in luminous units (scolor_out's xyzprims,
+    WHTEFFICACY = 179 lm/W)."""
+    if opts.out_prims == "XYZ":
+        return pixels @ (WHTEFFICACY * rgb2xyz_matrix()).T.astype(np.float32)
+    return pixels
+
+
+def _write_radiance(out_path: str | None, data: bytes) -> None:
+    """The picture to -o's file, which must not exist (never clobbered), or to the standard output."""
+    if out_path is None:
+        sys.stdout.buffer.write(data)
+        sys.stdout.buffer.flush()
+        return
+    fd = os.open(out_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+
+
 def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, out_path, ambfile, t0, t_read,
            t_scene, t_kernel, lastview=None, recover=None, processes=1):
     """One picture (frame seq of -S, or 0): rendered, written to out_path (or the standard output), with its
@@ -534,11 +590,23 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     view_gpu = view_to_gpu(view, compiled.origin)
     blur = opts.pm > 1e-6 and lastview is not None
     g.pm = float(opts.pm) if blur else 0.0
-    result = render(compiled, view_gpu, g, xres, yres, device,
-                    progress=(lambda d, n: report(d, n, d * xres)) if report else None, cache_opts=opts, view=view,
-                    ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row,
-                    lastview=view_to_gpu(lastview, compiled.origin) if blur else None, processes=processes)
+    try:
+        result = render(compiled, view_gpu, g, xres, yres, device,
+                        progress=report, cache_opts=opts, view=view,
+                        ambfile=ambfile, others=others, keep_records=opts.S > 0, first_row=first_row,
+                        lastview=view_to_gpu(lastview, compiled.origin) if blur else None, processes=processes)
+    except KeyboardInterrupt as e:             # a signal: the finished scanlines are written, as rpict leaves them
+        rows = getattr(e, "finished", None)
+        if rows is not None and not _oiio(out_path):
+            if first_row:
+                rows[:first_row] = salvaged
+            _write_radiance(out_path, _picture_bytes(opts, oct_, view, pa, seq, rows, yres))
+        raise
     pixels = result.pixels
+    for c in [compiled, *(c for c, _ in others)]:
+        cut = c.recursion_error()
+        if cut is not None:
+            return _fatal(cut), None
     for text in (ambfile[3] or []) if ambfile else []:
         _warn(opts, text)
     _material_warnings(opts, [compiled, *(c for c, _ in others)])
@@ -550,16 +618,10 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
     if first_row:
         pixels[:first_row] = salvaged           # (as they were: their sources drawn by the run that made them)
     t_render = time.time()
-    xyz = opts.out_prims == "XYZ"
-    if xyz:
-        # scolor_out with xyzprims: CIE XYZ in luminous units (WHTEFFICACY = 179 lm/W)
-        pixels = pixels @ (WHTEFFICACY * rgb2xyz_matrix()).T.astype(np.float32)
     from .picture import write_picture
     import io
-    buf = io.BytesIO()
-    header = header_lines(oct_.header, opts.args[:opts.noptargs], view, pa, xyz, frame=seq,
-                          prims=opts.pc if opts.out_prims == "custom" else None)
-    write_picture(buf, pixels, header, fmt="32-bit_rle_xyze" if xyz else "32-bit_rle_rgbe")
+    header = _header(opts, oct_, view, pa, seq)
+    data = _picture_bytes(opts, oct_, view, pa, seq, pixels)
     if z_path is not None:
         try:
             depth = np.ascontiguousarray(result.depth, dtype=np.float32)
@@ -570,22 +632,17 @@ def _frame(opts, oct_, compiled, others, device, g, view, seq, pa, xres, yres, o
                 zf.write(depth.tobytes())
         except OSError as err:
             return _fatal(f'cannot open z-file "{z_path}": {err.strerror}', "system"), None
-    from .picture import OIIO_FORMATS, write_oiio
-    if out_path is not None and os.path.splitext(out_path)[1].lower() in OIIO_FORMATS:
+    if _oiio(out_path):
+        from .picture import write_oiio
         try:
-            write_oiio(out_path, pixels, header, view_string(view))
+            write_oiio(out_path, _output_values(opts, pixels), header, view_string(view))
         except OSError as err:
             return _fatal(f'cannot write output file "{out_path}": {err.strerror or err}', "system"), None
-    elif out_path is not None:
+    else:
         try:
-            fd = os.open(out_path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+            _write_radiance(out_path, data)
         except OSError as err:
             return _fatal(f'cannot open output file "{out_path}": {err.strerror}', "system"), None
-        with os.fdopen(fd, "wb") as f:
-            f.write(buf.getvalue())
-    else:
-        sys.stdout.buffer.write(buf.getvalue())
-        sys.stdout.buffer.flush()
     if salvaged is not None:                    # rpict's salvage removes the file it recovered
         try:
             os.unlink(recover)
@@ -632,16 +689,45 @@ def _memory_peaks(device) -> str:
     return text
 
 
+class Interrupted(KeyboardInterrupt):
+    """A signal that ends the run (SIGHUP, SIGTERM; SIGINT is Python's KeyboardInterrupt)."""
+
+    def __init__(self, name: str):
+        super().__init__(name)
+        self.name = name
+
+
+SIGNAL_NAMES = {"SIGHUP": "Hangup", "SIGINT": "Interrupt", "SIGTERM": "Terminate", "SIGXCPU": "CPU limit exceeded"}
+
+
+def _catch_signals() -> None:
+    """rpict's sigdie: these signals end the run with "signal - <name>" and exit status 3, the finished
+    scanlines written (_frame)."""
+    import signal
+
+    def die(signum, frame):
+        raise Interrupted(SIGNAL_NAMES[signal.Signals(signum).name])
+    for name in SIGNAL_NAMES:
+        if name != "SIGINT" and hasattr(signal, name):
+            signal.signal(getattr(signal, name), die)
+
+
 def main() -> None:
     """The command: run(), with what escapes it reported in one line as Radiance's error() does (rterror.h's
-    ERRACT_INIT: "system - " exits 2, "internal - " 3), no traceback (RPICT_GPU_TRACEBACK=1 shows it). The
-    picture is written only once it is whole, so nothing half-written is left on stdout or in the -o file."""
+    ERRACT_INIT: "system - " exits 2, "internal - " 3, a signal "signal - " 3), no traceback
+    (RPICT_GPU_TRACEBACK=1 shows it).  The picture is written once it is whole; a signal writes the scanlines
+    finished by then, which -r and -ro recover, as a killed rpict's picture."""
+    _catch_signals()
     try:
         code = run(sys.argv[1:])
-    except KeyboardInterrupt:
-        code = _fatal("interrupted")
-    except BrokenPipeError:
-        code = 1
+    except KeyboardInterrupt as e:
+        code = _fatal(e.name if isinstance(e, Interrupted) else "Interrupt", "signal")
+    except BrokenPipeError:                     # rpict's SIGPIPE
+        try:
+            sys.stdout = open(os.devnull, "w")  # (nothing more is flushed to the closed pipe)
+        except OSError:
+            pass
+        code = _fatal("Broken pipe", "signal")
     except Exception as e:                      # a bug of ours, or the machine's: one line, not a traceback
         if os.environ.get("RPICT_GPU_TRACEBACK", "").strip() not in ("", "0"):
             raise

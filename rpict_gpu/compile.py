@@ -748,6 +748,18 @@ class CompiledScene:
     material_names: list = field(default_factory=list)  # each material row's material, as objerror names it
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
     bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
+    recursions_cut: dict = field(default_factory=dict)  # calc functions unrolled to calcgen.RECURSION_LIMIT
+
+    def recursion_error(self) -> str | None:
+        """The error for the pattern evaluations of the last render that needed a deeper recursion than
+        the functions were unrolled to (calcgen.RECURSION_LIMIT), or None."""
+        if not self.recursions_cut:
+            return None
+        count = int(self.gpu.pdat.overflow.numpy()[0])
+        if not count:
+            return None
+        from .patterns.calcgen import recursion_message
+        return recursion_message(self.recursions_cut, count)
 
 
 def _mist_sources(scene: Scene, table: MaterialTable, srcs: Sources, nm: int, notices: list, vsrcs=(),
@@ -1366,7 +1378,7 @@ def compile_scene(scene: Scene, device, cube_size: float | None = None, cwd: str
                          material_kinds=[r[0] for r in table_rows], notices=notices,
                          modifier_names=list(table.modnames), material_names=list(table.described),
                          origin=origin,
-                         bvh_seconds=bvh_seconds)
+                         bvh_seconds=bvh_seconds, recursions_cut=patterns.recursions_cut())
 
 
 def _constant_zero(expr: str) -> bool:
@@ -1455,4 +1467,5 @@ def _data_tables(arrays, f1, i1) -> PatData:
     d.dim_ne, d.dim_p0 = i1(np.array(ne, np.int32)), i1(np.array(p0, np.int32))
     d.pts = f1(np.concatenate(pts) if pts else np.zeros(0))
     d.values = f1(np.concatenate(vals) if vals else np.zeros(0))
+    d.overflow = i1(np.zeros(1, np.int32))
     return d

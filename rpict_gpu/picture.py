@@ -294,13 +294,17 @@ def salvage_scanlines(path: str, width: int, height: int):
     return rgbe_to_float(np.asarray(rows, np.uint8).reshape(len(rows), width, 4))
 
 
-def write_picture(f, pixels: np.ndarray, header_lines: list[str], fmt: str = "32-bit_rle_rgbe") -> None:
+def write_picture(f, pixels: np.ndarray, header_lines: list[str], fmt: str = "32-bit_rle_rgbe",
+                  height: int | None = None) -> None:
     """Write a picture: the header lines (the first should be ``#?RADIANCE``),
-    FORMAT=, a blank line, the resolution line and run-length scanlines."""
+    FORMAT=, a blank line, the resolution line and run-length scanlines.  With
+    ``height`` larger than the rows given, the resolution line says ``height``
+    and only the rows given follow, top first: a killed rpict's picture, which
+    -r and -ro recover."""
     h, w, _ = pixels.shape
     head = "".join(line + "\n" for line in header_lines) + f"FORMAT={fmt}\n\n"
     colr = float_to_rgbe(pixels)
-    parts = [head.encode("latin-1"), resolution_line(w, h)]
+    parts = [head.encode("latin-1"), resolution_line(w, max(h, height or 0))]
     parts.extend(encode_scanline(colr[y]) for y in range(h))
     f.write(b"".join(parts))
 

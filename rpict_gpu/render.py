@@ -1198,7 +1198,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             for k in kernels:                           # (loaded before any fork: compiled once)
                 wp.load_module(k.module, device=device)
         store, stats = build_cache(compiled, view_gpu, opts, cache_opts, width, height, device, kernels, counter,
-                                   view=view, preload=None if ambfile is None else ambfile[1], share=share)
+                                   view=view, preload=None if ambfile is None else ambfile[1], share=share,
+                                   on_stage=getattr(progress, "stage", None))
         writes = ambfile is not None and ambfile[3] is not None
         records = store.numpy() if (writes or keep_records) else None
         if writes:                                      # -af: the records made here go to the file
@@ -1225,7 +1226,7 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
             cache_k = store_k.cache if store_k is not None else empty_cache(dev_k)
             opts_k = _opts_on(opts, dev_k)
             parts.append((comp_k, dev_k, cache_k, opts_k, wp.zeros(1, dtype=wp.int64, device=dev_k)))
-    result = np.empty((height, width, 4), dtype=np.float32)
+    result = np.full((height, width, 4), np.nan, dtype=np.float32)     # (NaN: not rendered yet)
     uncovered = np.zeros((height, width), np.float32)
     result[:first_row] = 0.0
     bounds = np.linspace(first_row, height, len(parts) + 1).round().astype(int)
@@ -1253,8 +1254,12 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
                                    counter_k, result, uncovered,
                                    _share_progress(progress, first_row, r0, r1, height) if k == 0 else None, lastview)
     if not concurrent:
-        for k in range(len(jobs)):
-            do(k)
+        try:
+            for k in range(len(jobs)):
+                do(k)
+        except KeyboardInterrupt as e:          # a signal: the finished scanlines go with it (rpict leaves them)
+            e.finished = finished_rows(result)
+            raise
     else:
         from concurrent.futures import ThreadPoolExecutor
         with ThreadPoolExecutor(len(jobs)) as pool:
@@ -1266,6 +1271,14 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
     return RenderResult(pixels=np.ascontiguousarray(result[..., :3]), depth=result[..., 3].copy(),
                         seconds=seconds, rays=rays, cache_stats=stats, gathered=gathered, uncovered=uncovered,
                         records=records)
+
+
+def finished_rows(result: np.ndarray) -> np.ndarray:
+    """The scanlines rendered so far from the top (rows of value and distance), as a killed rpict's file
+    keeps them; rows not rendered yet hold NaN."""
+    undone = np.isnan(result[:, :, 0]).any(axis=1)
+    n = int(np.argmax(undone)) if undone.any() else len(result)
+    return result[:n, :, :3].copy()
 
 
 def _opts_on(opts: OptsGPU, device) -> OptsGPU:
@@ -1283,7 +1296,7 @@ def _share_progress(progress, first_row: int, r0: int, r1: int, height: int):
     """The progress of rows [r0, r1), the first share of a split picture, reported as the whole picture's."""
     if progress is None or r1 <= r0 or (r0 == first_row and r1 == height):
         return progress
-    return lambda y, h: progress(first_row + (y - r0) * (height - first_row) // (r1 - r0), h)
+    return lambda y, h, rays=0: progress(first_row + (y - r0) * (height - first_row) // (r1 - r0), h, rays)
 
 
 def _gather_forked(compiled, view_gpu, opts, cache, kernels, ambient: bool, width: int, height: int, first_row: int,
@@ -1328,9 +1341,9 @@ def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width:
     band = max(1, min(rows, (1 << 20) // max(width, 1)))
     if ambient:                              # a band's hemispheres: about 512 strata per pixel
         band = max(1, min(band, (1 << 16 if device.is_cuda else 1 << 12) // max(width, 1)))
-    # about 20 progress reports over the picture; not with hemispheres, whose random numbers follow the
-    # bands' queues: -t (or a terminal's progress bar) must not change the picture
-    if progress is not None and not ambient:
+    # about 20 bands over the picture, for progress reports and the scanlines a signal leaves written; not
+    # with hemispheres, whose bands are fixed (their random numbers follow the bands' queues)
+    if not ambient:
         band = max(1, min(band, (height + 19) // 20))
     out = wp.empty(band * width, dtype=wp.vec4, device=device)
     capacity = 2 * band * width + 64
@@ -1369,5 +1382,5 @@ def _gather_rows(compiled, view_gpu, opts, cache, kernels, ambient: bool, width:
             band_px[..., :3] += accum.numpy()[: n * width].reshape(n, width, 3)
         result[y0:y0 + n] = band_px
         if progress is not None:
-            progress(y0 + n, height)
+            progress(y0 + n, height, int(counter.numpy()[0]))
     return gathered

@@ -780,13 +780,13 @@ def test_damaged_ambient_files(tmp_path):
     start = records_start(text)
     wrong.write_bytes(text[:start - 2] + b"\x02\x30" + text[start:])
     before = wrong.read_bytes()
-    for path, msg in ((wrong, f"rpict-gpu: fatal - {wrong}: bad magic number in ambient file"),
-                      (tmp_path / "no" / "such.amb", f'rpict-gpu: fatal - cannot open ambient file '
-                                                     f'"{tmp_path / "no" / "such.amb"}"')):
+    for path, msg, code in ((wrong, f"rpict-gpu: fatal - {wrong}: bad magic number in ambient file", 1),
+                            (tmp_path / "no" / "such.amb", f'rpict-gpu: system - cannot open ambient file '
+                                                           f'"{tmp_path / "no" / "such.amb"}"', 2)):
         p = subprocess.run([sys.executable, "-m", "rpict_gpu", "-w-", *args, "-af", str(path), str(oct_path)],
                            capture_output=True)
         lines = [ln for ln in p.stderr.decode().splitlines() if ln.startswith("rpict-gpu:")]
-        assert p.returncode == 1 and p.stdout == b"" and "Traceback" not in p.stderr.decode()
+        assert p.returncode == code and p.stdout == b"" and "Traceback" not in p.stderr.decode()
         assert len(lines) == 1 and lines[0].startswith(msg), lines
     assert wrong.read_bytes() == before
 
@@ -848,3 +848,29 @@ def test_cached_irradiance_picture_matches_rpict(tmp_path):
     oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
     args = ["-ps", "1", "-pj", "0", "-x", "32", "-y", "32", "-ab", "2", "-i", *VIEW]
     radcompare.assert_matches(*rpict_and_ours(args, oct_path, tmp_path, ours_only=["-ac", "1024"]), mean_tol=0.05, per_pixel=False)
+
+
+def test_t_reports_the_cache_build_and_counts_rays(tmp_path, monkeypatch, capsys):
+    """-t N: a line as each stage of the cache's build ends (when N seconds passed: here the clock moves 2 s
+    a look), and rpict's report lines count the rays traced, the last one as many as the summary says."""
+    from rpict_gpu import cli
+    (tmp_path / "s.rad").write_text(ROOM)
+    oct_path = tmp_path / "s.oct"
+    oct_path.write_bytes(run(["oconv", "-f", "s.rad"], cwd=tmp_path))
+    clock = [1e9]
+
+    def tick():
+        clock[0] += 2.0
+        return clock[0]
+    monkeypatch.setattr(cli.time, "time", tick)
+    assert cli.run(["-t", "1", "-x", "16", "-y", "16", "-ab", "2", "-ad", "64", "-ac", "32", *VIEW,
+                    "-o", str(tmp_path / "p.hdr"), str(oct_path)]) == 0
+    err = capsys.readouterr().err
+    stages = re.findall(r"irradiance cache, (\w+(?: \d)?) done: (\d+) rays after", err)
+    assert [s for s, _ in stages] == ["seeds", "locations 0", "locations 1", "records 1", "records 0",
+                                      "total"], err[-2000:]
+    counts = [int(n) for _, n in stages]
+    assert counts == sorted(counts) and counts[-1] > 16 * 16
+    reports = [int(n) for n in re.findall(r"rpict-gpu: (\d+) rays, [0-9.]+% after", err)]
+    total = int(re.search(r"; (\d+) rays in ", err).group(1))
+    assert reports and reports[-1] == total > counts[-1]

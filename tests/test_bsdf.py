@@ -221,5 +221,5 @@ def test_bsdf_bad_file(room, capsys, replace, message, says):
         os.chdir(here)
     err = capsys.readouterr().err
     assert rc != 0 and not (room / "never.hdr").exists()
-    lines = [ln for ln in err.splitlines() if "fatal" in ln]
+    lines = [ln for ln in err.splitlines() if ln.startswith(("rpict-gpu: fatal - ", "rpict-gpu: system - "))]
     assert len(lines) == 1 and says in lines[0], err

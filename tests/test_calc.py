@@ -144,8 +144,28 @@ def test_perezlum_matches_rcalc():
     assert close(ours, ref, rtol=1e-4).all()
 
 
-def test_recursion_that_cannot_fold_is_a_clear_error():
-    with pytest.raises(RadError, match="recurses"):
-        evaluate(["g($1)"], inputs(4), text="g(x) = if(x - 10, 1, g(x + 1) * 2);")
+# recursions whose depth the values decide at run time: a swap (at most one call deep, two where both
+# arguments are large: the shape of Radiance's weave.cal) and a staircase (one call per unit of x)
+RUNTIME_RECURSION = """
+fold(a, b) = if(a - .5, if(a - .55, fold(b, 1.05 - a), .1), if(b - .5, fold(1.05 - b, a) + .01, .3 * a + b));
+stair(x, n) = if(x - 1, stair(x - 1, n + 1), .1 * n + .05 * x);
+"""
+
+
+def test_recursion_decided_at_run_time_matches_rcalc():
+    x = inputs(256, lo=0.0, hi=1.0)
+    x[:, 2] *= 6.0                                  # the staircase: 0 to 5 calls deep
+    exprs = ["fold($1, $2)", "stair($3, 0)"]
+    assert close(evaluate(exprs, x, text=RUNTIME_RECURSION), rcalc(exprs, x, text=RUNTIME_RECURSION)).all()
+
+
+def test_recursion_deeper_than_the_unrolling_is_a_clear_error():
+    """A recursion that needs more than calcgen.RECURSION_LIMIT calls for some inputs: an error that names
+    the function and the limit, never a wrong value."""
+    x = inputs(64, lo=0.0, hi=20.0)
+    with pytest.raises(RadError, match='"stair" recursed more than 8 calls deep at run time'):
+        evaluate(["stair($1, 0)"], x, text=RUNTIME_RECURSION)
+    with pytest.raises(RadError, match="recurses without end at compile time"):
+        evaluate(["g($1)"], inputs(4), text="g(x) = g(x + 1) * 2;")
     with pytest.raises(RadError, match="undefined variable"):
         evaluate(["nosuch + $1"], inputs(4))

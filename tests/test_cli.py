@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import radcompare
 from radiance_tools import run
 from rpict_gpu.picture import read_picture
 
@@ -120,8 +121,8 @@ def test_never_clobbers(tmp_path):
         out = tmp_path / name
         out.write_bytes(b"precious")
         p = rpict_gpu(["-x", "16", "-y", "16", "-vf", "room.vf", "-o", str(out), "room.oct"])
-        assert p.returncode == 1 and out.read_bytes() == b"precious"
-        assert p.stderr.decode().count("\n") == 1 and "fatal" in p.stderr.decode()
+        assert p.returncode == 2 and out.read_bytes() == b"precious"              # rpict's system error
+        assert p.stderr.decode().count("\n") == 1 and "system - " in p.stderr.decode()
 
 
 def test_internal_error_is_one_line(tmp_path, monkeypatch, capsys):
@@ -150,13 +151,13 @@ def test_internal_error_is_one_line(tmp_path, monkeypatch, capsys):
         cli.main()
 
 
-BAD = [
-    (["nosuch.oct"], "nosuch.oct"),
-    (["-vf", "nosuch.vf", "room.oct"], 'cannot open view file "nosuch.vf"'),
-    (["-qq", "room.oct"], "command line error at '-qq'"),
-    (["-x", "abc", "room.oct"], "command line error at '-x'"),
-    (["-vth", "-vh", "200", "room.oct"], "illegal"),
-    (["room.rad"], "room.rad"),
+BAD = [                                         # (arguments, message, rpict's class: test_exit_status.py)
+    (["nosuch.oct"], "nosuch.oct", "system"),
+    (["-vf", "nosuch.vf", "room.oct"], 'cannot open view file "nosuch.vf"', "system"),
+    (["-qq", "room.oct"], "command line error at '-qq'", "fatal"),
+    (["-x", "abc", "room.oct"], "command line error at '-x'", "fatal"),
+    (["-vth", "-vh", "200", "room.oct"], "illegal", "fatal"),
+    (["room.rad"], "room.rad", "fatal"),
 ]
 
 
@@ -170,12 +171,12 @@ def test_illegal_light_source(tmp_path):
     assert ours.returncode == 1 and b'cone "c": illegal material' in ours.stderr and ours.stdout == b""
 
 
-@pytest.mark.parametrize("args,message", BAD)
-def test_bad_input_one_line(args, message):
+@pytest.mark.parametrize("args,message,kind", BAD)
+def test_bad_input_one_line(args, message, kind):
     p = rpict_gpu(args)
     err = p.stderr.decode()
-    assert p.returncode == 1 and p.stdout == b""
-    assert err.startswith("rpict-gpu: fatal - ") and message in err and err.count("\n") == 1, err
+    assert p.returncode == (2 if kind == "system" else 1) and p.stdout == b""
+    assert err.startswith(f"rpict-gpu: {kind} - ") and message in err and err.count("\n") == 1, err
     assert "Traceback" not in err
 
 
@@ -393,3 +394,51 @@ def test_sequence_shares_one_cache(tmp_path):
     for n in (1, 2, 3):
         radcompare.assert_matches(read_picture(tmp_path / f"fr{n}.hdr").pixels,
                                   read_picture(tmp_path / f"rp{n}.hdr").pixels, mean_tol=0.05, per_pixel=False)
+
+
+def test_a_signal_leaves_the_finished_scanlines_which_both_programs_recover(tmp_path, monkeypatch, capsys):
+    """A signal mid-picture (here raised as the third band of rows finishes): the scanlines finished by then
+    are in the -o file, as a killed rpict leaves them; real rpict's -ro and ours complete it, each to real
+    rpict's whole picture."""
+    from rpict_gpu import cli
+    base = ["-x", "64", "-y", "64", "-ps", "1", "-pj", "0", "-dj", "0", "-ab", "0", "-st", "1", "-vf", "room.vf"]
+    whole = read_picture(run(["rpict", *base, "-dt", "0", "room.oct"], cwd=EXAMPLES)).pixels
+    bands = []
+
+    def interrupted(self, done, total, rays=0):
+        bands.append(done)
+        if len(bands) == 3:
+            raise cli.Interrupted("Terminate")
+    monkeypatch.setattr(cli._Report, "__call__", interrupted)
+    monkeypatch.chdir(EXAMPLES)
+    killed = tmp_path / "killed.hdr"
+    with pytest.raises(cli.Interrupted):
+        cli.run([*base, "-t", "1000", "-o", str(killed), "room.oct"])
+    kept = read_picture_rows(killed.read_bytes())
+    assert len(kept) == bands[-1] and 0 < len(kept) < len(whole)
+    radcompare.assert_matches(kept, whole[:len(kept)], edge_shift=True)
+    monkeypatch.undo()
+    for who in ("rpict", "rpict-gpu"):
+        part = tmp_path / f"{who}.hdr"
+        part.write_bytes(killed.read_bytes())
+        if who == "rpict":
+            run(["rpict", *base, "-dt", "0", "-ro", str(part), "room.oct"], cwd=EXAMPLES)
+        else:
+            assert rpict_gpu([*base, "-ro", str(part), "room.oct"]).returncode == 0
+        done = read_picture(part).pixels
+        np.testing.assert_array_equal(done[:len(kept)], kept)            # the finished rows kept as they were
+        radcompare.assert_matches(done, whole, edge_shift=True)          # (float32's edges: a pixel's shift)
+
+
+def test_a_signal_exits_as_rpict(monkeypatch, capsys):
+    """rpict's sigdie: "signal - <name>" and exit status 3, for SIGTERM and SIGHUP (caught) and SIGINT."""
+    from rpict_gpu import cli
+    for raised, name in ((cli.Interrupted("Terminate"), "Terminate"), (cli.Interrupted("Hangup"), "Hangup"),
+                         (KeyboardInterrupt(), "Interrupt")):
+        def stopped(argv, e=raised):
+            raise e
+        monkeypatch.setattr(cli, "run", stopped)
+        with pytest.raises(SystemExit) as ex:
+            cli.main()
+        assert ex.value.code == 3
+        assert capsys.readouterr().err == f"rpict-gpu: signal - {name}\n"

@@ -138,7 +138,8 @@ def test_pattern_errors_are_one_line_in_rpicts_style(tmp_path, monkeypatch, caps
                         str(oct_path)])
         err = capsys.readouterr().err
         assert rc != 0 and want in err and "Traceback" not in err, err
-        assert err.startswith("rpict-gpu: fatal - ") and err.count("\n") == 1, err
+        word = "system" if "cannot find" in want else "fatal"        # rpict's classes (test_exit_status.py)
+        assert err.startswith(f"rpict-gpu: {word} - ") and err.count("\n") == 1, err
         assert not out.exists()
 
 
@@ -266,6 +267,30 @@ def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
     view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
+
+
+WOVEN = """
+void brightfunc woven 2 weave woven.cal 0 1 .35
+woven plastic carpet 0 0 5 .6 .5 .4 0 0
+carpet polygon floor 0 0 12 -4 -4 0  4 -4 0  4 4 0  -4 4 0
+void light bright 0 0 3 30 30 30
+bright sphere lamp 0 0 4 0 0 3 .3
+"""
+# a diagonal weave as Radiance's lib/weave.cal draws one: a recursion whose depth (0 to 2) the hit point decides
+WOVEN_CAL = """
+weave = strands(frac((Px + Py) / 1.4142 / A1), frac((Px - Py) / 1.4142 / A1));
+strands(a, b) = if(a - .5, if(a - .55, strands(b, 1.05 - a), .1),
+                   if(b - .5, if(b - .55, strands(1.05 - b, a), .1), if(a - .05, if(b - .25, .5, 1), .1)));
+"""
+
+
+def test_pattern_recursion_decided_per_hit_matches_rpict(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "woven.cal").write_text(WOVEN_CAL)
+    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    ours, theirs = _pictures(WOVEN, tmp_path, COMMON + view)
+    radcompare.assert_matches(ours, theirs)
+    assert theirs.std() > 0.2 * theirs.mean()            # the weave is there
 
 
 def _old_header(picture: bytes) -> bytes:

@@ -72,6 +72,13 @@ class CacheStats:
     device_records: list = field(default_factory=list)  # records made on each device (-n N: several)
     made_by_processes: bool = False                     # (-n N on the CPU: by each process)
     seconds: dict = field(default_factory=dict)
+    on_stage: object = None                             # called with (stage, rays so far) as each stage ends
+
+    def ended(self, stage: str, seconds: float, counter=None) -> None:
+        """A stage of the build took ``seconds``; ``on_stage`` (-t's report) hears of it."""
+        self.seconds[stage] = seconds
+        if self.on_stage is not None and counter is not None:
+            self.on_stage(stage, int(counter.numpy()[0]))
 
     def lines(self) -> list[str]:
         out = [f"irradiance cache: {self.levels} levels"]
@@ -575,10 +582,11 @@ def _fraction_in_view(view, pts, sample: int = 2000) -> float:
 
 
 def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device, kernels, counter,
-                view=None, preload=None, share=None) -> tuple[RecordStore, CacheStats]:
+                view=None, preload=None, share=None, on_stage=None) -> tuple[RecordStore, CacheStats]:
     """The records of every level for this view (``opts`` the device options,
-    ``ropts`` the command line's); ``share``, a DeviceShare, splits each level's records among devices."""
-    stats = CacheStats()
+    ``ropts`` the command line's); ``share``, a DeviceShare, splits each level's records among devices;
+    ``on_stage(stage, rays)`` hears as each stage ends (CacheStats.ended)."""
+    stats = CacheStats(on_stage=on_stage)
     t0 = time.perf_counter()
     minarad, maxarad = ambient_radii(float(compiled.cube_size), int(ropts.ar))
     aa = float(ropts.aa)
@@ -614,7 +622,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         if nseeds <= cap:
             break
         cap = 2 * nseeds
-    stats.seconds["seeds"] = time.perf_counter() - t0
+    stats.ended("seeds", time.perf_counter() - t0, counter)
     hemis = None
     pts = Points.from_queue(q, nseeds)          # the seeds, each in the medium of the ray that found it
     if preload is not None and len(preload["val"]):
@@ -636,7 +644,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
             stats.uncovered = [[] for _ in range(levels - 1)] + [[stats.loaded_uncovered]]
             stats.refine_stops = [""] * levels
             opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0
-            stats.seconds["total"] = time.perf_counter() - t0
+            stats.ended("total", time.perf_counter() - t0, counter)
             return store, stats
     locs = []                   # per level: the record locations (Points)
     queries = []                # per level: points its lookups will be made at (the candidates), for -au
@@ -676,7 +684,7 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         locs.append(pts.take(cl.chosen))
         stats.locations.append(len(cl.chosen))
         stats.kmeans_iterations.append(cl.iterations)
-        stats.seconds[f"locations {lv}"] = time.perf_counter() - t1
+        stats.ended(f"locations {lv}", time.perf_counter() - t1, counter)
     # 3. records from the deepest level up
     opts.ambmode, opts.ambssamp = AMB_LOOKUP, ss0
     lookups = expected_lookups(locs, queries, int(ropts.ad), int(ropts.as_))
@@ -713,12 +721,12 @@ def build_cache(compiled, view_gpu, opts, ropts, width: int, height: int, device
         stats.records[lv] = store.count - before
         if tally0 is not None and share is None:    # (other devices' and processes' lookups are theirs)
             stats.lookups[lv + 1] = tuple(int(n) for n in store.lookups()[lv + 1] - tally0)
-        stats.seconds[f"records {lv}"] = time.perf_counter() - t1
+        stats.ended(f"records {lv}", time.perf_counter() - t1, counter)
     opts.ambmode, opts.seed, opts.ambssamp = mode0, seed0, ss0     # opts.av stays averaged (-aw)
     if share is not None:
         stats.device_records = list(share.made)
         stats.made_by_processes = share.processes > 1
-    stats.seconds["total"] = time.perf_counter() - t0
+    stats.ended("total", time.perf_counter() - t0, counter)
     return store, stats
 
 

@@ -8,6 +8,11 @@ calcomp's evaluator would at run time, but once, ahead of time:
 - constants fold in double precision (``PI``, ``DEGREE``, ``if`` and
   ``select`` with a constant first argument choose their branch here, so a
   recursion like rayinit.cal's ``turbulence`` unrolls until its test folds);
+- a recursion whose depth only the ray's values decide (its call inside an
+  ``if`` or ``select`` that does not fold, as Radiance's weave.cal has) is
+  unrolled RECURSION_LIMIT calls deep; a call deeper still is an "overflow"
+  node, which counts itself at run time (the emitter's inputs say how) so
+  that the caller reports it instead of a wrong value;
 - equal sub-expressions are one node (hash-consing), computed once.
 
 The graph's inputs are the ray channels ($1 .. $27, rt/func.c ``chanvalue``)
@@ -19,12 +24,13 @@ branches so only the chosen side is computed, as calcomp evaluates lazily.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from radparse.calc import Definition, Definitions
 from radparse.errors import RadError
 
 MAXDEPTH = 64                  # inlining depth: deeper is a recursion that never folds
+RECURSION_LIMIT = 8            # nested calls of one function under branches decided at run time
 
 # calfunc.c's library and rt/func.c's funset (argument counts; None: any, at least one)
 UNARY = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin, "acos": math.acos,
@@ -89,6 +95,8 @@ class _Scope:
     context: str
     params: dict = field(default_factory=dict)     # name -> _Thunk
     depth: int = 0
+    branch: bool = False                           # inside an if or select decided at run time
+    runtime: tuple = ()                            # the functions entered from such branches, outermost first
 
 
 @dataclass
@@ -108,6 +116,7 @@ class CalcCompiler:
         self._vars: dict[str, Node] = {}
         self._busy: set[str] = set()
         self._calls: dict = {}
+        self.overflows: dict[str, str] = {}          # functions cut at RECURSION_LIMIT: name -> where defined
 
     # nodes, hash-consed and folded
     def node(self, op: str, *args: Node, val=None) -> Node:
@@ -261,9 +270,12 @@ class CalcCompiler:
         return self._value(a, sc, where)
 
     def _user_call(self, d: Definition, args: list, sc: _Scope, where: str) -> Node:
+        runtime = sc.runtime + ((d.name,) if sc.branch else ())
+        if sc.branch and runtime.count(d.name) > RECURSION_LIMIT:
+            self.overflows.setdefault(d.name, d.where or "")
+            return self.node("overflow", val=d.name)
         if sc.depth > MAXDEPTH:
-            raise RadError(f'"{d.name}" recurses without end at compile time (its depth depends on ray values, '
-                           "which a GPU function cannot do)", d.where)
+            raise RadError(f'"{d.name}" recurses without end at compile time', d.where)
         bound = [self._arg_key(a, sc, where) for a in args]
         key = (d.name, tuple(id(b) if isinstance(b, Node) else b for b in bound))
         got = self._calls.get(key)
@@ -279,7 +291,7 @@ class CalcCompiler:
                     params[p] = _Thunk(("var", b[1]), _Scope(b[2]), where)
             else:
                 params[p] = _Thunk(("missing", p, d.name), sc, where)
-        v = self._value(d.expr, _Scope(d.context, params, sc.depth + 1), d.where)
+        v = self._value(d.expr, _Scope(d.context, params, sc.depth + 1, runtime=runtime), d.where)
         self._calls[key] = v
         return v
 
@@ -287,13 +299,16 @@ class CalcCompiler:
         def val(k):
             return self._value(args[k], sc, where)
 
+        def branch(k):                    # a branch that the ray's values choose
+            return self._value(args[k], replace(sc, branch=True), where)
+
         if name == "if":
             if len(args) != 3:
                 raise RadError("if() takes three arguments", where or None)
             c = val(0)
             if c.const:
                 return val(1) if c.val > 0.0 else val(2)
-            return self.node("if", c, val(1), val(2))
+            return self.node("if", c, branch(1), branch(2))
         if name == "select":
             n = val(0)
             if n.const:
@@ -301,7 +316,7 @@ class CalcCompiler:
                 if n.val < -.5 or k >= len(args):
                     raise RadError("select() index out of range", where or None)
                 return self.const(len(args) - 1) if k == 0 else val(k)
-            return self.node("select", n, *[val(k) for k in range(1, len(args))])
+            return self.node("select", n, *[branch(k) for k in range(1, len(args))])
         if name == "arg":
             n = val(0)
             if n.const:
@@ -320,6 +335,13 @@ class CalcCompiler:
                 out = self.node(name, out, v)
             return out
         return self.node(name, *[val(k) for k in range(len(args))])
+
+
+def recursion_message(overflows: dict[str, str], count: int) -> str:
+    """The error for ``count`` evaluations that needed a recursion deeper than RECURSION_LIMIT."""
+    name, where = next(iter(overflows.items()))
+    return (f'{where + ": " if where else ""}"{name}" recursed more than {RECURSION_LIMIT} calls deep at run time '
+            f"({count} evaluation{'s' if count != 1 else ''}); rpict-gpu unrolls recursion to that depth")
 
 
 # ---- code generation -------------------------------------------------------------------------
@@ -402,7 +424,7 @@ class Emitter:
 
     def _emit(self, n: Node) -> str:
         op = n.op
-        if op in ("chan", "arg", "nargs"):
+        if op in ("chan", "arg", "nargs", "overflow"):
             return self.inputs(n)
         v = self._new()
         if op == "if":
