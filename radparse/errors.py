@@ -39,8 +39,21 @@ def line_of(data: bytes | str, offset: int) -> int:
     return data.count(nl, 0, offset) + 1
 
 
-def warn(message: str) -> None:
-    """Print a warning in rpict's style on stderr."""
+def say(line: str) -> None:
+    """One line on stderr, its bytes as read: names and words from files that are not UTF-8 (kept as
+    surrogate escapes) go out as the bytes they were, as Radiance prints them."""
     import sys
 
-    sys.stderr.write(f"rpict-gpu: warning - {message}\n")
+    data = (line + "\n").encode("utf-8", "surrogateescape")
+    sys.stderr.flush()
+    buffer = getattr(sys.stderr, "buffer", None)
+    if buffer is None:
+        sys.stderr.write(data.decode("utf-8", "replace"))
+        return
+    buffer.write(data)
+    buffer.flush()
+
+
+def warn(message: str) -> None:
+    """Print a warning in rpict's style on stderr."""
+    say(f"rpict-gpu: warning - {message}")

@@ -227,6 +227,14 @@ def walk_tree(rd: ByteReader, objsize: int, objorig: int = 0, what: str = "octre
 
 
 # ---- the frozen scene (common/sceneio.c: readscene, getobj) ---------------
+def _ended(what: str, trunc: str, where: str) -> RadError:
+    """The objects of a frozen octree that end too soon: getobj's SYSTEM error, as rpict reports it (exit
+    status 2); a mesh's: ``trunc``."""
+    if what == "octree":
+        return RadSystemError("unexpected EOF in getobj", where)
+    return RadError(trunc, where)
+
+
 def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
                       what: str = "octree") -> tuple[int, list[str]]:
     """readscene: decode the binary objects at ``rd.pos`` into ``scene``
@@ -266,7 +274,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
     k = 0
     while True:
         if p >= n:
-            raise RadError(trunc, f"{rd.name}:byte {n}")
+            raise _ended(what, trunc, f"{rd.name}:byte {n}")
         t = data[p]
         if t == 0xFF:                                   # terminator (int8 -1)
             p += 1
@@ -280,7 +288,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
         omod.append(frombytes(data[p + 1:q], "big", signed=True))
         e = find(b"\0", q)
         if e < 0:
-            raise RadError(trunc, f"{rd.name}:byte {n}")
+            raise _ended(what, trunc, f"{rd.name}:byte {n}")
         names.append(data[q:e])
         q = e + 1
         ns = frombytes(data[q:q + 2], "big", signed=True)
@@ -290,7 +298,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
             for _ in range(ns):
                 e = find(b"\0", q)
                 if e < 0:
-                    raise RadError(trunc, f"{rd.name}:byte {n}")
+                    raise _ended(what, trunc, f"{rd.name}:byte {n}")
                 strs.append(data[q:e])
                 q = e + 1
         elif ns < 0:
@@ -304,7 +312,7 @@ def read_binary_scene(rd: ByteReader, objsize: int, scene: Scene,
         fcnt.append(nf)
         q += 5 * nf
         if q > n:
-            raise RadError(trunc, f"{rd.name}:byte {n}")
+            raise _ended(what, trunc, f"{rd.name}:byte {n}")
         p = q
         k += 1
     rd.pos = p

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import RadError, RadSystemError
+from .errors import RadError, RadSystemError, warn
 from .words import CSPACE, fskip, wordstring
 
 __all__ = [
@@ -231,12 +231,12 @@ def parse_view_option(args: list[str], i: int, view: View) -> int:
     return n + 1
 
 
-def sscanview(view: View, text: str, strict: bool = False) -> int:
+def sscanview(view: View, text: str, on_bad=None) -> int:
     """image.c sscanview: apply every view option in ``text``; return the count.
 
     Words that are not view options are skipped, as in C, and so are view
-    options with bad values, unless ``strict``: then a known option word with
-    missing or bad values raises RadError (used by :func:`viewfile`).
+    options with bad values; ``on_bad(word, why)`` hears of each known option
+    word skipped for missing or bad values (:func:`viewfile` warns).
     """
     words = _csplit(text)
     n = len(words)
@@ -256,8 +256,8 @@ def sscanview(view: View, text: str, strict: bool = False) -> int:
                 k = av[na + 1]
             nvopts += 1
         else:
-            if strict and why is not None:
-                raise RadError(f"bad view option '{words[av[0]]}': {why}")
+            if on_bad is not None and why is not None:
+                on_bad(words[av[0]], why)
             if len(av) > 1:
                 k = av[1]
     return nvopts
@@ -325,9 +325,9 @@ def viewfile(path: str, view: View, progname: str | None = None) -> int:
     value is the number of such lines that held at least one view option
     (0 means "bad view file" to rpict).  ``path`` "-" reads standard input.
 
-    Raises RadError for a file that cannot be read, and (stricter than
-    Radiance, which skips them) for a view option with missing or bad values,
-    with ``where`` = "path:line".
+    Raises RadSystemError for a file that cannot be read.  A view option with
+    missing or bad values is skipped, as Radiance skips it, with a warning
+    that names it and its "path:line".
     """
     name = "<stdin>" if path == "-" else os.fspath(path)
     try:
@@ -339,11 +339,10 @@ def viewfile(path: str, view: View, progname: str | None = None) -> int:
         for lineno, line in _header_lines(fp):
             if not isview(line, progname):
                 continue
-            try:
-                if sscanview(view, line, strict=True) > 0:
-                    ok += 1
-            except RadError as e:
-                raise e.again(e.message, f"{name}:{lineno}") from None
+            def skipped(word, why, lineno=lineno):
+                warn(f"{name}:{lineno}: bad view option '{word}' skipped, as rpict skips it: {why}")
+            if sscanview(view, line, on_bad=skipped) > 0:
+                ok += 1
     except OSError as e:
         raise RadSystemError(f'cannot read view file "{name}": {e.strerror or e}') from None
     finally:

@@ -19,7 +19,7 @@ import time
 import numpy as np
 
 from radparse.colour import rgb2xyz_matrix
-from radparse.errors import RadError
+from radparse.errors import RadError, say
 from radparse.view import fprintview, normaspect, view_string, viewaspect
 
 from . import __version__
@@ -92,13 +92,13 @@ def _ambfile_writable(path: str) -> bool:
 def _fatal(msg: str, severity: str = "fatal") -> int:
     """rpict's error line and exit status: 1 for a user error ("fatal"), 2 for a system one ("system": a
     file that cannot be found, opened or written), 3 for a signal ("signal")."""
-    sys.stderr.write(f"{PROGNAME}: {severity} - {msg}\n")
+    say(f"{PROGNAME}: {severity} - {msg}")
     return {"system": 2, "signal": 3}.get(severity, 1)
 
 
 def _warn(opts, msg: str) -> None:
     if opts.w:
-        sys.stderr.write(f"{PROGNAME}: warning - {msg}\n")
+        say(f"{PROGNAME}: warning - {msg}")
 
 
 def _init_warp():

@@ -343,11 +343,16 @@ def test_not_an_octree(small, tmp_path):
 
 @pytest.mark.parametrize("frac", [0.05, 0.2, 0.5, 0.8, 0.99])
 def test_truncated(small, frac):
+    """Cut in the tree: "truncated octree" (a user error); cut in the frozen objects after it: getobj's
+    system error, as rpict reports each (tests/test_fuzz.py compares the statuses)."""
     h = len(small.split(b"\n\n", 1)[0]) + 2
     n = h + int(frac * (len(small) - h))
-    with pytest.raises(RadError, match="truncated octree") as e:
+    with pytest.raises(RadError, match="truncated octree|unexpected EOF in getobj") as e:
         parse_octree(small[:n], "t.oct")
     assert e.value.where.startswith("t.oct:byte ")
+    in_objects = n > small.index(b"specpict\0\0")
+    assert e.value.severity == ("system" if in_objects else "fatal")
+    assert ("getobj" in e.value.message) == in_objects
 
 
 def test_corrupt_frozen_objects(small):
@@ -364,7 +369,7 @@ def test_corrupt_frozen_objects(small):
         parse_octree(bytes(bad), "c.oct")
     bad = bytearray(small)
     bad[-1] = 3                                                # no terminator
-    with pytest.raises(RadError, match="truncated octree"):
+    with pytest.raises(RadError, match="unexpected EOF in getobj"):
         parse_octree(bytes(bad), "c.oct")
     # a tree node of an unknown kind
     h = small.index(b"\n\n") + 4

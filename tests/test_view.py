@@ -321,18 +321,20 @@ LENIENT_LINES = [
 
 
 @pytest.mark.parametrize("line", LENIENT_LINES)
-def test_sscanview_skips_like_radiance(tmp_path, line):
+def test_sscanview_skips_like_radiance(tmp_path, line, capsys):
     f = tmp_path / "bad.vf"
     f.write_text(line + "\n")
     view = View()
     sscanview(view, line)  # Radiance's lenient walk
     setview(view)
     assert_rays(our_rays(view, 5, 4), vwrays_rays(["-vf", f], 5, 4))
-    # our viewfile is stricter: a bad value is an error with file:line
-    with pytest.raises(RadError) as ei:
-        viewfile(str(f), View())
-    assert ei.value.where == f"{f}:1"
-    assert "bad view option" in ei.value.message
+    # viewfile walks the same way, and warns of each option it skips, with file:line
+    from_file = View()
+    viewfile(str(f), from_file)
+    setview(from_file)
+    assert_rays(our_rays(from_file, 5, 4), vwrays_rays(["-vf", f], 5, 4))
+    err = capsys.readouterr().err
+    assert all(ln.startswith(f"rpict-gpu: warning - {f}:1: bad view option '") for ln in err.splitlines()), err
 
 
 def test_isview_names():
