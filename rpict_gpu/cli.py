@@ -5,8 +5,10 @@
 The flow is rpmain.c's: parse and expand the options, read the octree (or
 stdin), set the view and the picture size (normaspect), render, and write the
 picture with rpict's header.  Bad input gives one line in rpict's style,
-``rpict-gpu: fatal - file:line: what``, exit 1, nothing on stdout, and no
-output file clobbered.
+``rpict-gpu: fatal - file:line: what`` (exit 1; "system - ", exit 2, for a
+file that cannot be found or opened), nothing on stdout, and no output file
+clobbered; a signal ("signal - ", exit 3) leaves the scanlines finished by
+then, as rpict does.
 """
 
 from __future__ import annotations

@@ -748,11 +748,11 @@ class CompiledScene:
     material_names: list = field(default_factory=list)  # each material row's material, as objerror names it
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))  # world point at the device frame's 0
     bvh_seconds: float = 0.0                   # of the compile's time, building the triangle and primitive BVHs
-    recursions_cut: dict = field(default_factory=dict)  # calc functions unrolled to calcgen.RECURSION_LIMIT
+    recursions_cut: dict = field(default_factory=dict)  # calc recursions unrolled only so deep (calcgen)
 
     def recursion_error(self) -> str | None:
         """The error for the pattern evaluations of the last render that needed a deeper recursion than
-        the functions were unrolled to (calcgen.RECURSION_LIMIT), or None."""
+        the functions were unrolled to (calcgen._limit), or None."""
         if not self.recursions_cut:
             return None
         count = int(self.gpu.pdat.overflow.numpy()[0])

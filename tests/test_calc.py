@@ -160,10 +160,10 @@ def test_recursion_decided_at_run_time_matches_rcalc():
 
 
 def test_recursion_deeper_than_the_unrolling_is_a_clear_error():
-    """A recursion that needs more than calcgen.RECURSION_LIMIT calls for some inputs: an error that names
+    """A recursion that needs more calls than calcgen unrolls (16 for one call site) for some inputs: an error that names
     the function and the limit, never a wrong value."""
     x = inputs(64, lo=0.0, hi=20.0)
-    with pytest.raises(RadError, match='"stair" recursed more than 8 calls deep at run time'):
+    with pytest.raises(RadError, match='"stair" recursed more than 16 calls deep at run time'):
         evaluate(["stair($1, 0)"], x, text=RUNTIME_RECURSION)
     with pytest.raises(RadError, match="recurses without end at compile time"):
         evaluate(["g($1)"], inputs(4), text="g(x) = g(x + 1) * 2;")

@@ -291,6 +291,15 @@ def test_pattern_recursion_decided_per_hit_matches_rpict(tmp_path, monkeypatch):
     ours, theirs = _pictures(WOVEN, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
     assert theirs.std() > 0.2 * theirs.mean()            # the weave is there
+    # strands calls itself in two places: unrolled log2(UNROLLED_COPIES) deep, not RECURSION_LIMIT (whose
+    # 2^16 copies would take hours to compile)
+    import warp as wp
+    from radparse.octree import read_octree
+    from rpict_gpu.compile import compile_scene
+    from rpict_gpu.patterns.calcgen import UNROLLED_COPIES
+    oc = read_octree(str(tmp_path / "scene.oct"))
+    cut = compile_scene(oc.scene, wp.get_device("cpu"), float(oc.cusize), cwd=str(tmp_path)).recursions_cut
+    assert [depth for _, depth in cut.values()] == [int(np.log2(UNROLLED_COPIES))]
 
 
 def _old_header(picture: bytes) -> bytes:

@@ -48,12 +48,12 @@ class PatData:
     dim_p0: wp.array(dtype=wp.int32)      # its first given point in pts, -1 for even spacing
     pts: wp.array(dtype=float)
     values: wp.array(dtype=float)
-    overflow: wp.array(dtype=wp.int32)    # evaluations cut at calcgen.RECURSION_LIMIT (one count)
+    overflow: wp.array(dtype=wp.int32)    # evaluations of a recursion deeper than calcgen unrolled it
 
 
 @wp.func
 def cal_overflow(count: wp.array(dtype=wp.int32)) -> float:
-    """A recursion deeper than calcgen.RECURSION_LIMIT: counted, for the caller to report; its value 0."""
+    """A recursion deeper than calcgen unrolled it: counted, for the caller to report; its value 0."""
     wp.atomic_add(count, 0, 1)
     return 0.0
 

@@ -10,9 +10,11 @@ calcomp's evaluator would at run time, but once, ahead of time:
   recursion like rayinit.cal's ``turbulence`` unrolls until its test folds);
 - a recursion whose depth only the ray's values decide (its call inside an
   ``if`` or ``select`` that does not fold, as Radiance's weave.cal has) is
-  unrolled RECURSION_LIMIT calls deep; a call deeper still is an "overflow"
-  node, which counts itself at run time (the emitter's inputs say how) so
-  that the caller reports it instead of a wrong value;
+  unrolled RECURSION_LIMIT calls deep, or for a function that calls itself
+  in f places, log_f(UNROLLED_COPIES) deep (each level multiplies the copies,
+  and with them NVRTC's time); a call deeper still is an "overflow" node,
+  which counts itself at run time (the emitter's inputs say how) so that the
+  caller reports it instead of a wrong value;
 - equal sub-expressions are one node (hash-consing), computed once.
 
 The graph's inputs are the ray channels ($1 .. $27, rt/func.c ``chanvalue``)
@@ -30,7 +32,8 @@ from radparse.calc import Definition, Definitions
 from radparse.errors import RadError
 
 MAXDEPTH = 64                  # inlining depth: deeper is a recursion that never folds
-RECURSION_LIMIT = 8            # nested calls of one function under branches decided at run time
+RECURSION_LIMIT = 16           # nested calls of a function that calls itself once, under branches decided at
+UNROLLED_COPIES = 16           # run time; one that calls itself f times: at most this many copies of its body
 
 # calfunc.c's library and rt/func.c's funset (argument counts; None: any, at least one)
 UNARY = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "asin": math.asin, "acos": math.acos,
@@ -116,7 +119,8 @@ class CalcCompiler:
         self._vars: dict[str, Node] = {}
         self._busy: set[str] = set()
         self._calls: dict = {}
-        self.overflows: dict[str, str] = {}          # functions cut at RECURSION_LIMIT: name -> where defined
+        self.overflows: dict[str, tuple] = {}        # functions cut: name -> (where defined, calls deep)
+        self._limits: dict[str, int] = {}
 
     # nodes, hash-consed and folded
     def node(self, op: str, *args: Node, val=None) -> Node:
@@ -271,8 +275,8 @@ class CalcCompiler:
 
     def _user_call(self, d: Definition, args: list, sc: _Scope, where: str) -> Node:
         runtime = sc.runtime + ((d.name,) if sc.branch else ())
-        if sc.branch and runtime.count(d.name) > RECURSION_LIMIT:
-            self.overflows.setdefault(d.name, d.where or "")
+        if sc.branch and runtime.count(d.name) > self._limit(d):
+            self.overflows.setdefault(d.name, (d.where or "", self._limit(d)))
             return self.node("overflow", val=d.name)
         if sc.depth > MAXDEPTH:
             raise RadError(f'"{d.name}" recurses without end at compile time', d.where)
@@ -294,6 +298,16 @@ class CalcCompiler:
         v = self._value(d.expr, _Scope(d.context, params, sc.depth + 1, runtime=runtime), d.where)
         self._calls[key] = v
         return v
+
+    def _limit(self, d: Definition) -> int:
+        """How many calls deep a run-time recursion of ``d`` is unrolled: RECURSION_LIMIT where its body
+        calls it once, log_f(UNROLLED_COPIES) where it calls it in f places."""
+        got = self._limits.get(d.name)
+        if got is None:
+            f = _calls_of(d.expr, lambda name: self.defs.lookup(name, d.context) is d)
+            got = RECURSION_LIMIT if f <= 1 else max(1, int(math.log(UNROLLED_COPIES) / math.log(f) + 1e-9))
+            self._limits[d.name] = got
+        return got
 
     def _library_call(self, name: str, args: list, sc: _Scope, where: str) -> Node:
         def val(k):
@@ -337,10 +351,26 @@ class CalcCompiler:
         return self.node(name, *[val(k) for k in range(len(args))])
 
 
-def recursion_message(overflows: dict[str, str], count: int) -> str:
-    """The error for ``count`` evaluations that needed a recursion deeper than RECURSION_LIMIT."""
-    name, where = next(iter(overflows.items()))
-    return (f'{where + ": " if where else ""}"{name}" recursed more than {RECURSION_LIMIT} calls deep at run time '
+def _calls_of(expr: tuple, calls_it) -> int:
+    """How many places of the expression ``expr`` call a function name that ``calls_it`` (the name as
+    written, resolved in the definition's context) says is the one counted."""
+    n, stack = 0, [expr]
+    while stack:
+        e = stack.pop()
+        if not isinstance(e, tuple) or not e:
+            continue
+        if e[0] == "call":
+            n += bool(calls_it(e[1]))
+            stack.extend(e[2])
+        else:
+            stack.extend(x for x in e[1:] if isinstance(x, tuple))
+    return n
+
+
+def recursion_message(overflows: dict[str, tuple], count: int) -> str:
+    """The error for ``count`` evaluations that needed a deeper recursion than a function was unrolled to."""
+    name, (where, limit) = next(iter(overflows.items()))
+    return (f'{where + ": " if where else ""}"{name}" recursed more than {limit} calls deep at run time '
             f"({count} evaluation{'s' if count != 1 else ''}); rpict-gpu unrolls recursion to that depth")
 
 

@@ -102,7 +102,7 @@ def isxfopt(a: str) -> bool:
 
 
 def _inputs(n) -> str:
-    if n.op == "overflow":                       # a recursion cut at calcgen.RECURSION_LIMIT, counted
+    if n.op == "overflow":                       # a recursion deeper than calcgen unrolled it, counted
         return "cal_overflow(dat.overflow)"
     if n.op == "chan":
         t = _CHANNEL_TEXT.get(n.val)
@@ -322,7 +322,7 @@ class PatternSet:
         return [first, first + 1, first + 2]
 
     def recursions_cut(self) -> dict[str, str]:
-        """The calc functions unrolled only to calcgen.RECURSION_LIMIT (name -> where defined)."""
+        """The calc functions whose run-time recursion calcgen cut (name -> (where defined, calls deep))."""
         return dict(self._compiler.overflows) if self._compiler is not None else {}
 
     def module_source(self) -> str:
