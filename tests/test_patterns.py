@@ -24,6 +24,7 @@ ground_glow source ground 0 0 4 0 0 -1 180
 """
 FISHEYE = ["-vta", "-vp", "0", "0", "0", "-vd", "0.3", "1", "0.2", "-vu", "0", "0", "1", "-vh", "200", "-vv", "200"]
 COMMON = ["-ps", "1", "-pj", "0", "-dj", "0", "-x", "48", "-y", "48", "-ab", "0"]
+FLOOR_VIEW = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
 
 SKIES = {
     "gensky-sunny": "!gensky 6 21 14 +s -a 40 -o 100 -m 105",
@@ -183,7 +184,7 @@ def test_colordata_with_given_points_and_extrapolation_matches_rpict(tmp_path, m
     (tmp_path / "tint.cal").write_text(TINT_CAL)
     (tmp_path / "tint.dat").write_text(TINT_DAT)
     (tmp_path / "tint2.dat").write_text(TINT2_DAT)
-    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    view = FLOOR_VIEW
     ours, theirs = _pictures(COLORDATA, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
 
@@ -264,7 +265,7 @@ def test_colorpict_picture_texture_matches_rpict(tmp_path, monkeypatch):
     from radiance_tools import SCENES
     monkeypatch.chdir(tmp_path)
     shutil.copy(SCENES / "radiance-test" / "flower.hdr", tmp_path / "flower.hdr")
-    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    view = FLOOR_VIEW
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
 
@@ -287,7 +288,7 @@ strands(a, b) = if(a - .5, if(a - .55, strands(b, 1.05 - a), .1),
 def test_pattern_recursion_decided_per_hit_matches_rpict(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "woven.cal").write_text(WOVEN_CAL)
-    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    view = FLOOR_VIEW
     ours, theirs = _pictures(WOVEN, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
     assert theirs.std() > 0.2 * theirs.mean()            # the weave is there
@@ -313,7 +314,7 @@ def test_colorpict_picture_with_an_old_header_matches_rpict(tmp_path, monkeypatc
     from radiance_tools import SCENES
     monkeypatch.chdir(tmp_path)
     (tmp_path / "flower.hdr").write_bytes(_old_header((SCENES / "radiance-test" / "flower.hdr").read_bytes()))
-    view = ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1", "-vh", "80", "-vv", "70"]
+    view = FLOOR_VIEW
     ours, theirs = _pictures(PICTURE, tmp_path, COMMON + view)
     radcompare.assert_matches(ours, theirs)
     assert theirs.std() > 0.1 * theirs.mean()            # the texture is there
@@ -330,7 +331,7 @@ def test_bad_picture_file_is_one_fatal_line(damage, tmp_path, monkeypatch, capsy
            "bad-resolution": head + b"\n\n-Y 72 -Y 96\n" + body.split(b"\n", 1)[1]}[damage]
     (tmp_path / "flower.hdr").write_bytes(bad)
     oct_path = scene_octree(PICTURE, tmp_path)
-    args = COMMON + ["-vp", "0", "-6", "4", "-vd", "0", "1", "-.8", "-vu", "0", "0", "1"]
+    args = COMMON + FLOOR_VIEW
     theirs = subprocess.run([str(BIN / "rpict"), *args, str(oct_path)], capture_output=True, env=env())
     rc = rpict_gpu([*args, "-o", "never.hdr", str(oct_path)])
     err = capsys.readouterr().err.splitlines()
