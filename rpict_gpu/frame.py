@@ -73,33 +73,32 @@ def split_far_reaching(vertices: np.ndarray, indices: np.ndarray, per_triangle: 
     the bulk (and its fine scale): (vertices, indices, per_triangle) with the pieces, each piece keeping its triangle's
     per_triangle rows (material, object...) and winding.  Only ``splittable`` triangles (flat, without
     per-corner normals or uv) are cut."""
-    V = [np.asarray(vertices, np.float64)]
-    nv = len(V[0])
-    I = np.asarray(indices, np.int64)
+    allv = np.asarray(vertices, np.float64)
+    nv = len(allv)
+    I = np.array(indices, np.int64)
     rows = np.arange(len(I))                        # each triangle's row in per_triangle
-    can = np.asarray(splittable, bool).copy()
-    allv = V[0]
+    active = np.flatnonzero(np.asarray(splittable, bool))    # the triangles that may still need a cut
     for _ in range(512):
-        a, b, c = allv[I[:, 0]], allv[I[:, 1]], allv[I[:, 2]]
+        tri = I[active]
+        a, b, c = allv[tri[:, 0]], allv[tri[:, 1]], allv[tri[:, 2]]
         edges = np.stack([np.linalg.norm(b - a, axis=1), np.linalg.norm(c - b, axis=1),
                           np.linalg.norm(a - c, axis=1)], axis=1)
-        longest = edges.max(axis=1)
         lo, hi = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
         dist = np.linalg.norm(np.maximum(np.maximum(lo - bulk.centre, bulk.centre - hi), 0.0), axis=1)
-        cut = np.flatnonzero(can & (longest > REACH * np.maximum(dist, bulk.fine)))
+        need = edges.max(axis=1) > REACH * np.maximum(dist, bulk.fine)
+        cut = active[need]
         if not len(cut) or len(I) + len(cut) > max_triangles:
             break
-        k = edges[cut].argmax(axis=1)               # rotate each so that its longest edge is its first
-        tri = I[cut]
+        k = edges[need].argmax(axis=1)              # rotate each so that its longest edge is its first
+        tri = tri[need]
         tri = np.where((k == 0)[:, None], tri, np.where((k == 1)[:, None], tri[:, [1, 2, 0]], tri[:, [2, 0, 1]]))
-        mid = 0.5 * (allv[tri[:, 0]] + allv[tri[:, 1]])
         m = nv + np.arange(len(cut))
         nv += len(cut)
-        allv = np.concatenate([allv, mid])
+        allv = np.concatenate([allv, 0.5 * (allv[tri[:, 0]] + allv[tri[:, 1]])])
         I[cut] = np.stack([tri[:, 0], m, tri[:, 2]], axis=1)
+        active = np.concatenate([cut, len(I) + np.arange(len(cut))])     # only the pieces can need more
         I = np.concatenate([I, np.stack([m, tri[:, 1], tri[:, 2]], axis=1)])
         rows = np.concatenate([rows, rows[cut]])
-        can = np.concatenate([can, can[cut]])
     return allv, I, {k: v[rows] for k, v in per_triangle.items()}
 
 

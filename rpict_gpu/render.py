@@ -1274,8 +1274,8 @@ def render(compiled, view_gpu: ViewGPU, opts: OptsGPU, width: int, height: int, 
 
 
 def finished_rows(result: np.ndarray) -> np.ndarray:
-    """The scanlines rendered so far from the top (rows of value and distance), as a killed rpict's file
-    keeps them; rows not rendered yet hold NaN."""
+    """The scanlines rendered so far from the top (their values; of ``result``'s value and distance), as a
+    killed rpict's file keeps them; rows not rendered yet hold NaN."""
     undone = np.isnan(result[:, :, 0]).any(axis=1)
     n = int(np.argmax(undone)) if undone.any() else len(result)
     return result[:n, :, :3].copy()

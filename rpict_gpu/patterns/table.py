@@ -321,7 +321,7 @@ class PatternSet:
         first = self._data_of[key]
         return [first, first + 1, first + 2]
 
-    def recursions_cut(self) -> dict[str, str]:
+    def recursions_cut(self) -> dict[str, tuple]:
         """The calc functions whose run-time recursion calcgen cut (name -> (where defined, calls deep))."""
         return dict(self._compiler.overflows) if self._compiler is not None else {}
 
